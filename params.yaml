@@ -1,0 +1,53 @@
+# Default profile: embedded synthetic data, sized for a 2-core CPU.
+# Every key is documented in rnr/config.py (`python -m rnr.config show`); unknown keys are errors.
+# Overlays: `python -m rnr.config apply configs/smoke.yaml` (CI) or configs/paper.yaml (ScanNet).
+seed: 0
+weight: true   # proposed model: weighted map (eq. 6)
+pe: true       # proposed model: positional encoding (eq. 5)
+
+data:
+  train:
+    source: synthetic    # synthetic | scannet
+    root: ''             # ScanNet root (<scene>/<scene>.sens or <scene>/color ...); unused for synthetic
+    scenes: 24           # a count, or a list of ScanNet scene names
+    split_list: train    # ScanNet list a count is drawn from
+    up: z                # z (world already z-up) | auto (estimate gravity)
+    max_frames: 0        # 0 = all frames
+  test:
+    source: synthetic
+    root: ''
+    scenes: 6
+    split_list: test
+    up: z
+    max_frames: 0
+  skip_bad_frames: false # true: count and skip corrupt/missing frame files instead of failing
+
+synthetic:
+  frames_per_scene: 200
+  width: 640
+  height: 480
+  fx: 577.591
+  fy: 577.591
+  cx: 318.905
+  cy: 242.684
+  min_rooms: 1
+  max_rooms: 3
+  step_m: 0.12
+  camera_height_min: 1.0
+  camera_height_max: 1.7
+  tilt_jitter_deg: 4.0
+  max_depth_m: 6.0
+  depth_noise: 0.0019
+  edge_hole_prob: 0.5
+  invalid_pose_fraction: 0.01
+  jpeg_quality: 90
+  workers: 2
+
+resize:
+  focal: 128.0           # fx = fy after resizing (the paper's 128)
+  crop_px: 2             # border pixels cropped after resizing
+  max_depth_m: 10.0
+  map_fraction: 0.1      # uniformly sampled frames used to build maps
+  gravity_frames: 60
+  floor_range_m: 3.0
+  workers: 2

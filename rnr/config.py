@@ -1,0 +1,369 @@
+"""Strict, typed configuration of the pipeline (one dataclass per ``params.yaml`` section).
+
+Every field carries a one-line doc (``param(..., doc=...)``) and optional range checks.
+Loading is strict: an unknown key, a wrong type or an out-of-range value is a
+:class:`ConfigError` that names the dotted key.  Overlays (``configs/smoke.yaml``,
+``configs/paper.yaml``) are *partial* YAML files deep-merged into ``params.yaml`` by::
+
+    python -m rnr.config apply configs/smoke.yaml          # rewrites params.yaml in place
+    python -m rnr.config check                              # validates params.yaml
+    python -m rnr.config show                               # every key with its doc
+
+so that DVC hashes the parameters the stages really read.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import dataclasses
+import io
+import math
+import sys
+import types
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+PARAMS_FILE = Path("params.yaml")
+
+
+class ConfigError(ValueError):
+    """A parameter file is invalid; the message names the file and the dotted key."""
+
+
+def param(default: Any, doc: str, *, ge: float | None = None, gt: float | None = None,
+          le: float | None = None, lt: float | None = None) -> Any:
+    """A dataclass field with a one-line ``doc`` and optional numeric bounds."""
+    meta = {"doc": doc, "ge": ge, "gt": gt, "le": le, "lt": lt}
+    if isinstance(default, (list, dict)):
+        return field(default_factory=lambda: copy.deepcopy(default), metadata=meta)
+    if dataclasses.is_dataclass(default):
+        return field(default_factory=lambda: copy.deepcopy(default), metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+def section(cls: type, doc: str) -> Any:
+    """A nested section field whose default is ``cls()``."""
+    return field(default_factory=cls, metadata={"doc": doc})
+
+
+# --------------------------------------------------------------------------- sections
+
+
+@dataclass
+class SplitConfig:
+    """Where the scenes of one split (train or test) come from."""
+
+    source: Literal["synthetic", "scannet"] = param("synthetic", "synthetic (embedded, generated) or scannet (a ScanNet copy)")
+    root: str = param("", "ScanNet root holding <scene>/<scene>.sens or <scene>/{color,depth,pose,intrinsic}; unused for synthetic")
+    scenes: int | list[str] = param(2, "a scene count (synthetic: generated; scannet: drawn with the seed from split_list), or explicit ScanNet scene names")
+    split_list: Literal["train", "val", "test"] = param("train", "official ScanNet split list a scene count is drawn from")
+    up: Literal["z", "auto"] = param("z", "world up axis: z (already z-up, as ScanNet) or auto (estimate gravity from depth and trajectory)")
+    max_frames: int = param(0, "keep at most this many frames per scene, evenly strided (0 = all)", ge=0)
+
+
+@dataclass
+class DataConfig:
+    """Scene selection for the training and test splits."""
+
+    train: SplitConfig = section(lambda: SplitConfig(scenes=24, split_list="train"), "training scenes")
+    test: SplitConfig = section(lambda: SplitConfig(scenes=6, split_list="test"), "test scenes")
+    skip_bad_frames: bool = param(False, "count and skip frames whose files are missing or corrupt instead of stopping with an error")
+
+
+@dataclass
+class SyntheticConfig:
+    """The embedded procedural indoor scenes (written in ScanNet's export layout)."""
+
+    frames_per_scene: int = param(200, "frames rendered along each scene's camera trajectory", ge=2)
+    width: int = param(640, "image width in pixels (colour and depth share the camera)", ge=16)
+    height: int = param(480, "image height in pixels", ge=16)
+    fx: float = param(577.591, "focal length in pixels (ScanNet-like depth intrinsics)", gt=0)
+    fy: float = param(577.591, "focal length in pixels", gt=0)
+    cx: float = param(318.905, "principal point x in pixels", ge=0)
+    cy: float = param(242.684, "principal point y in pixels", ge=0)
+    min_rooms: int = param(1, "fewest rooms per scene", ge=1, le=6)
+    max_rooms: int = param(3, "most rooms per scene", ge=1, le=6)
+    step_m: float = param(0.12, "camera travel between consecutive frames in metres", gt=0)
+    camera_height_min: float = param(1.0, "lowest camera height above the floor in metres", gt=0)
+    camera_height_max: float = param(1.7, "highest camera height above the floor in metres", gt=0)
+    tilt_jitter_deg: float = param(4.0, "standard deviation of roll and pitch jitter in degrees", ge=0)
+    max_depth_m: float = param(6.0, "sensor range: depth beyond it reads 0 (invalid)", gt=0)
+    depth_noise: float = param(0.0019, "depth noise std is depth_noise * z^2 (metres), Kinect-like", ge=0)
+    edge_hole_prob: float = param(0.5, "probability that a pixel on a depth discontinuity reads 0", ge=0, le=1)
+    invalid_pose_fraction: float = param(0.01, "fraction of frames written with a -inf pose, as real ScanNet has", ge=0, lt=1)
+    jpeg_quality: int = param(90, "JPEG quality of the colour images", ge=1, le=100)
+    workers: int = param(2, "processes generating scenes in parallel", ge=1)
+
+
+@dataclass
+class ResizeConfig:
+    """Resizing to a common focal length and alignment to a z-up, floor-at-0 world."""
+
+    focal: float = param(128.0, "target focal length fx = fy in pixels (the paper's 128)", gt=0)
+    crop_px: int = param(2, "pixels cropped from every border after resizing (invalid borders)", ge=0)
+    max_depth_m: float = param(10.0, "depth beyond this range is set invalid (0)", gt=0)
+    map_fraction: float = param(0.1, "fraction of frames, uniformly sampled, used later to build maps", gt=0, le=1)
+    gravity_frames: int = param(60, "frames used to estimate gravity and the floor height", ge=1)
+    floor_range_m: float = param(3.0, "only depth nearer than this is used to find the floor (far depth bends)", gt=0)
+    workers: int = param(2, "processes resizing scenes in parallel", ge=1)
+
+
+@dataclass
+class Config:
+    """The whole ``params.yaml``."""
+
+    seed: int = param(0, "seed of every random choice (scene generation, scene draws, training)", ge=0)
+    weight: bool = param(True, "proposed model uses the weighted map (softmax pixel weights, eq. 6)")
+    pe: bool = param(True, "proposed model uses the positional encoding of pixel positions (eq. 5)")
+    data: DataConfig = section(DataConfig, "scene selection")
+    synthetic: SyntheticConfig = section(SyntheticConfig, "embedded synthetic scenes")
+    resize: ResizeConfig = section(ResizeConfig, "resize stage")
+
+    def __post_init__(self) -> None:
+        s = self.synthetic
+        if s.min_rooms > s.max_rooms:
+            raise ConfigError(f"synthetic.min_rooms ({s.min_rooms}) exceeds synthetic.max_rooms ({s.max_rooms})")
+        if s.camera_height_min > s.camera_height_max:
+            raise ConfigError("synthetic.camera_height_min exceeds synthetic.camera_height_max")
+        for name in ("train", "test"):
+            split: SplitConfig = getattr(self.data, name)
+            if isinstance(split.scenes, int) and split.scenes < 1:
+                raise ConfigError(f"data.{name}.scenes must be at least 1, got {split.scenes}")
+            if isinstance(split.scenes, list):
+                if split.source == "synthetic":
+                    raise ConfigError(f"data.{name}.scenes: a list of names needs source: scannet; synthetic takes a count")
+                if not split.scenes:
+                    raise ConfigError(f"data.{name}.scenes: the list of scene names is empty")
+            if split.source == "scannet" and not split.root:
+                raise ConfigError(f"data.{name}.root must name a ScanNet folder when data.{name}.source is scannet")
+
+
+# --------------------------------------------------------------------------- strict loading
+
+
+def _type_name(tp: Any) -> str:
+    return getattr(tp, "__name__", None) or str(tp).replace("typing.", "")
+
+
+def _convert(value: Any, tp: Any, key: str) -> Any:
+    """Check ``value`` against the annotation ``tp``; return it (ints widened to float)."""
+    origin = typing.get_origin(tp)
+    if origin is Literal:
+        choices = typing.get_args(tp)
+        if value not in choices or isinstance(value, bool) != isinstance(choices[0], bool):
+            raise ConfigError(f"{key}: {value!r} is not one of {list(choices)}")
+        return value
+    if origin in (typing.Union, types.UnionType):
+        errors = []
+        for option in typing.get_args(tp):
+            try:
+                return _convert(value, option, key)
+            except ConfigError as err:
+                errors.append(str(err))
+        raise ConfigError(f"{key}: {value!r} matches none of {' | '.join(_type_name(t) for t in typing.get_args(tp))}")
+    if origin is list:
+        if not isinstance(value, list):
+            raise ConfigError(f"{key}: expected a list, got {type(value).__name__} {value!r}")
+        (item_tp,) = typing.get_args(tp)
+        return [_convert(v, item_tp, f"{key}[{i}]") for i, v in enumerate(value)]
+    if dataclasses.is_dataclass(tp):
+        return _build(tp, value, key)
+    if tp is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{key}: expected true or false, got {type(value).__name__} {value!r}")
+        return value
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{key}: expected an integer, got {type(value).__name__} {value!r}")
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{key}: expected a number, got {type(value).__name__} {value!r}")
+        if not math.isfinite(value):
+            raise ConfigError(f"{key}: expected a finite number, got {value!r}")
+        return float(value)
+    if tp is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{key}: expected a string, got {type(value).__name__} {value!r}")
+        return value
+    raise TypeError(f"unsupported annotation {tp!r} for {key}")
+
+
+def _check_range(value: Any, meta: typing.Mapping[str, Any], key: str) -> None:
+    if not isinstance(value, (int, float)) or isinstance(value, bool):
+        return
+    bounds = (("ge", lambda a, b: a >= b, ">="), ("gt", lambda a, b: a > b, ">"),
+              ("le", lambda a, b: a <= b, "<="), ("lt", lambda a, b: a < b, "<"))
+    for name, ok, sign in bounds:
+        limit = meta.get(name)
+        if limit is not None and not ok(value, limit):
+            raise ConfigError(f"{key}: {value!r} is out of range (must be {sign} {limit})")
+
+
+def _build(cls: type, data: Any, prefix: str) -> Any:
+    where = prefix or "params"
+    if data is None:
+        data = {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{where}: expected a mapping, got {type(data).__name__}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        keys = ", ".join(f"{prefix}.{k}" if prefix else str(k) for k in unknown)
+        raise ConfigError(f"unknown key(s) {keys}; known keys here: {', '.join(fields)}")
+    defaults = cls()
+    kwargs = {}
+    for name, f in fields.items():
+        key = f"{prefix}.{name}" if prefix else name
+        if name not in data:
+            kwargs[name] = getattr(defaults, name)
+            continue
+        tp = hints[name]
+        if dataclasses.is_dataclass(tp):
+            # a partial section merges onto that section's own defaults
+            base = dataclasses.asdict(getattr(defaults, name))
+            kwargs[name] = _build(tp, deep_merge(base, data[name] or {}, key), key)
+            continue
+        value = _convert(data[name], tp, key)
+        _check_range(value, f.metadata, key)
+        kwargs[name] = value
+    return cls(**kwargs)
+
+
+def from_dict(data: dict[str, Any]) -> Config:
+    """Build a :class:`Config` strictly from a (possibly partial) mapping."""
+    return _build(Config, data, "")
+
+
+def to_dict(cfg: Any) -> dict[str, Any]:
+    """A plain nested mapping of ``cfg`` (what ``params.yaml`` holds)."""
+    return dataclasses.asdict(cfg)
+
+
+def deep_merge(base: dict[str, Any], overlay: dict[str, Any], where: str = "") -> dict[str, Any]:
+    """``overlay`` merged into a copy of ``base``; mappings merge, anything else replaces."""
+    if not isinstance(overlay, dict):
+        raise ConfigError(f"{where or 'overlay'}: expected a mapping, got {type(overlay).__name__}")
+    out = copy.deepcopy(base)
+    for key, value in overlay.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = deep_merge(out[key], value, f"{where}.{key}" if where else str(key))
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def _yaml():
+    from ruamel.yaml import YAML
+
+    yaml = YAML()  # round-trip: keeps the comments of params.yaml
+    yaml.preserve_quotes = True
+    yaml.width = 120
+    return yaml
+
+
+def _read_yaml(path: Path) -> Any:
+    try:
+        text = Path(path).read_text()
+    except OSError as err:
+        raise ConfigError(f"cannot read {path}: {err.strerror}") from err
+    try:
+        return _yaml().load(text)
+    except Exception as err:  # ruamel raises several parser error types
+        raise ConfigError(f"{path} is not valid YAML: {err}") from err
+
+
+def _plain(node: Any) -> Any:
+    """ruamel's commented containers as plain dicts and lists."""
+    if isinstance(node, dict):
+        return {str(k): _plain(v) for k, v in node.items()}
+    if isinstance(node, list):
+        return [_plain(v) for v in node]
+    return node
+
+
+def load_params(path: Path | str = PARAMS_FILE) -> Config:
+    """Read and validate a params file; errors name the file and the key."""
+    path = Path(path)
+    data = _plain(_read_yaml(path))
+    try:
+        return from_dict(data or {})
+    except ConfigError as err:
+        raise ConfigError(f"{path}: {err}") from None
+
+
+def _merge_into(node: Any, overlay: dict[str, Any]) -> None:
+    """Merge ``overlay`` into the ruamel mapping ``node`` in place (comments survive)."""
+    for key, value in overlay.items():
+        if isinstance(value, dict) and isinstance(node.get(key), dict):
+            _merge_into(node[key], value)
+        else:
+            node[key] = value
+
+
+def apply_overlay(overlay_path: Path | str, params_path: Path | str = PARAMS_FILE) -> Config:
+    """Deep-merge a partial overlay into ``params_path`` (validated first, written atomically)."""
+    overlay_path, params_path = Path(overlay_path), Path(params_path)
+    overlay = _plain(_read_yaml(overlay_path))
+    if not isinstance(overlay, dict):
+        raise ConfigError(f"{overlay_path}: expected a mapping at the top level")
+    doc = _read_yaml(params_path)
+    try:
+        cfg = from_dict(deep_merge(_plain(doc) or {}, overlay))
+    except ConfigError as err:
+        raise ConfigError(f"{overlay_path} merged into {params_path}: {err}") from None
+    _merge_into(doc, overlay)
+    buf = io.StringIO()
+    _yaml().dump(doc, buf)
+    from rnr.io.atomic import atomic_write_text
+
+    atomic_write_text(params_path, buf.getvalue())
+    return cfg
+
+
+def describe(obj: Any = None, prefix: str = "") -> list[str]:
+    """One line per key of ``obj`` (default: ``Config()``): dotted name, default and doc."""
+    obj = Config() if obj is None else obj
+    lines = []
+    for f in dataclasses.fields(obj):
+        key = f"{prefix}.{f.name}" if prefix else f.name
+        value = getattr(obj, f.name)
+        if dataclasses.is_dataclass(value):
+            lines.append(f"{key}:  # {f.metadata.get('doc', '')}")
+            lines.extend(describe(value, key))
+        else:
+            lines.append(f"{key} = {value!r}  # {f.metadata.get('doc', '')}")
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m rnr.config", description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="command", required=True)
+    p_apply = sub.add_parser("apply", help="deep-merge a partial overlay into params.yaml")
+    p_apply.add_argument("overlay", type=Path)
+    p_apply.add_argument("--params", type=Path, default=PARAMS_FILE)
+    p_check = sub.add_parser("check", help="validate a params file")
+    p_check.add_argument("--params", type=Path, default=PARAMS_FILE)
+    sub.add_parser("show", help="list every key with its default and doc")
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "apply":
+            apply_overlay(args.overlay, args.params)
+            print(f"merged {args.overlay} into {args.params}")
+        elif args.command == "check":
+            load_params(args.params)
+            print(f"{args.params}: ok")
+        else:
+            print("\n".join(describe()))
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,201 @@
+"""``prepare_data``: select the scenes of each split and list their kept and dropped frames.
+
+Synthetic scenes are generated into ``<out>/<split>/<scene>/`` in ScanNet's export layout; ScanNet
+scenes stay where they are (``data.<split>.root``).  Either way every scene is then read through
+the same ScanNet reader, and each frame is checked: a non-finite or non-rigid pose, or a depth
+image without a single valid pixel, drops the frame, with the reason counted in the manifest.
+
+The manifest (``<out>/manifest.json``)::
+
+    {"splits": {"train": {"source", "root", "up", "scenes": [
+        {"name", "root", "format", "frames": [ids kept], "dropped": {"invalid_pose": [...], ...},
+         "num_frames", "intrinsics": {...}}]}}, "summary": {...}}
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import random
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from rnr.config import Config, SplitConfig, SyntheticConfig
+from rnr.data.scannet import SceneReader, open_scene
+from rnr.errors import DataError
+from rnr.geometry import is_valid_pose
+from rnr.io.atomic import atomic_write_json
+
+SPLITS = ("train", "test")
+SPLIT_LISTS = Path(__file__).parent / "splits"
+DROP_REASONS = ("invalid_pose", "empty_depth", "unreadable")
+
+
+def read_split_list(name: str) -> list[str]:
+    """Scene names of the official ScanNet split list ``name`` (train, val or test)."""
+    path = SPLIT_LISTS / f"scannetv2_{name}.txt"
+    return [line.strip() for line in path.read_text().splitlines() if line.strip()]
+
+
+def select_scannet_scenes(split: SplitConfig, seed: int, split_name: str) -> list[str]:
+    """The ScanNet scene names of one split: the explicit list, or a seeded draw from the split list.
+
+    A count draws from the scenes of ``split.split_list`` that exist under ``split.root``
+    (a partial ScanNet copy is fine); asking for more than exist is an error.
+    """
+    from rnr.data.scannet import list_scenes
+
+    root = Path(split.root)
+    if not root.is_dir():
+        raise DataError(f"data.{split_name}.root: {root} is not a folder")
+    available = set(list_scenes(root))
+    if isinstance(split.scenes, list):
+        missing = [s for s in split.scenes if s not in available]
+        if missing:
+            raise DataError(f"data.{split_name}.scenes: {', '.join(missing)} not found under {root} "
+                            f"(expected <scene>/<scene>.sens or <scene>/color etc.)")
+        return list(split.scenes)
+    official = [s for s in read_split_list(split.split_list) if s in available]
+    if len(official) < split.scenes:
+        raise DataError(f"data.{split_name}.scenes: asked for {split.scenes} scenes of the ScanNet "
+                        f"{split.split_list} list but only {len(official)} are under {root}")
+    rng = random.Random(f"{seed}-{split_name}")
+    return sorted(rng.sample(official, split.scenes))
+
+
+def synthetic_scene_seed(seed: int, split_name: str, index: int) -> int:
+    """A distinct, stable seed per synthetic scene (train and test never share one)."""
+    offset = {"train": 0, "test": 1_000_000}[split_name]
+    return int(np.random.SeedSequence([seed, offset + index]).generate_state(1)[0])
+
+
+def _generate_one(args: tuple[SyntheticConfig, int, Path]) -> dict[str, Any]:
+    from rnr.data.synthetic import generate_scene
+
+    cfg, seed, out_dir = args
+    return generate_scene(cfg, seed, out_dir)
+
+
+def generate_synthetic_split(cfg: Config, split_name: str, out_root: Path) -> tuple[list[str], list[dict]]:
+    """Generate the synthetic scenes of one split under ``out_root``; returns names and stats."""
+    split: SplitConfig = getattr(cfg.data, split_name)
+    names = [f"synth_{split_name}_{i:03d}" for i in range(split.scenes)]
+    jobs = [(cfg.synthetic, synthetic_scene_seed(cfg.seed, split_name, i), out_root / name)
+            for i, name in enumerate(names)]
+    workers = min(cfg.synthetic.workers, len(jobs))
+    desc = f"generate {split_name}"
+    if workers <= 1:
+        stats = [_generate_one(job) for job in tqdm(jobs, desc=desc, unit="scene")]
+    else:
+        with ProcessPoolExecutor(workers) as pool:
+            stats = list(tqdm(pool.map(_generate_one, jobs), total=len(jobs), desc=desc, unit="scene"))
+    return names, stats
+
+
+def _intrinsics_dict(reader: SceneReader) -> dict[str, Any]:
+    intr = reader.intrinsics
+    return {
+        "K_color": np.asarray(intr.K_color).tolist(),
+        "K_depth": np.asarray(intr.K_depth).tolist(),
+        "color_size": list(intr.color_size),
+        "depth_size": list(intr.depth_size),
+        "depth_shift": float(intr.depth_shift),
+    }
+
+
+def check_frames(reader: SceneReader, max_frames: int, skip_bad: bool) -> tuple[list[int], dict[str, list[int]]]:
+    """Kept frame ids and dropped ids by reason.
+
+    Frames are first strided down to ``max_frames`` (0 = all).  A corrupt or missing file is an
+    error unless ``skip_bad``, when it is counted under ``unreadable``.
+    """
+    ids = list(reader.frame_ids)
+    if max_frames and len(ids) > max_frames:
+        ids = [ids[i] for i in np.linspace(0, len(ids) - 1, max_frames).round().astype(int)]
+    kept: list[int] = []
+    dropped: dict[str, list[int]] = {r: [] for r in DROP_REASONS}
+    for i in tqdm(ids, desc=f"check {reader.name}", unit="frame", leave=False):
+        try:
+            pose = reader.read_pose(i)
+            depth = reader.read_depth(i)
+        except DataError:
+            if not skip_bad:
+                raise
+            dropped["unreadable"].append(i)
+            continue
+        if not is_valid_pose(pose):
+            dropped["invalid_pose"].append(i)
+        elif not np.any(depth > 0):
+            dropped["empty_depth"].append(i)
+        else:
+            kept.append(i)
+    return kept, dropped
+
+
+def scene_entry(reader: SceneReader, root: Path, max_frames: int, skip_bad: bool) -> dict[str, Any]:
+    """The manifest entry of one scene read from ``root``."""
+    kept, dropped = check_frames(reader, max_frames, skip_bad)
+    if not kept:
+        raise DataError(f"scene {reader.name} ({reader.path}): no valid frame "
+                        f"({', '.join(f'{k}: {len(v)}' for k, v in dropped.items() if v)})")
+    return {
+        "name": reader.name,
+        "root": str(root),
+        "format": "sens" if Path(reader.path).suffix == ".sens" else "export",
+        "num_frames": len(reader.frame_ids),
+        "frames": kept,
+        "dropped": {k: v for k, v in dropped.items() if v},
+        "intrinsics": _intrinsics_dict(reader),
+    }
+
+
+def prepare_data(cfg: Config, out_dir: Path) -> dict[str, Any]:
+    """Build ``out_dir`` (generated scenes + ``manifest.json``) for both splits; returns the manifest."""
+    t0 = time.perf_counter()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    manifest: dict[str, Any] = {"splits": {}}
+    gen_frames, gen_seconds = 0, 0.0
+    for split_name in SPLITS:
+        split: SplitConfig = getattr(cfg.data, split_name)
+        if split.source == "synthetic":
+            root = out_dir / split_name
+            names, stats = generate_synthetic_split(cfg, split_name, root)
+            gen_frames += sum(s["frames"] for s in stats)
+            gen_seconds += sum(s["seconds"] for s in stats)
+        else:
+            root = Path(split.root)
+            names = select_scannet_scenes(split, cfg.seed, split_name)
+        scenes = [scene_entry(open_scene(root, name), root, split.max_frames, cfg.data.skip_bad_frames)
+                  for name in names]
+        manifest["splits"][split_name] = {
+            "source": split.source,
+            "up": split.up,
+            "scenes": scenes,
+            "config": dataclasses.asdict(split),
+        }
+    manifest["summary"] = summarize(manifest, time.perf_counter() - t0, gen_frames, gen_seconds)
+    atomic_write_json(out_dir / "manifest.json", manifest)
+    return manifest
+
+
+def summarize(manifest: dict[str, Any], seconds: float, gen_frames: int, gen_seconds: float) -> dict[str, Any]:
+    """Counts per split: scenes, frames kept, frames dropped by reason; generator speed."""
+    summary: dict[str, Any] = {"seconds": round(seconds, 2)}
+    for split_name, split in manifest["splits"].items():
+        dropped: dict[str, int] = {}
+        for scene in split["scenes"]:
+            for reason, ids in scene["dropped"].items():
+                dropped[reason] = dropped.get(reason, 0) + len(ids)
+        summary[split_name] = {
+            "scenes": len(split["scenes"]),
+            "frames_kept": sum(len(s["frames"]) for s in split["scenes"]),
+            "frames_dropped": dropped,
+        }
+    if gen_frames:
+        summary["synthetic_frames"] = gen_frames
+        summary["synthetic_frames_per_s"] = round(gen_frames / max(gen_seconds, 1e-9), 2)
+    return summary

@@ -1,0 +1,76 @@
+"""Compact per-scene storage of resized frames (one ``.npz`` per scene, loaded without pickle)."""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rnr.errors import DataError
+from rnr.io.atomic import atomic_open
+
+FORMAT_VERSION = 1
+
+
+@dataclass
+class SceneFrames:
+    """The resized frames of one scene in its z-up, floor-at-0 world.
+
+    rgb ``[N, H, W, 3]`` uint8; depth ``[N, H, W]`` uint16 millimetres (0 = invalid);
+    poses ``[N, 4, 4]`` float64 camera-to-world; K ``[3, 3]`` with fx = fy = focal;
+    frame_ids ``[N]`` the source frame numbers; map_frames ``[M]`` indices into N (the
+    uniformly sampled frames used to build maps); T_align ``[4, 4]`` source world -> this world.
+    """
+
+    name: str
+    rgb: np.ndarray
+    depth: np.ndarray
+    poses: np.ndarray
+    K: np.ndarray
+    frame_ids: np.ndarray
+    map_frames: np.ndarray
+    T_align: np.ndarray
+    info: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def depth_m(self) -> np.ndarray:
+        """``[N, H, W]`` float32 depth in metres."""
+        return self.depth.astype(np.float32) / 1000.0
+
+    def __len__(self) -> int:
+        return len(self.frame_ids)
+
+
+ARRAYS = ("rgb", "depth", "poses", "K", "frame_ids", "map_frames", "T_align")
+
+
+def save_scene(path: Path | str, scene: SceneFrames) -> None:
+    """Write ``scene`` to ``path`` (compressed npz, atomically)."""
+    meta = {"format_version": FORMAT_VERSION, "name": scene.name, "info": scene.info}
+    arrays = {k: getattr(scene, k) for k in ARRAYS}
+    with atomic_open(path, "wb") as fh:
+        np.savez_compressed(fh, meta=np.array(json.dumps(meta)), **arrays)
+
+
+def load_scene(path: Path | str) -> SceneFrames:
+    """Read a scene written by :func:`save_scene`; a damaged or foreign file is a DataError."""
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            meta = json.loads(str(data["meta"]))
+            arrays = {k: data[k] for k in ARRAYS}
+    except FileNotFoundError:
+        raise DataError(f"{path}: no such scene file (run the resize stage)") from None
+    except (KeyError, ValueError, OSError, zipfile.BadZipFile, json.JSONDecodeError) as err:
+        raise DataError(f"{path}: not a readable resized scene ({err})") from None
+    if meta.get("format_version") != FORMAT_VERSION:
+        raise DataError(f"{path}: format version {meta.get('format_version')} != {FORMAT_VERSION}")
+    n = len(arrays["frame_ids"])
+    for key in ("rgb", "depth", "poses"):
+        if len(arrays[key]) != n:
+            raise DataError(f"{path}: {key} has {len(arrays[key])} frames, frame_ids has {n}")
+    return SceneFrames(name=meta["name"], info=meta["info"], **arrays)

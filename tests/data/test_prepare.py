@@ -1,0 +1,82 @@
+import dataclasses
+import shutil
+
+import pytest
+
+from rnr.config import from_dict
+from rnr.data.prepare import prepare_data, read_split_list, select_scannet_scenes
+from rnr.errors import DataError
+
+SCENE = "scene_sun3d_studyroom"
+
+
+def test_split_lists_ship_with_the_package():
+    assert len(read_split_list("train")) == 1201
+    test = read_split_list("test")
+    assert len(test) == 100 and test[0] == "scene0707_00"
+
+
+@pytest.fixture()
+def fake_scannet_root(tmp_path, fixture_dir):
+    """Five official test-scene names, each a link to the real fixture's export folder."""
+    root = tmp_path / "scans"
+    root.mkdir()
+    for name in read_split_list("test")[:5]:
+        (root / name).symlink_to(fixture_dir / "export" / SCENE, target_is_directory=True)
+    return root
+
+
+def test_scene_count_is_a_seeded_draw_from_the_split_list(fake_scannet_root):
+    split = from_dict({"data": {"test": {"source": "scannet", "root": str(fake_scannet_root), "scenes": 3}}}).data.test
+    first = select_scannet_scenes(split, seed=0, split_name="test")
+    assert first == select_scannet_scenes(split, seed=0, split_name="test")
+    assert len(first) == 3 and set(first) <= set(read_split_list("test")[:5])
+    draws = {tuple(select_scannet_scenes(split, seed=s, split_name="test")) for s in range(6)}
+    assert len(draws) > 1
+    too_many = dataclasses.replace(split, scenes=6)
+    with pytest.raises(DataError, match="asked for 6 scenes .* only 5"):
+        select_scannet_scenes(too_many, seed=0, split_name="test")
+
+
+def test_missing_scene_names_the_root(fixture_dir):
+    split = from_dict({"data": {"test": {"source": "scannet", "root": str(fixture_dir / "export"),
+                                         "scenes": [SCENE, "scene9999_00"]}}}).data.test
+    with pytest.raises(DataError, match="scene9999_00 not found under"):
+        select_scannet_scenes(split, seed=0, split_name="test")
+
+
+def tiny_config(test_root, form_scenes=(SCENE,), **data):
+    return from_dict({
+        "data": {"train": {"scenes": 1},
+                 "test": {"source": "scannet", "root": str(test_root), "scenes": list(form_scenes), "up": "auto"},
+                 **data},
+        "synthetic": {"frames_per_scene": 6, "width": 80, "height": 60, "fx": 72.2, "fy": 72.2,
+                      "cx": 39.9, "cy": 30.3, "max_rooms": 1, "workers": 1},
+    })
+
+
+@pytest.mark.parametrize("form", ["export", "sens"])
+def test_prepare_synthetic_train_and_real_test(tmp_path, fixture_dir, form):
+    manifest = prepare_data(tiny_config(fixture_dir / form), tmp_path / "prepared")
+    assert (tmp_path / "prepared" / "manifest.json").is_file()
+    train = manifest["splits"]["train"]["scenes"]
+    assert len(train) == 1 and (tmp_path / "prepared" / "train" / train[0]["name"] / "scene.json").is_file()
+    (scene,) = manifest["splits"]["test"]["scenes"]
+    assert scene["format"] == form and scene["num_frames"] == 50
+    assert scene["dropped"] == {"invalid_pose": [17]} and len(scene["frames"]) == 49
+    assert manifest["summary"]["test"] == {"scenes": 1, "frames_kept": 49, "frames_dropped": {"invalid_pose": 1}}
+    assert manifest["summary"]["synthetic_frames"] == 6
+
+
+def test_corrupt_frame_is_an_error_or_a_counted_skip(tmp_path, fixture_dir):
+    root = tmp_path / "export"
+    shutil.copytree(fixture_dir / "export" / SCENE, root / SCENE)
+    for path in (root / SCENE).rglob("*"):
+        path.chmod(0o644 if path.is_file() else 0o755)
+    (root / SCENE / "depth" / "3.png").write_bytes(b"\x89PNG\r\n\x1a\n garbage")
+    with pytest.raises(DataError, match=r"depth/3\.png"):
+        prepare_data(tiny_config(root), tmp_path / "a")
+    manifest = prepare_data(tiny_config(root, skip_bad_frames=True), tmp_path / "b")
+    (scene,) = manifest["splits"]["test"]["scenes"]
+    assert scene["dropped"] == {"invalid_pose": [17], "unreadable": [3]}
+    assert manifest["summary"]["test"]["frames_dropped"] == {"invalid_pose": 1, "unreadable": 1}

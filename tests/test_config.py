@@ -1,0 +1,97 @@
+import dataclasses
+import shutil
+
+import pytest
+import yaml
+
+from rnr.config import Config, ConfigError, apply_overlay, from_dict, load_params, to_dict
+from tests.conftest import REPO
+
+
+def test_params_yaml_matches_the_dataclass_defaults():
+    assert load_params(REPO / "params.yaml") == Config()
+
+
+def test_every_field_has_a_doc():
+    def walk(obj, prefix=""):
+        for f in dataclasses.fields(obj):
+            value = getattr(obj, f.name)
+            assert f.metadata.get("doc"), f"{prefix}{f.name} has no doc"
+            if dataclasses.is_dataclass(value):
+                walk(value, f"{prefix}{f.name}.")
+
+    walk(Config())
+
+
+@pytest.mark.parametrize(
+    "data, message",
+    [
+        ({"data": {"train": {"sceens": 3}}}, "data.train.sceens"),
+        ({"resize": {"focal": "128"}}, "resize.focal: expected a number"),
+        ({"weight": 1}, "weight: expected true or false"),
+        ({"synthetic": {"frames_per_scene": 1}}, "synthetic.frames_per_scene: 1 is out of range"),
+        ({"data": {"test": {"source": "kitti"}}}, "data.test.source: 'kitti' is not one of"),
+        ({"data": {"test": {"scenes": ["a", 3]}}}, "data.test.scenes"),
+        ({"data": {"test": {"source": "scannet", "scenes": ["scene0707_00"]}}}, "data.test.root must name"),
+        ({"data": {"train": {"scenes": ["scene0000_00"]}}}, "needs source: scannet"),
+        ({"synthetic": {"min_rooms": 4, "max_rooms": 2}}, "synthetic.min_rooms"),
+        ({"colour": True}, "unknown key(s) colour"),
+        ({"resize": {"max_depth_m": float("nan")}}, "resize.max_depth_m: expected a finite number"),
+    ],
+)
+def test_bad_params_name_the_key(data, message):
+    with pytest.raises(ConfigError) as err:
+        from_dict(data)
+    assert message in str(err.value)
+
+
+def test_partial_sections_merge_onto_defaults():
+    cfg = from_dict({"data": {"test": {"scenes": 2}}, "resize": {"focal": 100}})
+    assert cfg.data.test.scenes == 2 and cfg.data.test.split_list == "test"
+    assert cfg.data.train.scenes == Config().data.train.scenes
+    assert cfg.resize.focal == 100.0 and isinstance(cfg.resize.focal, float)
+
+
+def test_scene_list_for_scannet():
+    cfg = from_dict({"data": {"test": {"source": "scannet", "root": "x", "scenes": ["scene0707_00"], "up": "auto"}}})
+    assert cfg.data.test.scenes == ["scene0707_00"] and cfg.data.test.up == "auto"
+
+
+def test_load_params_names_the_file(tmp_path):
+    bad = tmp_path / "params.yaml"
+    bad.write_text("seed: 0\nresize:\n  focl: 3\n")
+    with pytest.raises(ConfigError, match=r"params.yaml: .*resize.focl"):
+        load_params(bad)
+    bad.write_text("seed: [0\n")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_params(bad)
+
+
+def test_apply_overlay_deep_merges_and_keeps_comments(tmp_path):
+    params = tmp_path / "params.yaml"
+    shutil.copy(REPO / "params.yaml", params)
+    cfg = apply_overlay(REPO / "configs" / "smoke.yaml", params)
+    text = params.read_text()
+    assert "# Default profile" in text  # comments survive the round trip
+    merged = yaml.safe_load(text)
+    assert merged["data"]["train"]["scenes"] == 2 and merged["data"]["train"]["source"] == "synthetic"
+    assert load_params(params) == cfg
+    assert to_dict(cfg)["synthetic"]["width"] == 320
+
+
+def test_apply_overlay_rejects_unknown_keys_and_leaves_params_untouched(tmp_path):
+    params = tmp_path / "params.yaml"
+    shutil.copy(REPO / "params.yaml", params)
+    before = params.read_text()
+    overlay = tmp_path / "bad.yaml"
+    overlay.write_text("synthetic:\n  frames: 3\n")
+    with pytest.raises(ConfigError, match=r"bad.yaml .*synthetic.frames"):
+        apply_overlay(overlay, params)
+    assert params.read_text() == before
+
+
+@pytest.mark.parametrize("overlay", ["smoke.yaml", "paper.yaml"])
+def test_shipped_overlays_are_valid(tmp_path, overlay):
+    params = tmp_path / "params.yaml"
+    shutil.copy(REPO / "params.yaml", params)
+    apply_overlay(REPO / "configs" / overlay, params)

@@ -1,0 +1,81 @@
+"""The smoke pipeline: configs/smoke.yaml applied in a temporary copy, then `dvc repro` on every stage.
+
+This is the CI's end-to-end check: real DVC, real stages, real files. A second `dvc repro` must
+find nothing to reproduce.
+"""
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from rnr.config import apply_overlay
+from rnr.data.store import load_scene
+from tests.conftest import REPO
+
+pytestmark = pytest.mark.pipeline
+
+SKIP = {".venv", ".git", "data", ".pytest_cache", ".ruff_cache", ".hypothesis", "__pycache__"}
+
+
+def copy_project(dest: Path) -> Path:
+    """A clean working copy of the project: sources, params, dvc.yaml, .dvc/config (no caches)."""
+    def ignore(directory, names):
+        rel = Path(directory).relative_to(REPO)
+        skip = {n for n in names if n in SKIP or n.endswith(".egg-info")}
+        if rel == Path(".dvc"):
+            skip |= {"cache", "tmp"}
+        return skip
+
+    shutil.copytree(REPO, dest, ignore=ignore)
+    (dest / "dvc.lock").unlink(missing_ok=True)
+    subprocess.run(["git", "init", "-q"], cwd=dest, check=True)
+    return dest
+
+
+def dvc(project: Path, *args: str) -> subprocess.CompletedProcess:
+    env = dict(os.environ, DVC_NO_ANALYTICS="1", PYTHONPATH=str(project))
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env['PATH']}"  # stages' `python` = this one
+    return subprocess.run([sys.executable, "-m", "dvc", *args], cwd=project, env=env,
+                          capture_output=True, text=True, timeout=1800)
+
+
+@pytest.fixture(scope="module")
+def smoke_project(tmp_path_factory):
+    project = copy_project(tmp_path_factory.mktemp("smoke") / "project")
+    apply_overlay(project / "configs" / "smoke.yaml", project / "params.yaml")
+    first = dvc(project, "repro")
+    assert first.returncode == 0, f"dvc repro failed:\n{first.stdout}\n{first.stderr}"
+    return project, first
+
+
+def test_smoke_repro_runs_every_stage(smoke_project):
+    project, first = smoke_project
+    stages = yaml.safe_load((project / "dvc.yaml").read_text())["stages"]
+    for name in stages:
+        assert f"Running stage '{name}" in first.stdout, f"stage {name} did not run:\n{first.stdout}"
+    manifest = json.loads((project / "data/prepared/manifest.json").read_text())
+    assert manifest["summary"]["train"]["scenes"] == 2 and manifest["summary"]["test"]["scenes"] == 1
+    index = json.loads((project / "data/resized/index.json").read_text())
+    for split in ("train", "test"):
+        for entry in index["splits"][split]["scenes"]:
+            scene = load_scene(project / "data/resized" / split / entry["file"])
+            assert scene.K[0, 0] == scene.K[1, 1] == 128.0
+            assert len(scene.map_frames) >= 1
+    metrics = json.loads((project / "reports/stages/resize.json").read_text())
+    assert metrics["frames"] == sum(s["frames_kept"] for s in
+                                    (manifest["summary"]["train"], manifest["summary"]["test"]))
+
+
+def test_second_repro_has_nothing_to_do(smoke_project):
+    project, _ = smoke_project
+    second = dvc(project, "repro")
+    assert second.returncode == 0, second.stderr
+    assert "Running stage" not in second.stdout, second.stdout
+    status = dvc(project, "status", "--json")
+    assert status.returncode == 0 and json.loads(status.stdout or "{}") == {}, status.stdout
