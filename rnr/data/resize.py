@@ -173,17 +173,18 @@ def align_to_floor(depth_mm: np.ndarray, poses: np.ndarray, K: np.ndarray, up: s
     depths = [depth_mm[i].astype(np.float32) / 1000.0 for i in sel]
     frames = [poses[i] for i in sel]
     result: dict[str, Any] = {"mode": up}
-    if up == "auto":
-        est = estimate_up(depths, K, frames)
-        up_vec = np.asarray(est.up, np.float64)
-        result.update(method=est.method, support=float(est.support),
-                      trajectory_angle_deg=_maybe_float(est.trajectory_angle_deg),
-                      camera_angle_deg=_maybe_float(est.camera_angle_deg))
-    else:
-        up_vec = np.array([0.0, 0.0, 1.0])
-    floor = estimate_floor(depths, K, frames, up_vec, near_range_m=cfg.floor_range_m)
-    if not np.isfinite(floor.height):
-        raise DataError(f"scene {name}: no floor found in the near-range depth of {len(sel)} frames")
+    try:
+        if up == "auto":
+            est = estimate_up(depths, K, frames)
+            up_vec = np.asarray(est.up, np.float64)
+            result.update(method=est.method, support=float(est.support),
+                          trajectory_angle_deg=_maybe_float(est.trajectory_angle_deg),
+                          camera_angle_deg=_maybe_float(est.camera_angle_deg))
+        else:
+            up_vec = np.array([0.0, 0.0, 1.0])
+        floor = estimate_floor(depths, K, frames, up_vec, near_range_m=cfg.floor_range_m)
+    except DataError as err:
+        raise DataError(f"scene {name} ({len(sel)} frames): {err}") from None
     T_align = alignment_transform(up_vec, float(floor.height))
     result.update(up=[round(float(x), 6) for x in up_vec], floor_height=round(float(floor.height), 4),
                   floor_support=float(floor.support),
