@@ -51,3 +51,22 @@ resize:
   gravity_frames: 60
   floor_range_m: 3.0
   workers: 2
+
+model:
+  map:
+    size: 128            # U = V cells
+    cell_size: 0.25      # s, metres
+    height_min: -0.1     # registered height band above the floor, metres
+    height_max: 2.8
+    max_depth_m: 6.0
+  encoder:
+    latent_dim: 32       # D
+    width: 64
+    pe_bands: 6          # L in eq. 5
+  renderer:
+    layers: 4            # GSN: 8 (configs/paper.yaml)
+    width: 64            # GSN: 128
+    pe_bands: 6          # GSN: 10
+    samples: 24          # GSN: 64
+    near: 0.1
+    far: 6.0

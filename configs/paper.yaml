@@ -18,3 +18,10 @@ data:
     up: z
 resize:
   workers: 8
+model:
+  renderer:
+    layers: 8
+    width: 128
+    pe_bands: 10
+    samples: 64
+    far: 8.0

@@ -112,6 +112,47 @@ class ResizeConfig:
 
 
 @dataclass
+class MapConfig:
+    """The RNR-Map grid (eq. 1) and which back-projected points are registered."""
+
+    size: int = param(128, "cells per side, U = V (the paper's 128)", ge=8)
+    cell_size: float = param(0.25, "cell side s in metres (the paper's 0.25 m)", gt=0)
+    height_min: float = param(-0.1, "lowest registered point height above the floor, metres", ge=-5)
+    height_max: float = param(2.8, "highest registered point height above the floor, metres", le=10)
+    max_depth_m: float = param(6.0, "depth beyond this is not registered, metres", gt=0)
+
+
+@dataclass
+class EncoderConfig:
+    """The RNR-Map++ encoder: RGB-D (+ positional encoding) to latents C_t and weight logits B_t."""
+
+    latent_dim: int = param(32, "latent size D per pixel and per map cell", ge=1)
+    width: int = param(64, "channels of the convolutional layers", ge=4)
+    pe_bands: int = param(6, "frequency bands L of the positional encoding gamma(q) (eq. 5)", ge=1, le=16)
+
+
+@dataclass
+class RendererConfig:
+    """The map-conditioned radiance field and its volume renderer (GSN-style)."""
+
+    layers: int = param(4, "MLP layers (GSN: 8)", ge=1)
+    width: int = param(64, "MLP width (GSN: 128)", ge=8)
+    pe_bands: int = param(6, "frequency bands of the in-cell position and height encoding (GSN: 10)", ge=1, le=16)
+    samples: int = param(24, "samples per ray (GSN: 64)", ge=2)
+    near: float = param(0.1, "nearest sample along a ray, metres", ge=0)
+    far: float = param(6.0, "farthest sample along a ray, metres", gt=0)
+
+
+@dataclass
+class ModelConfig:
+    """Map grid, encoder and renderer of RNR-Map++ (shared by all Weight x PE variants)."""
+
+    map: MapConfig = section(MapConfig, "map grid and registration filter")
+    encoder: EncoderConfig = section(EncoderConfig, "encoder")
+    renderer: RendererConfig = section(RendererConfig, "renderer")
+
+
+@dataclass
 class Config:
     """The whole ``params.yaml``."""
 
@@ -121,6 +162,7 @@ class Config:
     data: DataConfig = section(DataConfig, "scene selection")
     synthetic: SyntheticConfig = section(SyntheticConfig, "embedded synthetic scenes")
     resize: ResizeConfig = section(ResizeConfig, "resize stage")
+    model: ModelConfig = section(ModelConfig, "RNR-Map++ model sizes")
 
     def __post_init__(self) -> None:
         s = self.synthetic
@@ -128,6 +170,12 @@ class Config:
             raise ConfigError(f"synthetic.min_rooms ({s.min_rooms}) exceeds synthetic.max_rooms ({s.max_rooms})")
         if s.camera_height_min > s.camera_height_max:
             raise ConfigError("synthetic.camera_height_min exceeds synthetic.camera_height_max")
+        r = self.model.renderer
+        if r.near >= r.far:
+            raise ConfigError(f"model.renderer.near ({r.near}) must be below model.renderer.far ({r.far})")
+        m = self.model.map
+        if m.height_min >= m.height_max:
+            raise ConfigError("model.map.height_min must be below model.map.height_max")
         for name in ("train", "test"):
             split: SplitConfig = getattr(self.data, name)
             if isinstance(split.scenes, int) and split.scenes < 1:

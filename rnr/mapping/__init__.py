@@ -1,0 +1,23 @@
+"""RNR-Map++ mapping: positional encoding gamma (eq. 5), the encoder, pixel weights beta (eq. 6),
+registration F_reg (eqs. 1-4, 6-7) and global map fusion (M = S / N)."""
+
+from rnr.mapping.encoder import MapEncoder
+from rnr.mapping.fusion import GlobalMap, MapConfigError, weighted_map
+from rnr.mapping.positional import gamma, pixel_position_encoding, position_channels
+from rnr.mapping.registration import (
+    LocalMaps,
+    MapGrid,
+    backproject_frames,
+    grid_for_scene,
+    register,
+    register_frames,
+    register_reference,
+    registration_mask,
+)
+from rnr.mapping.weights import pixel_weights
+
+__all__ = [
+    "GlobalMap", "LocalMaps", "MapConfigError", "MapEncoder", "MapGrid", "backproject_frames", "gamma",
+    "grid_for_scene", "pixel_position_encoding", "pixel_weights", "position_channels", "register",
+    "register_frames", "register_reference", "registration_mask", "weighted_map",
+]

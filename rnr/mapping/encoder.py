@@ -1,0 +1,85 @@
+"""The RNR-Map++ encoder: RGB-D (+ gamma(q)) to per-pixel latents C_t and weight logits B_t (eqs. 5-7).
+
+Architecture (sized for a CPU, about 0.25 M parameters at width 64): a 3x3 conv stem with leaky ReLU,
+one residual block at full resolution, one stride-2 residual block and one more residual block at
+half resolution, bilinear upsampling of that branch back to the exact input size, added to the
+full-resolution features, then 1x1 heads.  The receptive field is about 21 pixels, a few times the
+original RNR-Map's, while one latent per pixel keeps C_t in R^{H x W x D} as the paper writes.
+There is no batch normalisation, so a frame's latents do not depend on the other frames of a batch.
+
+Latents are L2-normalised per pixel, as in the original RNR-Map: every pixel then contributes a
+unit vector and a map cell holds a convex combination of them, so the weight logits alone decide
+how much a pixel counts.  The logit head starts at zero, so beta starts uniform over the valid
+pixels and the weighted map starts as the original's plain mean.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+from rnr.config import EncoderConfig
+from rnr.mapping.positional import position_channels
+
+DEPTH_SCALE_M = 10.0
+"""Depth in metres is divided by this (the resize stage's range) before entering the network."""
+
+
+class ResidualBlock(nn.Module):
+    """Two 3x3 convs with a (1x1 when the shape changes) skip: [B, c_in, H, W] -> [B, c_out, H/stride, W/stride]."""
+
+    def __init__(self, c_in: int, c_out: int, stride: int = 1):
+        super().__init__()
+        self.conv1 = nn.Conv2d(c_in, c_out, 3, stride=stride, padding=1)
+        self.conv2 = nn.Conv2d(c_out, c_out, 3, padding=1)
+        self.skip = nn.Identity() if stride == 1 and c_in == c_out else nn.Conv2d(c_in, c_out, 1, stride=stride)
+
+    def forward(self, x: Tensor) -> Tensor:
+        y = self.conv2(F.leaky_relu(self.conv1(x), 0.2))
+        return F.leaky_relu(y + self.skip(x), 0.2)
+
+
+class MapEncoder(nn.Module):
+    """Encoder of F_reg: (rgb, depth, gamma(q)) -> (C_t [B, D, H, W], B_t [B, H, W] or None).
+
+    ``weight``: also predict the weight logits B_t (RNR-Map++'s weighted map); ``pe``: take the
+    positional encoding ``pixel_position_encoding(...)`` [B, 6 L, H, W] as extra input channels.
+    """
+
+    def __init__(self, cfg: EncoderConfig, *, weight: bool, pe: bool):
+        super().__init__()
+        self.latent_dim, self.weight, self.pe, self.pe_bands = cfg.latent_dim, weight, pe, cfg.pe_bands
+        self.in_channels = 4 + (position_channels(cfg.pe_bands) if pe else 0)
+        w = cfg.width
+        self.stem = nn.Conv2d(self.in_channels, w, 3, padding=1)
+        self.full = ResidualBlock(w, w)
+        self.down = ResidualBlock(w, w, stride=2)
+        self.coarse = ResidualBlock(w, w)
+        self.latent_head = nn.Conv2d(w, cfg.latent_dim, 1)
+        self.logit_head = nn.Conv2d(w, 1, 1) if weight else None
+        if self.logit_head is not None:
+            nn.init.zeros_(self.logit_head.weight)
+            nn.init.zeros_(self.logit_head.bias)
+
+    def forward(self, rgb: Tensor, depth_m: Tensor, position: Tensor | None = None) -> tuple[Tensor, Tensor | None]:
+        """``rgb`` [B, 3, H, W] in [0, 1]; ``depth_m`` [B, 1, H, W] metres (0 or non-finite = invalid,
+        fed as 0); ``position`` [B, P, H, W] gamma features, required iff ``pe``.
+
+        Returns latents C_t [B, D, H, W] (unit L2 norm per pixel) and logits B_t [B, H, W] (None
+        without ``weight``).
+        """
+        if self.pe != (position is not None):
+            raise ValueError(f"this encoder has pe={self.pe}: pass position features "
+                             f"{'[B, P, H, W]' if self.pe else 'None'}")
+        depth = torch.nan_to_num(depth_m, nan=0.0, posinf=0.0, neginf=0.0) / DEPTH_SCALE_M
+        x = torch.cat([rgb, depth] + ([position] if position is not None else []), dim=1)
+        if x.shape[1] != self.in_channels:
+            raise ValueError(f"encoder input has {x.shape[1]} channels, expected {self.in_channels} "
+                             "(rgb [B,3,H,W], depth [B,1,H,W], position [B,6L,H,W])")
+        full = self.full(F.leaky_relu(self.stem(x), 0.2))
+        coarse = self.coarse(self.down(full))
+        feats = full + F.interpolate(coarse, size=full.shape[-2:], mode="bilinear", align_corners=False)
+        latents = F.normalize(self.latent_head(feats), dim=1)
+        logits = self.logit_head(feats)[:, 0] if self.logit_head is not None else None
+        return latents, logits

@@ -1,0 +1,25 @@
+"""Pixel weights beta of the weighted map (eq. 6): a softmax of the encoder's logits B_t per image."""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor
+
+
+def pixel_weights(logits: Tensor | None, valid: Tensor) -> Tensor:
+    """beta [B, H, W] from ``logits`` [B, H, W] (or None) and ``valid`` [B, H, W] bool.
+
+    With logits: beta = softmax(B_t) taken over the valid pixels of each image only, so beta sums
+    to 1 over them and is 0 elsewhere (pass the pixels that will be registered, see
+    ``registration_mask``).  An image with no valid pixel gets all zeros (no NaN, and no NaN in
+    the gradient).  With ``logits`` None (the original RNR-Map): every valid pixel weighs 1, so the
+    mask N counts pixels.
+    """
+    if logits is None:
+        return valid.to(torch.get_default_dtype())
+    if logits.shape != valid.shape:
+        raise ValueError(f"logits {tuple(logits.shape)} and valid {tuple(valid.shape)} differ in shape")
+    flat, keep = logits.flatten(1), valid.flatten(1)
+    masked = flat.masked_fill(~keep, float("-inf"))
+    masked = torch.where(keep.any(dim=1, keepdim=True), masked, torch.zeros_like(masked))  # empty image: no -inf row
+    return (torch.softmax(masked, dim=1) * keep).view_as(logits)

@@ -1,0 +1,46 @@
+import itertools
+
+import pytest
+import torch
+
+from rnr.config import EncoderConfig
+from rnr.mapping.encoder import MapEncoder
+from rnr.mapping.positional import position_channels
+from rnr.mapping.weights import pixel_weights
+
+CFG = EncoderConfig()
+
+
+@pytest.mark.parametrize(("weight", "pe"), list(itertools.product([True, False], repeat=2)))
+def test_shapes_at_the_resized_image_size(weight, pe):
+    torch.manual_seed(0)
+    encoder = MapEncoder(CFG, weight=weight, pe=pe)
+    rgb, depth = torch.rand(2, 3, 102, 137), 5 * torch.rand(2, 1, 102, 137)
+    depth[0, 0, 10:20, 30:40] = float("nan")  # a hole must not spread NaN
+    position = torch.rand(2, position_channels(CFG.pe_bands), 102, 137) if pe else None
+    with torch.no_grad():
+        latents, logits = encoder(rgb, depth, position)
+    assert latents.shape == (2, CFG.latent_dim, 102, 137) and torch.isfinite(latents).all()
+    torch.testing.assert_close(latents.norm(dim=1), torch.ones(2, 102, 137))
+    if weight:
+        assert logits.shape == (2, 102, 137) and torch.isfinite(logits).all()
+    else:
+        assert logits is None
+
+
+def test_position_features_are_required_exactly_when_pe_is_on():
+    small = EncoderConfig(latent_dim=4, width=8, pe_bands=2)
+    rgb, depth = torch.rand(1, 3, 5, 6), torch.rand(1, 1, 5, 6)
+    with pytest.raises(ValueError, match="pe=True"):
+        MapEncoder(small, weight=False, pe=True)(rgb, depth)
+    with pytest.raises(ValueError, match="pe=False"):
+        MapEncoder(small, weight=False, pe=False)(rgb, depth, torch.rand(1, 12, 5, 6))
+    with pytest.raises(ValueError, match="channels"):
+        MapEncoder(small, weight=False, pe=True)(rgb, depth, torch.rand(1, 3, 5, 6))
+
+
+def test_a_fresh_weighted_encoder_starts_from_uniform_weights():
+    encoder = MapEncoder(EncoderConfig(latent_dim=4, width=8, pe_bands=2), weight=True, pe=False)
+    _, logits = encoder(torch.rand(1, 3, 5, 6), torch.rand(1, 1, 5, 6))
+    beta = pixel_weights(logits, torch.ones(1, 5, 6, dtype=torch.bool))
+    torch.testing.assert_close(beta, torch.full((1, 5, 6), 1 / 30))

@@ -1,0 +1,67 @@
+import math
+
+import torch
+
+from rnr.mapping.positional import HEIGHT_SCALE_M, gamma, pixel_position_encoding, position_channels
+
+S = 0.25  # cell size
+
+
+def test_gamma_matches_eq5():
+    x = torch.randn(4, 3, dtype=torch.float64)
+    out = gamma(x, bands=5)
+    assert out.shape == (4, 2 * 5 * 3)
+    for k in range(5):
+        for c in range(3):
+            torch.testing.assert_close(out[:, 6 * k + c], torch.sin(2.0**k * x[:, c]))
+            torch.testing.assert_close(out[:, 6 * k + 3 + c], torch.cos(2.0**k * x[:, c]))
+
+
+def points_inside_cells(gen, b=2, h=5, w=6):
+    """World points at random cells with in-cell fractions away from the cell borders."""
+    cells = torch.randint(-20, 20, (b, h, w, 2), generator=gen).double()
+    frac = 0.05 + 0.9 * torch.rand(b, h, w, 2, generator=gen, dtype=torch.float64)
+    z = 2.8 * torch.rand(b, h, w, 1, generator=gen, dtype=torch.float64)
+    return torch.cat(((cells + frac) * S, z), dim=-1)
+
+
+def test_encodes_in_cell_position_and_height_with_zeros_at_invalid_pixels():
+    gen = torch.Generator().manual_seed(0)
+    pts = points_inside_cells(gen)
+    valid = torch.rand(2, 5, 6, generator=gen) > 0.3
+    pe = pixel_position_encoding(pts, (-1.0, 0.5), S, bands=3, valid=valid)
+    assert pe.shape == (2, position_channels(3), 5, 6) and pe.dtype == torch.float32
+    rel = (pts[..., :2] - torch.tensor([-1.0, 0.5], dtype=torch.float64)) / S
+    q = torch.cat((2 * (rel - rel.floor()) - 1, pts[..., 2:] / HEIGHT_SCALE_M), dim=-1)
+    expected = gamma(q, 3).permute(0, 3, 1, 2).float()
+    v = valid.unsqueeze(1).expand_as(pe)
+    torch.testing.assert_close(pe[v], expected[v])
+    assert (pe[~v] == 0).all()
+    # the lowest band's sin of the in-cell coordinates lies in sin([-1, 1))
+    assert pe[:, :2].abs().max() <= math.sin(1.0) + 1e-6
+
+
+def test_invariant_to_shifting_the_origin_by_whole_cells():
+    gen = torch.Generator().manual_seed(1)
+    pts = points_inside_cells(gen)
+    base = pixel_position_encoding(pts, (-16.0, -16.0), S, bands=6)
+    shifted = pixel_position_encoding(pts, (-16.0 + 7 * S, -16.0 - 3 * S), S, bands=6)
+    per_frame = pixel_position_encoding(pts, torch.tensor([[-16.0 + S, -16.0], [-16.0 - 9 * S, -16.0 + 2 * S]]), S, 6)
+    torch.testing.assert_close(shifted, base, atol=1e-5, rtol=0)
+    torch.testing.assert_close(per_frame, base, atol=1e-5, rtol=0)
+    # a shift by a fraction of a cell changes the encoding
+    assert (pixel_position_encoding(pts, (-16.0 + S / 3, -16.0), S, 6) - base).abs().max() > 0.1
+
+
+def test_invariant_to_moving_the_scene_and_origin_together_by_whole_cells():
+    gen = torch.Generator().manual_seed(2)
+    pts = points_inside_cells(gen)
+    move = torch.tensor([5 * S, -11 * S, 0.0], dtype=torch.float64)
+    base = pixel_position_encoding(pts, (-8.0, 4.0), S, bands=6)
+    moved = pixel_position_encoding(pts + move, (-8.0 + 5 * S, 4.0 - 11 * S), S, bands=6)
+    torch.testing.assert_close(moved, base, atol=1e-5, rtol=0)
+    # moving the scene alone by whole cells leaves the encoding too (only height and in-cell position count) ...
+    torch.testing.assert_close(pixel_position_encoding(pts + move, (-8.0, 4.0), S, 6), base, atol=1e-5, rtol=0)
+    # ... but height does count
+    lifted = pts + torch.tensor([0.0, 0.0, 0.3], dtype=torch.float64)
+    assert (pixel_position_encoding(lifted, (-8.0, 4.0), S, 6) - base).abs().max() > 0.1
