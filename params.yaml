@@ -70,3 +70,18 @@ model:
     samples: 24          # GSN: 64
     near: 0.1
     far: 6.0
+
+train_autoencoder:
+  steps: 600
+  lr: 0.001
+  clip_frames: 8         # context frames build the map; the others are unseen targets
+  clip_stride: 3
+  context_every: 2
+  rays: 1024             # per step, half seen / half unseen
+  depth_weight: 0.1      # L1(rgb) + 0.1 L1(depth)
+  checkpoint_every: 100
+
+eval_recon:
+  full_stride: 5         # Full set: every 5th frame of each test scene
+  max_seen: 0
+  lpips: true

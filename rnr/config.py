@@ -153,6 +153,29 @@ class ModelConfig:
 
 
 @dataclass
+class TrainAutoencoderConfig:
+    """Autoencoder training of encoder + renderer on clips of the training scenes."""
+
+    steps: int = param(600, "optimisation steps per Weight x PE variant", ge=1)
+    lr: float = param(1e-3, "Adam learning rate", gt=0)
+    clip_frames: int = param(8, "frames per clip (context frames build the map, the rest are unseen targets)", ge=2)
+    clip_stride: int = param(3, "frames skipped between consecutive clip frames", ge=1)
+    context_every: int = param(2, "every n-th clip frame is a context frame (seen by the map)", ge=1)
+    rays: int = param(1024, "rays rendered per step, half from seen and half from unseen frames", ge=16)
+    depth_weight: float = param(0.1, "weight of the L1 depth loss (the original's L1(depth)/10)", ge=0)
+    checkpoint_every: int = param(100, "steps between checkpoints (a killed run resumes from the last one)", ge=1)
+
+
+@dataclass
+class EvalReconConfig:
+    """Rendering evaluation of the test maps (Table I)."""
+
+    full_stride: int = param(5, "render every n-th frame for the Full set (1 = all frames)", ge=1)
+    max_seen: int = param(0, "at most this many Seen frames per scene (0 = all)", ge=0)
+    lpips: bool = param(True, "compute LPIPS when the lpips package and its weights load offline")
+
+
+@dataclass
 class Config:
     """The whole ``params.yaml``."""
 
@@ -163,6 +186,8 @@ class Config:
     synthetic: SyntheticConfig = section(SyntheticConfig, "embedded synthetic scenes")
     resize: ResizeConfig = section(ResizeConfig, "resize stage")
     model: ModelConfig = section(ModelConfig, "RNR-Map++ model sizes")
+    train_autoencoder: TrainAutoencoderConfig = section(TrainAutoencoderConfig, "autoencoder training")
+    eval_recon: EvalReconConfig = section(EvalReconConfig, "reconstruction evaluation")
 
     def __post_init__(self) -> None:
         s = self.synthetic
@@ -170,6 +195,10 @@ class Config:
             raise ConfigError(f"synthetic.min_rooms ({s.min_rooms}) exceeds synthetic.max_rooms ({s.max_rooms})")
         if s.camera_height_min > s.camera_height_max:
             raise ConfigError("synthetic.camera_height_min exceeds synthetic.camera_height_max")
+        t = self.train_autoencoder
+        if t.context_every >= t.clip_frames:
+            raise ConfigError("train_autoencoder.context_every must be below train_autoencoder.clip_frames "
+                              "(a clip needs unseen frames)")
         r = self.model.renderer
         if r.near >= r.far:
             raise ConfigError(f"model.renderer.near ({r.near}) must be below model.renderer.far ({r.far})")

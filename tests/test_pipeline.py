@@ -20,7 +20,8 @@ from tests.conftest import REPO
 
 pytestmark = pytest.mark.pipeline
 
-SKIP = {".venv", ".git", "data", ".pytest_cache", ".ruff_cache", ".hypothesis", "__pycache__"}
+SKIP = {".venv", ".git", ".pytest_cache", ".ruff_cache", ".hypothesis", "__pycache__"}
+SKIP_TOP = {"data", "models", "checkpoints"}  # pipeline outputs of the working copy
 
 
 def copy_project(dest: Path) -> Path:
@@ -28,6 +29,8 @@ def copy_project(dest: Path) -> Path:
     def ignore(directory, names):
         rel = Path(directory).relative_to(REPO)
         skip = {n for n in names if n in SKIP or n.endswith(".egg-info")}
+        if rel == Path("."):
+            skip |= SKIP_TOP & set(names)
         if rel == Path(".dvc"):
             skip |= {"cache", "tmp"}
         return skip

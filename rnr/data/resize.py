@@ -182,14 +182,32 @@ def align_to_floor(depth_mm: np.ndarray, poses: np.ndarray, K: np.ndarray, up: s
                           camera_angle_deg=_maybe_float(est.camera_angle_deg))
         else:
             up_vec = np.array([0.0, 0.0, 1.0])
-        floor = estimate_floor(depths, K, frames, up_vec, near_range_m=cfg.floor_range_m)
+        floor_height, floor_note = _find_floor(depths, K, frames, up_vec, up, cfg)
     except DataError as err:
         raise DataError(f"scene {name} ({len(sel)} frames): {err}") from None
-    T_align = alignment_transform(up_vec, float(floor.height))
-    result.update(up=[round(float(x), 6) for x in up_vec], floor_height=round(float(floor.height), 4),
-                  floor_support=float(floor.support),
-                  camera_height_median=_maybe_float(floor.camera_height_median), T_align=T_align.tolist())
+    T_align = alignment_transform(up_vec, floor_height)
+    result.update(up=[round(float(x), 6) for x in up_vec], floor_height=round(floor_height, 4),
+                  T_align=T_align.tolist(), **floor_note)
     return result
+
+
+def _find_floor(depths: list[np.ndarray], K: np.ndarray, poses: list[np.ndarray], up_vec: np.ndarray, up: str,
+                cfg: ResizeConfig) -> tuple[float, dict[str, Any]]:
+    """Floor height along ``up_vec`` from near-range depth, then from all depth if the near range saw
+    too little floor (a level camera at 1.5 m sees the floor only from ~3 m on); with ``up: z`` and no
+    floor in view at all, the world's z = 0 is kept and the note says so."""
+    error = None
+    for near in (cfg.floor_range_m, cfg.max_depth_m):
+        try:
+            floor = estimate_floor(depths, K, poses, up_vec, near_range_m=near)
+        except DataError as err:
+            error = err
+            continue
+        return float(floor.height), {"floor_range_m": near, "floor_support": round(float(floor.support), 4),
+                                     "camera_height_median": _maybe_float(floor.camera_height_median)}
+    if up == "z":
+        return 0.0, {"floor_range_m": None, "floor_note": f"floor not observed, z = 0 kept ({error})"}
+    raise error
 
 
 def _maybe_float(x: Any) -> float | None:
@@ -216,7 +234,7 @@ def resize_all(cfg: Config, manifest: dict[str, Any], out_dir: Path) -> dict[str
     else:
         with ProcessPoolExecutor(workers) as pool:
             results = list(tqdm(pool.map(_resize_job, jobs), total=len(jobs), desc="resize", unit="scene"))
-    for split_name, result in zip(where, results):
+    for split_name, result in zip(where, results, strict=True):
         index["splits"][split_name]["scenes"].append(result)
     frames = sum(r["frames"] for r in results)
     index["summary"] = {"scenes": len(results), "frames": frames, "seconds": round(time.perf_counter() - t0, 2)}
