@@ -17,3 +17,18 @@ synthetic:
   step_m: 0.2
 resize:
   gravity_frames: 20
+model:
+  encoder:
+    width: 16
+  renderer:
+    layers: 2
+    width: 16
+    samples: 8
+train_autoencoder:
+  steps: 6
+  rays: 128
+  clip_frames: 4
+  checkpoint_every: 3
+eval_recon:
+  full_stride: 6
+  lpips: false

@@ -85,6 +85,7 @@ class ExportWriter:
         ok2, png = cv2.imencode(".png", depth_raw)
         if not (ok and ok2):
             raise RuntimeError(f"frame {index}: image encoding failed")
-        atomic_write_bytes(self.path / "color" / f"{index}.jpg", jpg.tobytes())
-        atomic_write_bytes(self.path / "depth" / f"{index}.png", png.tobytes())
-        atomic_write_text(self.path / "pose" / f"{index}.txt", format_matrix(pose))
+        # renamed into place (never half-written) but not fsynced: a data set is rewritten whole
+        atomic_write_bytes(self.path / "color" / f"{index}.jpg", jpg.tobytes(), durable=False)
+        atomic_write_bytes(self.path / "depth" / f"{index}.png", png.tobytes(), durable=False)
+        atomic_write_bytes(self.path / "pose" / f"{index}.txt", format_matrix(pose).encode(), durable=False)

@@ -17,8 +17,13 @@ from typing import Any, BinaryIO
 
 
 @contextlib.contextmanager
-def atomic_open(path: Path | str, mode: str = "wb") -> Iterator[BinaryIO]:
-    """Open a temporary file beside ``path``; on success it is fsynced and renamed onto ``path``."""
+def atomic_open(path: Path | str, mode: str = "wb", durable: bool = True) -> Iterator[BinaryIO]:
+    """Open a temporary file beside ``path``; on success it is renamed onto ``path``.
+
+    ``durable`` also fsyncs before the rename (survives a power cut, costs milliseconds); bulk
+    outputs that a DVC stage rewrites whole anyway can skip it: the rename alone already
+    guarantees that no half-written file ever carries the final name.
+    """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -26,7 +31,8 @@ def atomic_open(path: Path | str, mode: str = "wb") -> Iterator[BinaryIO]:
         with os.fdopen(fd, mode) as fh:
             yield fh
             fh.flush()
-            os.fsync(fh.fileno())
+            if durable:
+                os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):
@@ -34,9 +40,9 @@ def atomic_open(path: Path | str, mode: str = "wb") -> Iterator[BinaryIO]:
         raise
 
 
-def atomic_write_bytes(path: Path | str, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically."""
-    with atomic_open(path, "wb") as fh:
+def atomic_write_bytes(path: Path | str, data: bytes, durable: bool = True) -> None:
+    """Write ``data`` to ``path`` atomically (see :func:`atomic_open` for ``durable``)."""
+    with atomic_open(path, "wb", durable=durable) as fh:
         fh.write(data)
 
 

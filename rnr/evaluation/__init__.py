@@ -1,0 +1,1 @@
+"""Evaluation of maps, localization and navigation against ground truth."""

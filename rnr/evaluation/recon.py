@@ -1,0 +1,121 @@
+"""Maps of the test scenes and their rendering quality (the paper's Table I).
+
+* :func:`build_scene_map`: a scene's global map from its uniformly sampled map frames (10 %),
+  one frame at a time as a robot would, timing F_reg (encoder + projection) per frame.
+* :func:`evaluate_scene`: render the *Seen* frames (the map frames) and the *Full* set (every
+  ``full_stride``-th frame, seen or not) at their poses; PSNR and SSIM from scikit-image on
+  uint8 images, LPIPS when the official ``lpips`` package and its weights load offline.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+import torch
+from skimage.metrics import peak_signal_noise_ratio, structural_similarity
+
+from rnr.config import Config
+from rnr.data.store import SceneFrames
+from rnr.mapping import GlobalMap, grid_for_scene, register_frames
+from rnr.training.autoencoder import RNRMapModel, frames_to_tensors
+
+
+@torch.no_grad()
+def build_scene_map(model: RNRMapModel, scene: SceneFrames, cfg: Config) -> tuple[GlobalMap, dict[str, Any]]:
+    """The global map of ``scene`` from its map frames, and F_reg timings (ms per frame)."""
+    grid = grid_for_scene(scene.poses, cfg.model.map)
+    gmap = GlobalMap.empty(grid, cfg.model.map, cfg.model.encoder.latent_dim,
+                           weight=model.variant.weight, pe=model.variant.pe)
+    K = torch.from_numpy(scene.K.astype(np.float32))
+    times, empty = [], 0
+    for i in scene.map_frames:
+        rgb, depth, pose = frames_to_tensors(scene, np.array([i]))
+        t0 = time.perf_counter()
+        local = register_frames(model.encoder, rgb, depth, K, pose, grid, cfg.model.map)
+        gmap.add(local.S, local.N)
+        times.append((time.perf_counter() - t0) * 1000.0)
+        empty += int(local.count.sum() == 0)
+    stats = {"map_frames": len(scene.map_frames), "empty_frames": empty,
+             "freg_ms_median": float(np.median(times)), "observed_cells": int((gmap.N > 0).sum())}
+    return gmap, stats
+
+
+@torch.no_grad()
+def render_frame(model: RNRMapModel, gmap: GlobalMap, scene: SceneFrames, i: int) -> tuple[np.ndarray, np.ndarray]:
+    """Render frame ``i`` of ``scene`` from the map: (rgb uint8 [H, W, 3], z-depth metres [H, W])."""
+    h, w = scene.depth.shape[1:]
+    rgb, depth = model.renderer.render_image(gmap.latents(), gmap.grid.origin_xy, gmap.grid.cell_size,
+                                             torch.from_numpy(scene.K.astype(np.float32)),
+                                             torch.from_numpy(scene.poses[i].astype(np.float32)), h, w)
+    return (rgb.clamp(0, 1) * 255.0 + 0.5).to(torch.uint8).numpy(), depth.numpy()
+
+
+def image_metrics(pred: np.ndarray, target: np.ndarray) -> dict[str, float]:
+    """PSNR [dB] and SSIM of uint8 [H, W, 3] images (scikit-image, data range 255)."""
+    return {"psnr": float(peak_signal_noise_ratio(target, pred, data_range=255)),
+            "ssim": float(structural_similarity(target, pred, channel_axis=2, data_range=255))}
+
+
+class LpipsMetric:
+    """LPIPS (AlexNet) from the official ``lpips`` package, when it and its weights load offline.
+
+    When they cannot be loaded, :attr:`available` is False and :attr:`reason` says why; no
+    stand-in network is ever used.
+    """
+
+    def __init__(self, enabled: bool):
+        self.model = None
+        self.reason = "disabled by eval_recon.lpips: false"
+        if not enabled:
+            return
+        try:
+            import lpips  # optional extra: pip install lpips
+
+            self.model = lpips.LPIPS(net="alex", verbose=False).eval()
+            self.reason = ""
+        except ImportError:
+            self.reason = "the lpips package is not installed (pip install 'rnr[lpips]')"
+        except Exception as err:  # the backbone weights are fetched from the internet on first use
+            self.reason = f"lpips could not load its weights offline ({type(err).__name__}: {err})"[:300]
+
+    @property
+    def available(self) -> bool:
+        return self.model is not None
+
+    @torch.no_grad()
+    def __call__(self, pred: np.ndarray, target: np.ndarray) -> float:
+        def prep(x: np.ndarray) -> torch.Tensor:
+            return torch.from_numpy(x).permute(2, 0, 1)[None].float() / 127.5 - 1.0
+
+        return float(self.model(prep(pred), prep(target)))
+
+
+def evaluation_sets(scene: SceneFrames, full_stride: int, max_seen: int) -> dict[str, np.ndarray]:
+    """Frame indices of the Seen (map) frames and of the strided Full set."""
+    seen = np.asarray(scene.map_frames)
+    if max_seen and len(seen) > max_seen:
+        seen = seen[np.linspace(0, len(seen) - 1, max_seen).round().astype(int)]
+    return {"seen": seen, "full": np.arange(0, len(scene), full_stride)}
+
+
+def evaluate_scene(model: RNRMapModel, gmap: GlobalMap, scene: SceneFrames, cfg: Config,
+                   lpips_metric: LpipsMetric) -> dict[str, Any]:
+    """Per-set mean PSNR / SSIM (/ LPIPS) of one scene, with the per-frame values."""
+    out: dict[str, Any] = {}
+    cache: dict[int, dict[str, float]] = {}
+    for name, indices in evaluation_sets(scene, cfg.eval_recon.full_stride, cfg.eval_recon.max_seen).items():
+        rows = []
+        for i in indices:
+            i = int(i)
+            if i not in cache:
+                pred, _ = render_frame(model, gmap, scene, i)
+                row = image_metrics(pred, scene.rgb[i])
+                if lpips_metric.available:
+                    row["lpips"] = lpips_metric(pred, scene.rgb[i])
+                cache[i] = row
+            rows.append(cache[i])
+        out[name] = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
+        out[name]["frames"] = len(rows)
+    return out

@@ -1,0 +1,19 @@
+"""Rendering RNR-Maps: camera rays, bilinear latent lookup, the conditioned radiance field, volume compositing."""
+
+from rnr.rendering.field import RadianceField, positional_encoding
+from rnr.rendering.lookup import lookup_latents, lookup_latents_batched, lookup_latents_reference
+from rnr.rendering.rays import camera_rays
+from rnr.rendering.renderer import MapRenderer
+from rnr.rendering.volume import composite, sample_depths
+
+__all__ = [
+    "MapRenderer",
+    "RadianceField",
+    "camera_rays",
+    "composite",
+    "lookup_latents",
+    "lookup_latents_batched",
+    "lookup_latents_reference",
+    "positional_encoding",
+    "sample_depths",
+]

@@ -1,0 +1,94 @@
+"""The map-conditioned radiance field (GSN-style, locally conditioned).
+
+A 3D point is described by the latent looked up in the map at its (x, y) and by a positional
+encoding of its *local* coordinates: the in-cell fraction of x and y rescaled to [-1, 1) and the
+height z scaled from [0, ``HEIGHT_RANGE``] m to [-1, 1]. Using in-cell rather than global x, y keeps
+the field independent of where a map's origin lies (only the cell grid matters); height is global
+because the floor is at z = 0 in every map.
+
+Conditioning: FiLM, not GSN's StyleGAN2 modulation + demodulation. Each layer has an affine map
+latent -> (``gamma``, ``beta``) and computes ``y = gamma * (W h) + beta`` (``gamma`` starts at 1,
+``beta`` at 0). Measured on the 2-core CPU: on the overfit scene of ``tests/rendering`` both reach
+the same PSNR (29-30 dB after 300 steps), while demodulation (``y = ((h s) W^T) / sqrt(s^2 (W^2)^T)``
+per point: an extra matmul and four more full-size element-wise ops per layer) costs 25-40 % more
+time per training step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from rnr.config import RendererConfig
+
+HEIGHT_RANGE = 3.0
+"""Heights 0..HEIGHT_RANGE metres map to [-1, 1] before the positional encoding."""
+
+DENSITY_BIAS = -3.0
+"""Added before the density softplus so that a fresh field is nearly empty (softplus(-3) = 0.05 / m)."""
+
+
+def positional_encoding(x: torch.Tensor, bands: int) -> torch.Tensor:
+    """``x`` [N, C] -> [N, C (1 + 2 bands)]: ``x``, ``sin(2^k pi x)``, ``cos(2^k pi x)`` for k < ``bands``."""
+    freqs = math.pi * 2.0 ** torch.arange(bands, dtype=x.dtype, device=x.device)
+    angles = (x[..., None] * freqs).flatten(-2)  # [N, C * bands]
+    return torch.cat([x, torch.sin(angles), torch.cos(angles)], dim=-1)
+
+
+class FiLMLinear(nn.Module):
+    """A linear layer conditioned by FiLM on a per-point latent: ``h`` [N, in], ``w`` [N, D] -> [N, out]."""
+
+    def __init__(self, in_features: int, out_features: int, latent_dim: int):
+        super().__init__()
+        self.linear = nn.Linear(in_features, out_features, bias=False)  # beta's bias is the layer bias
+        self.film = nn.Linear(latent_dim, 2 * out_features)
+        with torch.no_grad():
+            self.film.bias[:out_features] = 1.0  # gamma = 1, beta = 0 for a zero latent (empty cell)
+            self.film.bias[out_features:] = 0.0
+
+    def forward(self, h: torch.Tensor, w: torch.Tensor) -> torch.Tensor:
+        gamma, beta = self.film(w).chunk(2, dim=-1)
+        return torch.addcmul(beta, self.linear(h), gamma)
+
+
+class RadianceField(nn.Module):
+    """Density and colour of points conditioned on map latents.
+
+    ``cfg.layers`` FiLM layers of ``cfg.width`` (leaky ReLU), the encoded input concatenated
+    again before layer ``layers // 2`` when ``layers >= 4``; density head softplus(. + DENSITY_BIAS),
+    colour head sigmoid. No view dependence.
+    """
+
+    def __init__(self, cfg: RendererConfig, latent_dim: int):
+        super().__init__()
+        self.bands = cfg.pe_bands
+        self.skip = cfg.layers // 2 if cfg.layers >= 4 else None
+        enc = 3 * (1 + 2 * cfg.pe_bands)
+        ins = [enc] + [cfg.width + (enc if i == self.skip else 0) for i in range(1, cfg.layers)]
+        self.layers = nn.ModuleList(FiLMLinear(i, cfg.width, latent_dim) for i in ins)
+        self.density = nn.Linear(cfg.width, 1)
+        self.color = nn.Linear(cfg.width, 3)
+
+    def encode(self, cell_xy: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        """Positional encoding of continuous cell coordinates ``cell_xy`` [N, 2] and heights ``z`` [N] -> [N, E]."""
+        local = 2.0 * (cell_xy - torch.floor(cell_xy)) - 1.0
+        height = z[:, None] * (2.0 / HEIGHT_RANGE) - 1.0
+        return positional_encoding(torch.cat([local, height], dim=-1), self.bands)
+
+    def forward(self, latent: torch.Tensor, cell_xy: torch.Tensor,
+                z: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """``latent`` [N, D], ``cell_xy`` [N, 2] = (xy - origin) / cell_size, ``z`` [N] metres.
+
+        Returns (``sigma`` [N] density per metre, ``rgb`` [N, 3] in [0, 1]).
+        """
+        x = self.encode(cell_xy, z)
+        h = x
+        for i, layer in enumerate(self.layers):
+            if i == self.skip:
+                h = torch.cat([h, x], dim=-1)
+            h = F.leaky_relu(layer(h, latent), 0.2)
+        sigma = F.softplus(self.density(h)[:, 0] + DENSITY_BIAS)
+        return sigma, torch.sigmoid(self.color(h))

@@ -1,0 +1,1 @@
+"""Tables and figures generated from the stages' metrics."""

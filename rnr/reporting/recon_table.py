@@ -1,0 +1,123 @@
+"""Table I (reconstruction quality of the Weight x PE grid) and its figures.
+
+Inputs are the ``eval_recon`` metrics of the four variants; outputs are ``recon.md`` /
+``recon.tex`` in the paper's layout (ours beside the paper's ScanNet numbers) and the flat
+metrics ``recon.<weight>_<pe>.<seen|full>.<psnr|ssim|lpips>``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from rnr.reporting.figures import plt, save_figure
+
+VARIANT_ORDER = ("false_false", "true_false", "false_true", "true_true")  # the paper's row order
+METRICS = ("psnr", "ssim", "lpips")
+# Table I of the paper (ScanNet test scenes): (seen, full) x (psnr, ssim, lpips)
+PAPER_TABLE_I = {
+    "false_false": {"seen": (16.318, 0.465, 0.613), "full": (16.315, 0.466, 0.613)},
+    "true_false": {"seen": (16.351, 0.468, 0.611), "full": (16.607, 0.470, 0.610)},
+    "false_true": {"seen": (18.972, 0.566, 0.536), "full": (18.965, 0.566, 0.536)},
+    "true_true": {"seen": (19.113, 0.571, 0.533), "full": (19.106, 0.571, 0.532)},
+}
+
+
+def recon_metrics(results: dict[str, dict[str, Any]]) -> dict[str, Any]:
+    """``{"recon": {tag: {seen|full: {psnr, ssim, lpips}}}}``; LPIPS is None where it was not computed."""
+    out: dict[str, Any] = {}
+    for tag in VARIANT_ORDER:
+        r = results[tag]
+        out[tag] = {s: {m: (round(r[s][m], 4) if m in r[s] else None) for m in METRICS} for s in ("seen", "full")}
+    return {"recon": out}
+
+
+def _fmt(value: float | None, digits: int) -> str:
+    return "n/a" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:.{digits}f}"
+
+
+def _flags(tag: str) -> tuple[bool, bool]:
+    weight, pe = tag.split("_")
+    return weight == "true", pe == "true"
+
+
+def table_markdown(metrics: dict[str, Any], lpips_reason: str = "") -> str:
+    """Table I in Markdown: each cell 'ours (paper)'."""
+    rows = ["| Weight | PE | Seen PSNR ↑ | Seen SSIM ↑ | Seen LPIPS ↓ | Full PSNR ↑ | Full SSIM ↑ | Full LPIPS ↓ |",
+            "|:-:|:-:|--:|--:|--:|--:|--:|--:|"]
+    for tag in VARIANT_ORDER:
+        weight, pe = _flags(tag)
+        cells = []
+        for s in ("seen", "full"):
+            for m, paper, digits in zip(METRICS, PAPER_TABLE_I[tag][s], (2, 3, 3), strict=True):
+                cells.append(f"{_fmt(metrics['recon'][tag][s][m], digits)} ({paper:.{digits}f})")
+        rows.append(f"| {'✓' if weight else '✗'} | {'✓' if pe else '✗'} | " + " | ".join(cells) + " |")
+    note = "Each cell: ours (the paper's, ScanNet test scenes)."
+    if lpips_reason:
+        note += f" LPIPS n/a: {lpips_reason}."
+    return "\n".join(rows) + "\n\n" + note + "\n"
+
+
+def table_latex(metrics: dict[str, Any]) -> str:
+    """Table I as a LaTeX tabular in the paper's layout (needs booktabs, \\checkmark, \\xmark)."""
+    best = {(s, m): (max if m != "lpips" else min)(
+        (metrics["recon"][t][s][m] for t in VARIANT_ORDER if metrics["recon"][t][s][m] is not None), default=None)
+        for s in ("seen", "full") for m in METRICS}
+    lines = [r"\begin{tabular}{cc|cccccc}", r"\toprule",
+             r"\multicolumn{2}{c|}{} & \multicolumn{3}{c}{\textbf{Seen}} & \multicolumn{3}{c}{\textbf{Full}} \\",
+             r"\cmidrule(lr){3-5}\cmidrule(lr){6-8}",
+             r"Weight & PE & PSNR $\uparrow$ & SSIM $\uparrow$ & LPIPS $\downarrow$ "
+             r"& PSNR $\uparrow$ & SSIM $\uparrow$ & LPIPS $\downarrow$ \\", r"\midrule"]
+    for tag in VARIANT_ORDER:
+        weight, pe = _flags(tag)
+        if tag == "true_true":
+            lines.append(r"\midrule")
+        cells = []
+        for s in ("seen", "full"):
+            for m in METRICS:
+                v = metrics["recon"][tag][s][m]
+                text = _fmt(v, 3)
+                cells.append(rf"\textbf{{{text}}}" if v is not None and v == best[(s, m)] else text)
+        flag = lambda b: r"\checkmark" if b else r"\xmark"  # noqa: E731
+        lines.append(f"{flag(weight)} & {flag(pe)} & " + " & ".join(cells) + r" \\")
+    lines += [r"\bottomrule", r"\end{tabular}"]
+    return "\n".join(lines) + "\n"
+
+
+def plot_recon_samples(samples: dict[str, dict[str, np.ndarray]], path, titles: dict[str, str]) -> None:
+    """Ground truth beside the renders of each variant in ``samples`` (the paper's Fig. 4)."""
+    tags = list(samples)
+    first = samples[tags[0]]
+    n = len(first["frames"])
+    fig, axes = plt.subplots(n, len(tags) + 1, figsize=(2.6 * (len(tags) + 1), 2.0 * n), squeeze=False)
+    for row in range(n):
+        axes[row, 0].imshow(first["gt"][row])
+        axes[row, 0].set_ylabel(f"frame {int(first['frames'][row])}", fontsize=8)
+        for col, tag in enumerate(tags, start=1):
+            axes[row, col].imshow(samples[tag]["pred"][row])
+    for col, title in enumerate(["ground truth"] + [titles[t] for t in tags]):
+        axes[0, col].set_title(title, fontsize=9)
+    for ax in axes.ravel():
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.suptitle("Renders from the test maps (first test scene)", fontsize=10)
+    save_figure(fig, path)
+
+
+def plot_weight_maps(images: np.ndarray, betas: np.ndarray, path) -> None:
+    """Images beside their pixel weights beta (the paper's Fig. 3); ``betas`` [N, H, W]."""
+    n = len(images)
+    fig, axes = plt.subplots(2, n, figsize=(2.6 * n, 4.2), squeeze=False)
+    for k in range(n):
+        axes[0, k].imshow(images[k])
+        im = axes[1, k].imshow(betas[k] * betas[k].size, cmap="magma")
+        for ax in axes[:, k]:
+            ax.set_xticks([])
+            ax.set_yticks([])
+    axes[0, 0].set_ylabel("image", fontsize=9)
+    axes[1, 0].set_ylabel("weight β × H·W", fontsize=9)
+    fig.colorbar(im, ax=axes[1, :].tolist(), shrink=0.8, label="β relative to uniform")
+    fig.suptitle("Pixel weights of the RNR-Map++ encoder (1 = uniform)", fontsize=10)
+    save_figure(fig, path)

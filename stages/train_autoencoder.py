@@ -1,0 +1,33 @@
+"""DVC stage ``train_autoencoder@<weight>-<pe>``: train one Weight x PE variant of RNR-Map++."""
+
+import sys
+from pathlib import Path
+
+from rnr.config import Config
+from rnr.io.atomic import atomic_write_json
+from rnr.reporting.figures import plot_loss_curve
+from rnr.training.autoencoder import load_split, train_autoencoder
+from stages._common import run_stage
+from stages._variant import variant_from_argv
+
+VARIANT = variant_from_argv(sys.argv[1:])
+RESIZED = Path("data/resized")
+MODEL = Path(f"models/autoencoder/{VARIANT.tag}.pt")
+CHECKPOINT = Path(f"checkpoints/autoencoder/{VARIANT.tag}.ckpt")
+METRICS = Path(f"reports/stages/train_autoencoder_{VARIANT.tag}.json")
+FIGURE = Path(f"reports/figures/loss_{VARIANT.tag}.png")
+
+
+def main(cfg: Config) -> str:
+    summary = train_autoencoder(cfg, VARIANT, load_split(RESIZED, "train"), MODEL, CHECKPOINT)
+    history = summary.pop("history")
+    plot_loss_curve(history, FIGURE, title=f"Autoencoder training: {VARIANT.label} (weight={VARIANT.weight}, "
+                                           f"pe={VARIANT.pe})")
+    atomic_write_json(METRICS, summary)
+    return (f"{VARIANT.label} ({VARIANT.tag}): {summary['steps']} steps in {summary['seconds']} s "
+            f"({summary['seconds_per_step']} s/step), final loss {summary['final_loss']}, "
+            f"batch PSNR {summary['final_psnr']} dB")
+
+
+if __name__ == "__main__":
+    run_stage("train_autoencoder", main)

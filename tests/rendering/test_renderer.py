@@ -1,0 +1,114 @@
+import math
+
+import torch
+
+from rnr.config import RendererConfig
+from rnr.rendering import MapRenderer, camera_rays
+
+# the synthetic ground truth: the inside of a box (floor, four walls, ceiling) in a 4 m x 4 m map
+LO, HI = torch.tensor([0.5, 0.5, 0.0]), torch.tensor([3.5, 3.5, 2.5])
+ORIGIN, S, D = (0.0, 0.0), 0.25, 8
+H, W = 24, 32
+K = torch.tensor([[28.0, 0.0, (W - 1) / 2], [0.0, 28.0, (H - 1) / 2], [0.0, 0.0, 1.0]])
+CFG = RendererConfig(layers=4, width=32, pe_bands=4, samples=24, near=0.1, far=4.0)
+
+
+def _pose(yaw: float, pitch: float, centre) -> torch.Tensor:
+    forward = torch.tensor([math.cos(yaw) * math.cos(pitch), math.sin(yaw) * math.cos(pitch), -math.sin(pitch)])
+    right = torch.tensor([math.sin(yaw), -math.cos(yaw), 0.0])
+    T = torch.eye(4)
+    T[:3, 0], T[:3, 1], T[:3, 2] = right, torch.linalg.cross(forward, right), forward
+    T[:3, 3] = torch.tensor(centre)
+    return T
+
+
+def _cast_box(origins: torch.Tensor, dirs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Colour [R, 3] and distance [R] where rays from inside the box first hit it."""
+    bound = torch.where(dirs > 0, HI, LO)
+    t_axis = torch.where(dirs.abs() > 1e-9, (bound - origins) / dirs, torch.full_like(dirs, math.inf))
+    t, axis = t_axis.min(dim=-1)
+    x, y, z = (origins + t[:, None] * dirs).unbind(-1)
+    rgb = torch.stack([0.5 + 0.4 * torch.sin(3.0 * x + 2.0 * z), 0.5 + 0.4 * torch.sin(3.0 * y - 2.5 * z + 1.0),
+                       0.5 + 0.4 * torch.cos(2.0 * (x + y))], dim=-1)
+    return torch.where((axis == 2)[:, None], 0.6 * rgb, rgb), t
+
+
+def _scene():
+    """Rays, target colours and z-depths of three views from the box's centre."""
+    rays = [camera_rays(K, _pose(yaw, 0.35, [2.0, 2.0, 1.2]), H, W) for yaw in (0.3, 2.4, 4.5)]
+    origins, dirs, z_scale = (torch.cat(x) for x in zip(*rays, strict=True))
+    rgb, dist = _cast_box(origins, dirs)
+    return origins, dirs, z_scale, rgb, dist * z_scale
+
+
+def _evaluate(renderer, latents, scene) -> tuple[float, float]:
+    origins, dirs, z_scale, rgb, depth = scene
+    with torch.no_grad():
+        out = renderer.render_rays(latents, ORIGIN, S, origins, dirs, z_scale)
+    psnr = -10.0 * math.log10(((out["rgb"] - rgb) ** 2).mean().item())
+    return psnr, (out["depth"] - depth).abs().mean().item()
+
+
+def _train(steps: int, scene, rays_per_step: int = 256):
+    torch.manual_seed(0)
+    renderer = MapRenderer(CFG, D)
+    latents = torch.nn.Parameter(torch.randn(D, 16, 16))
+    optimiser = torch.optim.Adam([*renderer.parameters(), latents], lr=1e-2)
+    gen = torch.Generator().manual_seed(0)
+    origins, dirs, z_scale, rgb, depth = scene
+    losses = []
+    for _ in range(steps):
+        idx = torch.randint(0, origins.shape[0], (rays_per_step,), generator=gen)
+        out = renderer.render_rays(latents, ORIGIN, S, origins[idx], dirs[idx], z_scale[idx],
+                                   stratified=True, generator=gen)
+        loss = (out["rgb"] - rgb[idx]).abs().mean() + (out["depth"] - depth[idx]).abs().mean() / 10
+        optimiser.zero_grad()
+        loss.backward()
+        optimiser.step()
+        losses.append(loss.item())
+    return renderer, latents, losses
+
+
+def test_overfitting_a_box_raises_psnr_and_lowers_depth_error():
+    scene = _scene()
+    torch.manual_seed(0)
+    psnr0, err0 = _evaluate(MapRenderer(CFG, D), torch.randn(D, 16, 16), scene)
+    renderer, latents, losses = _train(200, scene)
+    psnr1, err1 = _evaluate(renderer, latents, scene)
+    print(f"PSNR {psnr0:.2f} -> {psnr1:.2f} dB, depth L1 {err0:.3f} -> {err1:.3f} m")
+    assert psnr1 > psnr0 + 10.0 and psnr1 > 20.0
+    assert err1 < 0.25 * err0 and err1 < 0.15
+    # deterministic on the CPU: the same seed gives the same losses
+    assert _train(10, scene)[2] == losses[:10]
+
+
+def test_gradients_reach_the_map_latents_under_the_rays_only():
+    torch.manual_seed(0)
+    renderer = MapRenderer(CFG, D)
+    latents = torch.randn(D, 16, 16, requires_grad=True)
+    # a camera at (1, 2, 1.2) looking along +x, so rays cross cells with x in [1, 1 + 4] m only
+    origins, dirs, z_scale = camera_rays(K, _pose(0.0, 0.0, [1.0, 2.0, 1.2]), H, W)
+    out = renderer.render_rays(latents, ORIGIN, S, origins, dirs, z_scale, stratified=True)
+    (out["rgb"].sum() + out["depth"].sum()).backward()
+    grad = latents.grad.abs().sum(dim=0)  # [U, V]
+    assert grad[5:12].sum() > 0
+    assert torch.equal(grad[:3], torch.zeros_like(grad[:3]))  # cells behind the camera (x < 0.75 m)
+
+
+def test_chunking_z_depth_and_render_image_agree():
+    torch.manual_seed(0)
+    renderer = MapRenderer(CFG, D)
+    latents = torch.randn(D, 16, 16)
+    T = _pose(1.0, 0.2, [2.0, 1.5, 1.0])
+    origins, dirs, z_scale = camera_rays(K, T, H, W)
+    with torch.no_grad():
+        whole = renderer.render_rays(latents, ORIGIN, S, origins, dirs)
+        chunked = renderer.render_rays(latents, ORIGIN, S, origins, dirs, z_scale, chunk=100)
+    assert torch.allclose(whole["rgb"], chunked["rgb"], atol=1e-6)
+    assert torch.allclose(whole["depth"] * z_scale, chunked["depth"], atol=1e-5)
+    assert torch.allclose(whole["acc"], chunked["acc"], atol=1e-6)
+    rgb, depth = renderer.render_image(latents, ORIGIN, S, K, T, H, W, chunk=300)
+    assert rgb.shape == (H, W, 3) and depth.shape == (H, W)
+    assert torch.allclose(rgb.reshape(-1, 3), whole["rgb"], atol=1e-6)
+    assert torch.allclose(depth.reshape(-1), chunked["depth"], atol=1e-5)
+    assert ((rgb >= 0) & (rgb <= 1)).all() and not rgb.requires_grad
