@@ -43,6 +43,10 @@ _FLOOR_CONE_DEG = 15.0
 _BELOW_CAMERA_M = 0.1
 """The floor lies at least this far below the cameras' median height."""
 _FLOOR_HALF_WIDTH_M = 0.1
+# a height mode with this share of the up-facing points >= 0.4 m under it is a table, not the floor
+# (far floor points of real sensors bend down by ~0.25 m: the fixture's read -0.5 m at 4-6 m for -0.27 m)
+_UNDER_SURFACE_M = 0.4
+_UNDER_SHARE = 0.05
 """Points within this height of the floor mode belong to the floor."""
 
 
@@ -275,26 +279,40 @@ def _lowest_mode(h: np.ndarray, bin_m: float = 0.02, sigma_m: float = 0.03, min_
 
 
 def estimate_floor(depths_m: list[np.ndarray], K: np.ndarray, poses: list[np.ndarray], up: np.ndarray,
-                   near_range_m: float = 3.0) -> FloorEstimate:
+                   near_range_m: float = 3.0, far_range_m: float = 10.0) -> FloorEstimate:
     """Height of the floor along ``up`` [3]: the lowest well-supported height mode of the up-facing
     surface points nearer than ``near_range_m`` (far depth bends) and at least 0.1 m below the
-    cameras' median height (tables are higher); the height is the median of the points within
-    0.1 m of that mode."""
+    cameras' median height; the height is the median of the points within 0.1 m of that mode.
+
+    A level camera may see no floor at all in the near range, only table tops.  So the mode is
+    checked against the up-facing points out to ``far_range_m``: if a sizeable share lies
+    :data:`_UNDER_SURFACE_M` or more below it, it is a table, and the range is widened until the
+    lowest mode has nothing substantial under it.
+    """
     up = _unit(up)
     valid = [np.asarray(T, dtype=np.float64) for T in poses if is_valid_pose(T)]
     if not valid:
         raise DataError(f"estimate_floor: none of the {len(poses)} frames has a valid pose")
     cameras = np.array([T[:3, 3] @ up for T in valid])
-    s = surface_samples(depths_m, K, poses, near_range_m)
-    h = s.points[s.normals @ up > np.cos(np.radians(_FLOOR_CONE_DEG))] @ up
-    h = h[h < np.median(cameras) - _BELOW_CAMERA_M]
-    if len(h) < 20:
-        raise DataError(f"estimate_floor: only {len(h)} up-facing points below the cameras within "
-                        f"{near_range_m} m in {len(valid)} frames")
-    on_floor = np.abs(h - _lowest_mode(h)) < _FLOOR_HALF_WIDTH_M
-    height = float(np.median(h[on_floor]))
-    return FloorEstimate(height=height, support=float(np.mean(on_floor)),
-                         camera_height_median=float(np.median(cameras - height)))
+    s = surface_samples(depths_m, K, poses, max(near_range_m, far_range_m))
+    facing = s.normals @ up > np.cos(np.radians(_FLOOR_CONE_DEG))
+    h_all, d_all = s.points[facing] @ up, s.depth[facing]
+    below = h_all < np.median(cameras) - _BELOW_CAMERA_M
+    h_all, d_all = h_all[below], d_all[below]
+    ranges = [r for r in (near_range_m, 1.5 * near_range_m, 2 * near_range_m) if r < far_range_m] + [far_range_m]
+    for r in ranges:
+        h = h_all[d_all < r]
+        if len(h) < 20:
+            continue
+        mode = _lowest_mode(h)
+        under = np.sum(h_all < mode - _UNDER_SURFACE_M)
+        if under < max(20, _UNDER_SHARE * len(h_all)) or r == ranges[-1]:
+            on_floor = np.abs(h - mode) < _FLOOR_HALF_WIDTH_M
+            height = float(np.median(h[on_floor]))
+            return FloorEstimate(height=height, support=float(np.mean(on_floor)),
+                                 camera_height_median=float(np.median(cameras - height)))
+    raise DataError(f"estimate_floor: only {len(h_all)} up-facing points below the cameras within "
+                    f"{far_range_m} m in {len(valid)} frames")
 
 
 def alignment_transform(up: np.ndarray, floor_height: float) -> np.ndarray:

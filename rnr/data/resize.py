@@ -193,21 +193,16 @@ def align_to_floor(depth_mm: np.ndarray, poses: np.ndarray, K: np.ndarray, up: s
 
 def _find_floor(depths: list[np.ndarray], K: np.ndarray, poses: list[np.ndarray], up_vec: np.ndarray, up: str,
                 cfg: ResizeConfig) -> tuple[float, dict[str, Any]]:
-    """Floor height along ``up_vec`` from near-range depth, then from all depth if the near range saw
-    too little floor (a level camera at 1.5 m sees the floor only from ~3 m on); with ``up: z`` and no
-    floor in view at all, the world's z = 0 is kept and the note says so."""
-    error = None
-    for near in (cfg.floor_range_m, cfg.max_depth_m):
-        try:
-            floor = estimate_floor(depths, K, poses, up_vec, near_range_m=near)
-        except DataError as err:
-            error = err
-            continue
-        return float(floor.height), {"floor_range_m": near, "floor_support": round(float(floor.support), 4),
-                                     "camera_height_median": _maybe_float(floor.camera_height_median)}
-    if up == "z":
-        return 0.0, {"floor_range_m": None, "floor_note": f"floor not observed, z = 0 kept ({error})"}
-    raise error
+    """Floor height along ``up_vec`` (see :func:`estimate_floor`); with ``up: z`` and no floor in view
+    at all, the world's z = 0 is kept and the note says so."""
+    try:
+        floor = estimate_floor(depths, K, poses, up_vec, near_range_m=cfg.floor_range_m, far_range_m=cfg.max_depth_m)
+    except DataError as err:
+        if up != "z":
+            raise
+        return 0.0, {"floor_note": f"floor not observed, z = 0 kept ({err})"}
+    return float(floor.height), {"floor_support": round(float(floor.support), 4),
+                                 "camera_height_median": _maybe_float(floor.camera_height_median)}
 
 
 def _maybe_float(x: Any) -> float | None:
