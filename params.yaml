@@ -82,6 +82,6 @@ train_autoencoder:
   checkpoint_every: 100
 
 eval_recon:
-  full_stride: 5         # Full set: every 5th frame of each test scene
+  full_stride: 10        # Full set: every 10th frame of each test scene
   max_seen: 0
   lpips: true

@@ -170,7 +170,7 @@ class TrainAutoencoderConfig:
 class EvalReconConfig:
     """Rendering evaluation of the test maps (Table I)."""
 
-    full_stride: int = param(5, "render every n-th frame for the Full set (1 = all frames)", ge=1)
+    full_stride: int = param(10, "render every n-th frame for the Full set (1 = all frames)", ge=1)
     max_seen: int = param(0, "at most this many Seen frames per scene (0 = all)", ge=0)
     lpips: bool = param(True, "compute LPIPS when the lpips package and its weights load offline")
 

@@ -134,7 +134,7 @@ def reconstruction_loss(pred: dict[str, torch.Tensor], rays: dict[str, torch.Ten
     l1_depth = (pred["depth"][valid] - rays["depth"][valid]).abs().mean() if valid.any() else pred["depth"].sum() * 0
     loss = l1_rgb + depth_weight * l1_depth
     mse = float(((pred["rgb"].detach() - rays["rgb"]) ** 2).mean())
-    return loss, {"loss": float(loss), "l1_rgb": float(l1_rgb), "l1_depth": float(l1_depth),
+    return loss, {"loss": float(loss.detach()), "l1_rgb": float(l1_rgb.detach()), "l1_depth": float(l1_depth.detach()),
                   "psnr": -10.0 * math.log10(max(mse, 1e-10))}
 
 
