@@ -79,6 +79,7 @@ train_autoencoder:
   context_every: 2
   rays: 1024             # per step, half seen / half unseen
   depth_weight: 0.1      # L1(rgb) + 0.1 L1(depth)
+  grad_clip: 1.0
   checkpoint_every: 100
 
 eval_recon:

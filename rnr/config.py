@@ -163,6 +163,7 @@ class TrainAutoencoderConfig:
     context_every: int = param(2, "every n-th clip frame is a context frame (seen by the map)", ge=1)
     rays: int = param(1024, "rays rendered per step, half from seen and half from unseen frames", ge=16)
     depth_weight: float = param(0.1, "weight of the L1 depth loss (the original's L1(depth)/10)", ge=0)
+    grad_clip: float = param(1.0, "clip the gradient norm to this before each Adam step (0 = off)", ge=0)
     checkpoint_every: int = param(100, "steps between checkpoints (a killed run resumes from the last one)", ge=1)
 
 

@@ -24,10 +24,18 @@ class MapConfigError(ValueError):
     """A saved map was built with another grid, latent size, registration filter or variant."""
 
 
+# Softmax weights can leave a cell with a vanishing sum N (1e-30); S / N is then still a bounded
+# average, but its gradient -S / N^2 overflows to inf and turns into NaN.  Dividing by at least
+# this much keeps the gradient finite; such a cell's latent tends to 0, i.e. it counts as unseen.
+MIN_CELL_WEIGHT = 1e-12
+
+
 def weighted_map(S: Tensor, N: Tensor) -> Tensor:
-    """M = S / N per cell, 0 where N = 0: ``S`` [..., D, U, V], ``N`` [..., U, V] -> [..., D, U, V]."""
+    """M = S / N per cell, 0 where N = 0: ``S`` [..., D, U, V], ``N`` [..., U, V] -> [..., D, U, V].
+
+    N is floored at :data:`MIN_CELL_WEIGHT` in the division (gradients stay finite)."""
     observed = (N > 0).unsqueeze(-3)
-    return torch.where(observed, S / torch.where(N > 0, N, torch.ones_like(N)).unsqueeze(-3), torch.zeros_like(S))
+    return torch.where(observed, S / N.clamp_min(MIN_CELL_WEIGHT).unsqueeze(-3), torch.zeros_like(S))
 
 
 @dataclass

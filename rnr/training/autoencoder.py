@@ -208,6 +208,10 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: list[SceneFrames], 
         loss, stats = training_step(model, scenes, tcfg, cfg.seed, step)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
+        if not torch.isfinite(loss):
+            raise FloatingPointError(f"train_autoencoder[{variant.tag}]: loss is {float(loss)} at step {step}")
+        if tcfg.grad_clip > 0:
+            torch.nn.utils.clip_grad_norm_(model.parameters(), tcfg.grad_clip)
         optimizer.step()
         history.append({"step": step, **stats})
         if step % 10 == 0:

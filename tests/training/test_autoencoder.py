@@ -1,0 +1,86 @@
+"""Autoencoder training on a tiny generated scene: resumable, deterministic, and it learns."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from rnr.config import SyntheticConfig, from_dict
+from rnr.data.resize import map_frame_indices
+from rnr.data.store import SceneFrames
+from rnr.data.synthetic import intrinsics_matrix, make_scene, make_trajectory
+from rnr.errors import DataError
+from rnr.training.autoencoder import Variant, load_model, sample_clip, train_autoencoder
+
+TINY = {
+    "model": {"map": {"size": 48}, "encoder": {"width": 8, "latent_dim": 8, "pe_bands": 2},
+              "renderer": {"layers": 2, "width": 16, "pe_bands": 2, "samples": 8}},
+    "train_autoencoder": {"steps": 8, "rays": 64, "clip_frames": 4, "clip_stride": 1, "checkpoint_every": 3},
+}
+
+
+@pytest.fixture(scope="module")
+def tiny_scene() -> SceneFrames:
+    """Twelve noise-free frames of a generated room at 40 x 30 pixels, f = 32."""
+    cfg = SyntheticConfig(width=40, height=30, fx=32.0, fy=32.0, cx=19.5, cy=14.5, frames_per_scene=12, max_rooms=1)
+    scene = make_scene(cfg, seed=11)
+    poses = make_trajectory(scene, cfg, np.random.default_rng(11))
+    K = intrinsics_matrix(cfg)
+    renders = [scene.render(T, K, 40, 30) for T in poses]
+    return SceneFrames(
+        name="tiny", rgb=np.stack([r[0] for r in renders]),
+        depth=np.stack([np.round(r[1] * 1000).astype(np.uint16) for r in renders]), poses=poses, K=K,
+        frame_ids=np.arange(len(poses)), map_frames=map_frame_indices(len(poses), 0.25), T_align=np.eye(4))
+
+
+def test_clips_have_context_and_unseen_frames():
+    cfg = from_dict(TINY).train_autoencoder
+    rng = np.random.default_rng(0)
+    for n in (4, 12, 200):
+        context, unseen = sample_clip(n, cfg, rng)
+        assert len(context) == 2 and len(unseen) == 2
+        assert not set(context) & set(unseen) and max(np.max(context), np.max(unseen)) < n
+
+
+def test_killed_run_resumes_to_the_same_result(tiny_scene, tmp_path):
+    cfg = from_dict(TINY)
+    variant = Variant(weight=True, pe=True)
+    full = train_autoencoder(cfg, variant, [tiny_scene], tmp_path / "a.pt", tmp_path / "a.ckpt")
+    # the same run "killed" after 4 steps (last checkpoint at step 3), then started again
+    train_autoencoder(cfg, variant, [tiny_scene], tmp_path / "b.pt", tmp_path / "b.ckpt", stop_after=4)
+    assert not (tmp_path / "b.pt").exists()  # no final model from an unfinished run
+    resumed = train_autoencoder(cfg, variant, [tiny_scene], tmp_path / "b.pt", tmp_path / "b.ckpt")
+    assert [h["loss"] for h in resumed["history"]] == [h["loss"] for h in full["history"]]
+    a = torch.load(tmp_path / "a.pt", weights_only=True)["state"]
+    b = torch.load(tmp_path / "b.pt", weights_only=True)["state"]
+    assert all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_checkpoint_of_another_configuration_is_not_resumed(tiny_scene, tmp_path, capsys):
+    cfg = from_dict(TINY)
+    variant = Variant(weight=False, pe=False)
+    train_autoencoder(cfg, variant, [tiny_scene], tmp_path / "m.pt", tmp_path / "m.ckpt", stop_after=3)
+    other = dataclasses.replace(cfg, train_autoencoder=dataclasses.replace(cfg.train_autoencoder, lr=5e-4))
+    result = train_autoencoder(other, variant, [tiny_scene], tmp_path / "m.pt", tmp_path / "m.ckpt")
+    assert "starting afresh" in capsys.readouterr().out
+    assert result["steps"] == other.train_autoencoder.steps
+
+
+def test_model_file_refuses_another_variant_or_configuration(tiny_scene, tmp_path):
+    cfg = from_dict(TINY)
+    train_autoencoder(cfg, Variant(True, False), [tiny_scene], tmp_path / "m.pt", tmp_path / "m.ckpt")
+    load_model(tmp_path / "m.pt", cfg.model, Variant(True, False))
+    with pytest.raises(DataError, match="variant true_false, expected false_false"):
+        load_model(tmp_path / "m.pt", cfg.model, Variant(False, False))
+    bigger = dataclasses.replace(cfg.model, encoder=dataclasses.replace(cfg.model.encoder, width=16))
+    with pytest.raises(DataError, match="model.encoder"):
+        load_model(tmp_path / "m.pt", bigger, Variant(True, False))
+
+
+def test_training_reduces_the_loss(tiny_scene, tmp_path):
+    cfg = from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "steps": 60, "rays": 128,
+                                                    "checkpoint_every": 60, "lr": 3e-3}})
+    result = train_autoencoder(cfg, Variant(True, True), [tiny_scene], tmp_path / "m.pt", tmp_path / "m.ckpt")
+    losses = [h["loss"] for h in result["history"]]
+    assert np.mean(losses[-10:]) < 0.8 * np.mean(losses[:10])
