@@ -4,7 +4,7 @@ Prints the median ms to render one 102 x 137 image (fx = fy = 128, no grad) and 
 forward + backward pass over 1024 training rays (stratified, gradients into the field and the map),
 for the default ``RendererConfig`` and for the paper size (8 x 128, 64 samples, 10 bands).
 
-    .venv/bin/python scripts/bench_renderer.py [--repeats 5] [--device cpu]
+    .venv/bin/python scripts/bench_renderer.py [--repeats 5] [--device cpu] [--threads N]
 """
 
 from __future__ import annotations
@@ -69,7 +69,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--device", default="cpu")
+    parser.add_argument("--threads", type=int, default=0, help="intra-op CPU threads (0: torch's default)")
     args = parser.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
     device = torch.device(args.device)
     print(f"device {device}, torch {torch.__version__}, {torch.get_num_threads()} threads, image {H} x {W}")
     for name, cfg in (("default", RendererConfig()), ("paper", PAPER)):

@@ -1,5 +1,6 @@
 import math
 
+import pytest
 import torch
 
 from rnr.config import RendererConfig
@@ -11,6 +12,15 @@ ORIGIN, S, D = (0.0, 0.0), 0.25, 8
 H, W = 24, 32
 K = torch.tensor([[28.0, 0.0, (W - 1) / 2], [0.0, 28.0, (H - 1) / 2], [0.0, 0.0, 1.0]])
 CFG = RendererConfig(layers=4, width=32, pe_bands=4, samples=24, near=0.1, far=4.0)
+
+
+@pytest.fixture(autouse=True)
+def _one_thread():
+    """One intra-op thread: on 2 shared cores, two OpenMP threads waiting on each other ran 5-10x slower."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
 
 
 def _pose(yaw: float, pitch: float, centre) -> torch.Tensor:
