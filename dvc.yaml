@@ -122,6 +122,10 @@ stages:
       - reports/stages/eval_recon_true_false.json
       - reports/stages/eval_recon_false_true.json
       - reports/stages/eval_recon_false_false.json
+      - reports/stages/build_maps_true_true.json
+      - reports/stages/build_maps_true_false.json
+      - reports/stages/build_maps_false_true.json
+      - reports/stages/build_maps_false_false.json
       - data/recon_samples/true_true.npz
       - data/recon_samples/false_false.npz
       - models/autoencoder/true_true.pt

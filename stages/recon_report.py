@@ -12,6 +12,7 @@ from rnr.mapping import backproject_frames, pixel_position_encoding, pixel_weigh
 from rnr.mapping.registration import grid_for_scene
 from rnr.reporting.recon_table import (
     VARIANT_ORDER,
+    map_contribution_markdown,
     plot_recon_samples,
     plot_weight_maps,
     recon_metrics,
@@ -45,9 +46,13 @@ def weight_maps(cfg: Config, n: int = 4) -> tuple[np.ndarray, np.ndarray]:
 
 def main(cfg: Config) -> str:
     results = {tag: json.loads(Path(f"reports/stages/eval_recon_{tag}.json").read_text()) for tag in VARIANT_ORDER}
+    for tag, result in results.items():
+        maps = json.loads(Path(f"reports/stages/build_maps_{tag}.json").read_text())
+        result["observed_cells_median"] = int(np.median([s["observed_cells"] for s in maps["scenes"].values()]))
     metrics = recon_metrics(results)
     reason = "" if results["true_true"]["lpips_available"] else results["true_true"]["lpips_reason"]
-    atomic_write_text(TABLES / "recon.md", table_markdown(metrics, reason))
+    contribution = "\n### How much the renders owe to the map\n\n" + map_contribution_markdown(metrics)
+    atomic_write_text(TABLES / "recon.md", table_markdown(metrics, reason) + contribution)
     atomic_write_text(TABLES / "recon.tex", table_latex(metrics))
     atomic_write_json(METRICS, metrics)
     samples = {}

@@ -118,4 +118,17 @@ def evaluate_scene(model: RNRMapModel, gmap: GlobalMap, scene: SceneFrames, cfg:
             rows.append(cache[i])
         out[name] = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
         out[name]["frames"] = len(rows)
+    out["full"]["map_gain_db"] = out["full"]["psnr"] - blank_map_psnr(model, gmap, scene, cfg)
     return out
+
+
+def blank_map_psnr(model: RNRMapModel, gmap: GlobalMap, scene: SceneFrames, cfg: Config) -> float:
+    """Mean PSNR of the Full set rendered from a map whose latents are all zero.
+
+    The gap to the real map's PSNR (``map_gain_db``) says how much of the rendering comes from the
+    map at all, rather than from what the renderer learned about rooms in general.
+    """
+    blank = GlobalMap(gmap.grid, gmap.cfg, gmap.weight, gmap.pe, torch.zeros_like(gmap.S), gmap.N)
+    indices = evaluation_sets(scene, cfg.eval_recon.full_stride, cfg.eval_recon.max_seen)["full"]
+    return float(np.mean([image_metrics(render_frame(model, blank, scene, int(i))[0], scene.rgb[i])["psnr"]
+                          for i in indices]))

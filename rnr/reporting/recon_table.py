@@ -15,6 +15,8 @@ import numpy as np
 from rnr.reporting.figures import plt, save_figure
 
 VARIANT_ORDER = ("false_false", "true_false", "false_true", "true_true")  # the paper's row order
+VARIANT_LABELS = {"false_false": "RNR-Map (no weight, no PE)", "true_false": "weight only", "false_true": "PE only",
+                  "true_true": "RNR-Map++ (weight + PE)"}
 METRICS = ("psnr", "ssim", "lpips")
 # Table I of the paper (ScanNet test scenes): (seen, full) x (psnr, ssim, lpips)
 PAPER_TABLE_I = {
@@ -31,7 +33,21 @@ def recon_metrics(results: dict[str, dict[str, Any]]) -> dict[str, Any]:
     for tag in VARIANT_ORDER:
         r = results[tag]
         out[tag] = {s: {m: (round(r[s][m], 4) if m in r[s] else None) for m in METRICS} for s in ("seen", "full")}
+        out[tag]["full"]["map_gain_db"] = round(r["full"]["map_gain_db"], 4)
+        out[tag]["observed_cells_median"] = r.get("observed_cells_median")
     return {"recon": out}
+
+
+def map_contribution_markdown(metrics: dict[str, Any]) -> str:
+    """How much each variant's renders owe to its map: Full PSNR minus that of an all-zero map."""
+    rows = ["| variant | Full PSNR − PSNR with all-zero latents [dB] | observed cells per test map (median) |",
+            "|---|--:|--:|"]
+    for tag in VARIANT_ORDER:
+        r = metrics["recon"][tag]
+        cells = r.get("observed_cells_median")
+        cells_text = "n/a" if cells is None else str(cells)
+        rows.append(f"| {VARIANT_LABELS[tag]} | {r['full']['map_gain_db']:+.2f} | {cells_text} |")
+    return "\n".join(rows) + "\n"
 
 
 def _fmt(value: float | None, digits: int) -> str:

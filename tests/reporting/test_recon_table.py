@@ -1,0 +1,50 @@
+import pytest
+
+from rnr.reporting.recon_table import (
+    PAPER_TABLE_I,
+    VARIANT_ORDER,
+    map_contribution_markdown,
+    recon_metrics,
+    table_latex,
+    table_markdown,
+)
+
+
+def fake_results(with_lpips: bool):
+    results = {}
+    for k, tag in enumerate(VARIANT_ORDER):
+        row = {"psnr": 18.0 + k, "ssim": 0.6 + 0.01 * k}
+        if with_lpips:
+            row["lpips"] = 0.5 - 0.01 * k
+        results[tag] = {"seen": dict(row), "full": dict(row, map_gain_db=0.1 * k), "observed_cells_median": 100 + k}
+    return results
+
+
+def test_markdown_table_has_ours_beside_the_paper_and_says_why_lpips_is_missing():
+    metrics = recon_metrics(fake_results(with_lpips=False))
+    md = table_markdown(metrics, "the lpips package is not installed")
+    lines = [line for line in md.splitlines() if line.startswith("| ✓") or line.startswith("| ✗")]
+    assert len(lines) == 4
+    assert "21.00 (19.11)" in lines[-1]  # RNR-Map++ row: ours (paper)
+    assert f"n/a ({PAPER_TABLE_I['true_true']['full'][2]:.3f})" in lines[-1]
+    assert "LPIPS n/a: the lpips package is not installed" in md
+
+
+def test_latex_table_bolds_the_best_and_keeps_the_paper_layout():
+    tex = table_latex(recon_metrics(fake_results(with_lpips=True)))
+    assert tex.startswith(r"\begin{tabular}{cc|cccccc}") and tex.rstrip().endswith(r"\end{tabular}")
+    last = [line for line in tex.splitlines() if line.startswith(r"\checkmark & \checkmark")][0]
+    assert r"\textbf{21.000}" in last and r"\textbf{0.470}" in last  # best PSNR and lowest LPIPS
+    assert tex.count(r"\\") >= 6
+
+
+def test_map_contribution_rows():
+    md = map_contribution_markdown(recon_metrics(fake_results(with_lpips=False)))
+    assert "| RNR-Map++ (weight + PE) | +0.30 | 103 |" in md
+
+
+def test_missing_variant_fails_loudly():
+    results = fake_results(with_lpips=False)
+    del results["true_false"]
+    with pytest.raises(KeyError, match="true_false"):
+        recon_metrics(results)
