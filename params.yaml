@@ -63,6 +63,7 @@ model:
     latent_dim: 32       # D
     width: 64
     pe_bands: 6          # L in eq. 5
+    logit_bound: 5.0     # weight logits bounded to +-5 (beta ratios <= e^10)
   renderer:
     layers: 4            # GSN: 8 (configs/paper.yaml)
     width: 64            # GSN: 128

@@ -129,6 +129,7 @@ class EncoderConfig:
     latent_dim: int = param(32, "latent size D per pixel and per map cell", ge=1)
     width: int = param(64, "channels of the convolutional layers", ge=4)
     pe_bands: int = param(6, "frequency bands L of the positional encoding gamma(q) (eq. 5)", ge=1, le=16)
+    logit_bound: float = param(5.0, "weight logits are bound * tanh(raw / bound): beta ratios stay within exp(2 bound)", gt=0)
 
 
 @dataclass

@@ -58,6 +58,7 @@ class MapEncoder(nn.Module):
         self.coarse = ResidualBlock(w, w)
         self.latent_head = nn.Conv2d(w, cfg.latent_dim, 1)
         self.logit_head = nn.Conv2d(w, 1, 1) if weight else None
+        self.logit_bound = cfg.logit_bound
         if self.logit_head is not None:
             nn.init.zeros_(self.logit_head.weight)
             nn.init.zeros_(self.logit_head.bias)
@@ -81,5 +82,11 @@ class MapEncoder(nn.Module):
         coarse = self.coarse(self.down(full))
         feats = full + F.interpolate(coarse, size=full.shape[-2:], mode="bilinear", align_corners=False)
         latents = F.normalize(self.latent_head(feats), dim=1)
-        logits = self.logit_head(feats)[:, 0] if self.logit_head is not None else None
+        logits = None
+        if self.logit_head is not None:
+            # bounded logits: beta of any registered pixel stays >= exp(-2 bound) / (H W), so the
+            # softmax cannot collapse onto a few pixels and leave most cells with a weight that
+            # underflows to 0 (seen with unbounded logits: 17 observed cells per map instead of 455)
+            bound = self.logit_bound
+            logits = bound * torch.tanh(self.logit_head(feats)[:, 0] / bound)
         return latents, logits

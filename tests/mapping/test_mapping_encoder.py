@@ -44,3 +44,16 @@ def test_a_fresh_weighted_encoder_starts_from_uniform_weights():
     _, logits = encoder(torch.rand(1, 3, 5, 6), torch.rand(1, 1, 5, 6))
     beta = pixel_weights(logits, torch.ones(1, 5, 6, dtype=torch.bool))
     torch.testing.assert_close(beta, torch.full((1, 5, 6), 1 / 30))
+
+
+def test_bounded_logits_keep_every_registered_pixel_in_the_weighted_map():
+    """Even a head driven to extreme logits leaves every pixel a beta >= exp(-2 bound) / (H W)."""
+    torch.manual_seed(0)
+    encoder = MapEncoder(CFG, weight=True, pe=False)
+    with torch.no_grad():
+        encoder.logit_head.weight.normal_(0.0, 50.0)  # would give logits of +-hundreds unbounded
+        latents, logits = encoder(torch.rand(1, 3, 40, 50), 3 * torch.rand(1, 1, 40, 50) + 0.5, None)
+    assert logits.abs().max() <= CFG.logit_bound + 1e-5
+    beta = pixel_weights(logits, torch.ones(1, 40, 50, dtype=torch.bool))
+    bound = torch.exp(torch.tensor(-2 * CFG.logit_bound)) / (40 * 50)
+    assert beta.min() >= bound * (1 - 1e-4) and (beta > 0).all()
