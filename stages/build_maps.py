@@ -22,7 +22,6 @@ METRICS = Path(f"reports/stages/build_maps_{VARIANT.tag}.json")
 
 
 def main(cfg: Config) -> str:
-    torch.set_num_threads(max(1, torch.get_num_threads()))
     model = load_model(MODEL, cfg.model, VARIANT)
     scenes = {}
     for scene in load_split(RESIZED, "test"):
