@@ -4,6 +4,7 @@
 seed: 0
 weight: true   # proposed model: weighted map (eq. 6)
 pe: true       # proposed model: positional encoding (eq. 5)
+device: auto   # auto: a GPU when one is present, else the CPU
 
 data:
   train:
@@ -87,3 +88,88 @@ eval_recon:
   full_stride: 10        # Full set: every 10th frame of each test scene
   max_seen: 0
   lpips: true
+
+localization:
+  window: 32             # query map 32 x 32 cells (8 m), camera at the centre heading +x
+  rotations: 36          # R
+  feature_dim: 16
+  unet_width: 32
+  unet_levels: 2
+  head_width: 16
+  steps: 800
+  lr: 0.001
+  batch: 8
+  target_sigma_cells: 1.0
+  origin_shift_cells: 8
+  checkpoint_every: 100
+  odometry_noise_xy: 0.02      # evaluation: noise on relative ground-truth poses, m per frame
+  odometry_noise_yaw_deg: 1.0
+  max_frames: 0
+  success_m: 0.5               # RR threshold
+
+particle_filter:
+  particles: 1000
+  motion_noise_xy: 0.05
+  motion_noise_yaw_deg: 3.0
+  temperature: 1.0
+  resample_ratio: 0.5          # resample when N_eff < 0.5 N
+  alpha_slow: 0.001
+  alpha_fast: 0.1
+  log_floor: -20.0
+  converged_m: 0.5
+
+loc_nerf:
+  max_particles: 500           # the paper's cap
+  particles_per_m2: 20.0
+  min_particles: 100
+  batch_pixels: 64
+  downsample: 4
+  power: 4.0                   # w = MSE^-4
+  anneal_halve_m: 0.08
+  anneal_quarter_m: 0.03
+  motion_noise_xy: 0.02
+  motion_noise_yaw_deg: 2.0
+  jitter_particles: 12
+  jitter_m: 0.2
+
+optim:
+  iterations: 10
+  lr: 0.02
+  rays: 200
+  depth_weight: 0.1
+
+navigation:
+  robot_length: 0.51           # Jackal footprint
+  robot_width: 0.43
+  safety_margin: 0.1
+  occupancy_resolution: 0.05
+  forward_m: 0.25
+  turn_deg: 10.0
+  actuation_noise_xy: 0.02
+  actuation_noise_yaw_deg: 1.0
+  odometry_drift: 0.02
+  local_goal_m: 1.0
+  replan_jump_m: 0.5
+  stop_m: 0.3
+  success_m: 0.5
+  max_steps: 300
+  camera_height: 0.45
+  camera_pitch_deg: 0.0
+  mapping_frames: 300
+
+bags:                          # name a real Jackal's topics here to replay its bags unchanged
+  rgb_topic: /camera/rgb/image_color
+  depth_topic: /camera/depth/image_raw
+  camera_info_topic: /camera/rgb/camera_info
+  odom_topic: /odometry/filtered
+  pose_topic: /orb_slam3/camera_pose
+  tf_static_topic: /tf_static
+  max_sync_s: 0.02
+
+bench:
+  warmup: 3
+  repeats: 20
+  map_sizes: [64, 128, 256, 512]
+  rotations: [18, 36, 72]
+  particles: [100, 1000, 10000]
+  frames: [10, 50, 200]

@@ -178,18 +178,139 @@ class EvalReconConfig:
 
 
 @dataclass
+class LocalizationConfig:
+    """Correlation localizer (Section IV-B): query maps, rotations (eq. 8), F_k / F_q / F_E and its training."""
+
+    window: int = param(32, "query map side in cells (32 x 0.25 m = 8 m), camera at the centre cell heading +x", ge=4)
+    rotations: int = param(36, "R query rotations over 360 degrees", ge=4)
+    feature_dim: int = param(16, "channels of the F_k / F_q feature maps that are correlated", ge=1)
+    unet_width: int = param(32, "channels of the first F_k / F_q U-Net level (doubled per level)", ge=4)
+    unet_levels: int = param(2, "down-sampling levels of the F_k / F_q U-Nets", ge=1, le=4)
+    head_width: int = param(16, "channels of the F_E head over the R x U x V correlation volume", ge=1)
+    steps: int = param(800, "training steps of each localizer", ge=1)
+    lr: float = param(1e-3, "Adam learning rate", gt=0)
+    batch: int = param(8, "queries per training step", ge=1)
+    target_sigma_cells: float = param(1.0, "std of the Gaussian target around the true (u, v) cell, in cells (0 = one-hot)", ge=0)
+    origin_shift_cells: int = param(8, "key maps' origins are shifted by up to this many cells in training", ge=0)
+    checkpoint_every: int = param(100, "steps between checkpoints (a killed run resumes from the last one)", ge=1)
+    odometry_noise_xy: float = param(0.02, "std of the noise added to relative ground-truth translations in evaluation, metres per frame", ge=0)
+    odometry_noise_yaw_deg: float = param(1.0, "std of the noise added to relative ground-truth yaw in evaluation, degrees per frame", ge=0)
+    max_frames: int = param(0, "evaluate at most this many Full frames per test scene (0 = all)", ge=0)
+    success_m: float = param(0.5, "a frame counts towards RR when its distance error is below this (paper: 0.5 m)", gt=0)
+
+
+@dataclass
+class ParticleFilterConfig:
+    """Heatmap-weighted particle filter (eq. 9)."""
+
+    particles: int = param(1000, "number of particles", ge=1)
+    motion_noise_xy: float = param(0.05, "std of the translation noise added per step in the body frame, metres", ge=0)
+    motion_noise_yaw_deg: float = param(3.0, "std of the yaw noise added per step, degrees", ge=0)
+    temperature: float = param(1.0, "tau: log w += tau * log H(u, v, alpha)", gt=0)
+    resample_ratio: float = param(0.5, "systematic resampling when N_eff < resample_ratio * N", gt=0, le=1)
+    alpha_slow: float = param(0.001, "rate of the slow running mean of the likelihood (AMCL)", gt=0, lt=1)
+    alpha_fast: float = param(0.1, "rate of the fast running mean of the likelihood (AMCL)", gt=0, lt=1)
+    log_floor: float = param(-20.0, "log-likelihood of particles off the map or on unobserved cells", lt=0)
+    converged_m: float = param(0.5, "the filter is converged when the particles' positional spread is below this", gt=0)
+
+
+@dataclass
+class LocNerfConfig:
+    """Loc-NeRF reimplementation (baseline, Table II)."""
+
+    max_particles: int = param(500, "initial particles, in proportion to the free area, at most this many (paper: 500)", ge=1)
+    particles_per_m2: float = param(20.0, "initial particles per square metre of free space", gt=0)
+    min_particles: int = param(100, "particle count after the one-way cut when the spread first falls below a threshold", ge=1)
+    batch_pixels: int = param(64, "random pixels rendered per particle per step, from the downsampled image", ge=1)
+    downsample: int = param(4, "image down-sampling before the pixels are drawn", ge=1)
+    power: float = param(4.0, "weights are MSE^-power", gt=0)
+    anneal_halve_m: float = param(0.08, "when the particles' spread falls below this (m), the motion noise halves", gt=0)
+    anneal_quarter_m: float = param(0.03, "below this spread (m) the motion noise is a quarter", gt=0)
+    motion_noise_xy: float = param(0.02, "std of the translation noise per step, metres", ge=0)
+    motion_noise_yaw_deg: float = param(2.0, "std of the yaw noise per step, degrees", ge=0)
+    jitter_particles: int = param(12, "convergence protection: this many particles are jittered each step", ge=0)
+    jitter_m: float = param(0.2, "uniform jitter of those particles' positions, metres", ge=0)
+
+
+@dataclass
+class OptimConfig:
+    """RNR-Map's optimisation-based tracking (baseline, Tables II-III)."""
+
+    iterations: int = param(10, "Adam iterations per frame", ge=1)
+    lr: float = param(0.02, "Adam learning rate on (x, y, alpha)", gt=0)
+    rays: int = param(200, "random rays rendered per iteration", ge=1)
+    depth_weight: float = param(0.1, "L1 colour + depth_weight * L1 depth", ge=0)
+
+
+@dataclass
+class NavigationConfig:
+    """RNR-Nav in simulation (Section IV-C, Table III)."""
+
+    robot_length: float = param(0.51, "Jackal footprint length, metres", gt=0)
+    robot_width: float = param(0.43, "Jackal footprint width, metres", gt=0)
+    safety_margin: float = param(0.1, "obstacles are inflated by the robot radius plus this, metres", ge=0)
+    occupancy_resolution: float = param(0.05, "occupancy grid cell, metres", gt=0)
+    forward_m: float = param(0.25, "the forward action's travel, metres", gt=0)
+    turn_deg: float = param(10.0, "the turn actions' angle, degrees", gt=0)
+    actuation_noise_xy: float = param(0.02, "std of the actuation noise of a forward step, metres", ge=0)
+    actuation_noise_yaw_deg: float = param(1.0, "std of the actuation noise of a step's heading, degrees", ge=0)
+    odometry_drift: float = param(0.02, "wheel odometry: relative std of the reported travel and turn", ge=0)
+    local_goal_m: float = param(1.0, "local goal this far along the planned path, metres", gt=0)
+    replan_jump_m: float = param(0.5, "replan when the pose estimate jumps by more than this, metres", gt=0)
+    stop_m: float = param(0.30, "stop when the estimated distance to the target is below this, metres", gt=0)
+    success_m: float = param(0.5, "an episode succeeds when the robot stops within this of the goal, metres", gt=0)
+    max_steps: int = param(300, "actions per episode before it counts as a failure", ge=1)
+    camera_height: float = param(0.45, "Kinect mount height above the floor, metres", gt=0)
+    camera_pitch_deg: float = param(0.0, "Kinect mount pitch, degrees (up positive)")
+    mapping_frames: int = param(300, "frames of the recorded mapping drive of each environment", ge=10)
+
+
+@dataclass
+class BagsConfig:
+    """ROS 2 bag topics (a real Jackal's bags are read unchanged by naming its topics here)."""
+
+    rgb_topic: str = param("/camera/rgb/image_color", "sensor_msgs/msg/Image colour topic (rgb8 or bgr8)")
+    depth_topic: str = param("/camera/depth/image_raw", "sensor_msgs/msg/Image depth topic (16UC1 mm or 32FC1 m)")
+    camera_info_topic: str = param("/camera/rgb/camera_info", "sensor_msgs/msg/CameraInfo topic")
+    odom_topic: str = param("/odometry/filtered", "nav_msgs/msg/Odometry topic (wheel odometry)")
+    pose_topic: str = param("/orb_slam3/camera_pose", "geometry_msgs/msg/PoseStamped reference poses (ORB-SLAM3 in the paper)")
+    tf_static_topic: str = param("/tf_static", "tf2_msgs/msg/TFMessage static transforms (camera mount)")
+    max_sync_s: float = param(0.02, "colour, depth, odometry and pose messages within this many seconds are one frame", gt=0)
+
+
+@dataclass
+class BenchConfig:
+    """Benchmark stage: repeats and scaling sweeps."""
+
+    warmup: int = param(3, "untimed runs before timing", ge=0)
+    repeats: int = param(20, "timed runs per measurement (medians are reported)", ge=1)
+    map_sizes: list[int] = param([64, 128, 256, 512], "map sides (cells) of the localization scaling curve")
+    rotations: list[int] = param([18, 36, 72], "rotation counts of the localization scaling curve")
+    particles: list[int] = param([100, 1000, 10000], "particle counts of the filter scaling curve")
+    frames: list[int] = param([10, 50, 200], "frame counts of the mapping scaling curve")
+
+
+@dataclass
 class Config:
     """The whole ``params.yaml``."""
 
     seed: int = param(0, "seed of every random choice (scene generation, scene draws, training)", ge=0)
     weight: bool = param(True, "proposed model uses the weighted map (softmax pixel weights, eq. 6)")
     pe: bool = param(True, "proposed model uses the positional encoding of pixel positions (eq. 5)")
+    device: Literal["auto", "cpu", "cuda"] = param("auto", "auto: a GPU when one is present, else the CPU")
     data: DataConfig = section(DataConfig, "scene selection")
     synthetic: SyntheticConfig = section(SyntheticConfig, "embedded synthetic scenes")
     resize: ResizeConfig = section(ResizeConfig, "resize stage")
     model: ModelConfig = section(ModelConfig, "RNR-Map++ model sizes")
     train_autoencoder: TrainAutoencoderConfig = section(TrainAutoencoderConfig, "autoencoder training")
     eval_recon: EvalReconConfig = section(EvalReconConfig, "reconstruction evaluation")
+    localization: LocalizationConfig = section(LocalizationConfig, "correlation localizer")
+    particle_filter: ParticleFilterConfig = section(ParticleFilterConfig, "particle filter")
+    loc_nerf: LocNerfConfig = section(LocNerfConfig, "Loc-NeRF baseline")
+    optim: OptimConfig = section(OptimConfig, "optimisation-based tracking baseline")
+    navigation: NavigationConfig = section(NavigationConfig, "RNR-Nav simulation")
+    bags: BagsConfig = section(BagsConfig, "ROS 2 bag topics")
+    bench: BenchConfig = section(BenchConfig, "benchmarks")
 
     def __post_init__(self) -> None:
         s = self.synthetic
