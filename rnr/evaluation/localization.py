@@ -1,0 +1,92 @@
+"""Localization evaluation (Table II): run a ``Localizer`` over a test scene's Full frames as a sequence.
+
+Odometry between consecutive evaluated frames is the relative ground-truth planar pose
+(``rnr.localization.pose.body_delta``) plus Gaussian noise (``localization.odometry_noise_xy`` m and
+``odometry_noise_yaw_deg`` per frame), as the paper adds noise to relative poses.  The noise of a
+scene is drawn once from the seed and the scene's index, so every method sees the same odometry.
+The known part of each pose (camera height, pitch, roll) is taken from the ground truth.
+
+Metrics (the paper's): e_dist the mean distance error (m), e_ori the mean absolute orientation
+error (degrees), RR the share of frames with e_dist < ``localization.success_m`` (0.5 m), and the
+median wall time per frame (ms).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from rnr.data.store import SceneFrames
+from rnr.localization.api import Localizer
+from rnr.localization.pose import angle_error_deg, body_delta, camera_tilt, planar_pose
+
+
+@dataclass
+class FrameRecord:
+    """One evaluated frame: index into the scene, estimate and truth (x, y, alpha), errors, time."""
+
+    frame: int
+    estimate: np.ndarray
+    truth: np.ndarray
+    e_dist: float
+    e_ori: float
+    ms: float
+    predict_only: bool
+    converged: bool
+
+
+def evaluation_frames(scene: SceneFrames, stride: int, max_frames: int = 0) -> np.ndarray:
+    """The Full frames of ``scene``: every ``stride``-th frame, at most ``max_frames`` (0 = all)."""
+    frames = np.arange(0, len(scene), stride)
+    return frames[:max_frames] if max_frames > 0 else frames
+
+
+def noisy_odometry(truth: np.ndarray, noise_xy: float, noise_yaw_deg: float, rng: np.random.Generator) -> np.ndarray:
+    """Body-frame odometry between consecutive planar poses ``truth`` [T, 3] plus Gaussian noise -> [T, 3].
+
+    Row 0 is NaN (no odometry before the first frame)."""
+    odo = np.full_like(truth, np.nan)
+    if len(truth) > 1:
+        delta = body_delta(truth[:-1], truth[1:])
+        noise = rng.normal(size=delta.shape) * np.array([noise_xy, noise_xy, math.radians(noise_yaw_deg)])
+        odo[1:] = delta + noise
+    return odo
+
+
+def run_sequence(localizer: Localizer, scene: SceneFrames, frames: np.ndarray, odometry: np.ndarray,
+                 initial: np.ndarray | None = None) -> list[FrameRecord]:
+    """Reset ``localizer`` (with ``initial`` (x, y, alpha) if given) and step it through ``frames``."""
+    truth = planar_pose(scene.poses[frames])
+    localizer.reset(initial)
+    records = []
+    for k, i in enumerate(frames):
+        rgb, depth = scene.rgb[i], scene.depth[i].astype(np.float32) / 1000.0
+        est = localizer.step(rgb, depth, None if k == 0 else odometry[k], tilt=camera_tilt(scene.poses[i]))
+        xya = est.xya
+        records.append(FrameRecord(frame=int(i), estimate=xya, truth=truth[k],
+                                   e_dist=float(np.hypot(*(xya[:2] - truth[k, :2]))),
+                                   e_ori=float(angle_error_deg(xya[2], truth[k, 2])), ms=float(est.ms),
+                                   predict_only=bool(est.predict_only), converged=bool(est.converged)))
+    return records
+
+
+def summarise(records: list[FrameRecord], success_m: float) -> dict[str, float]:
+    """Table II numbers of a list of frames: e_dist (m), e_ori (deg), rr (fraction), ms (median), frames."""
+    if not records:
+        raise ValueError("summarise: no frames were evaluated")
+    d = np.array([r.e_dist for r in records])
+    o = np.array([r.e_ori for r in records])
+    ms = np.array([r.ms for r in records])
+    return {"e_dist": float(d.mean()), "e_ori": float(o.mean()), "rr": float((d < success_m).mean()),
+            "ms": float(np.median(ms)), "e_dist_median": float(np.median(d)), "frames": len(records)}
+
+
+def records_to_arrays(records: list[FrameRecord]) -> dict[str, np.ndarray]:
+    """Per-frame arrays for saving (npz) and plotting: frame [T], estimate/truth [T, 3], e_dist, e_ori, ms [T]."""
+    return {"frame": np.array([r.frame for r in records], dtype=np.int64),
+            "estimate": np.stack([r.estimate for r in records]), "truth": np.stack([r.truth for r in records]),
+            "e_dist": np.array([r.e_dist for r in records]), "e_ori": np.array([r.e_ori for r in records]),
+            "ms": np.array([r.ms for r in records]),
+            "predict_only": np.array([r.predict_only for r in records])}

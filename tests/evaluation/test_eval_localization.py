@@ -1,0 +1,84 @@
+"""The Table II harness: odometry from relative ground truth, sequences, and the summary numbers."""
+
+import math
+
+import numpy as np
+import pytest
+
+from rnr.data.store import SceneFrames
+from rnr.data.synthetic import poses_from_angles
+from rnr.evaluation.localization import evaluation_frames, noisy_odometry, run_sequence, summarise
+from rnr.localization.api import Estimate, check_odometry
+from rnr.localization.pose import apply_delta, planar_pose
+
+
+def _scene(n=30, seed=0):
+    rng = np.random.default_rng(seed)
+    yaw = np.cumsum(rng.normal(0, 0.1, n))
+    pos = np.column_stack([np.cumsum(np.cos(yaw)) * 0.1, np.cumsum(np.sin(yaw)) * 0.1, np.full(n, 1.2)])
+    poses = poses_from_angles(pos, yaw, np.full(n, -0.05), np.zeros(n))
+    depth = np.full((n, 6, 8), 1500, np.uint16)
+    return SceneFrames(name="s", rgb=np.zeros((n, 6, 8, 3), np.uint8), depth=depth, poses=poses,
+                       K=np.eye(3), frame_ids=np.arange(n), map_frames=np.arange(0, n, 10), T_align=np.eye(4))
+
+
+class DeadReckoning:
+    """Integrates odometry from the start pose: the simplest localizer, exact when odometry is."""
+
+    def reset(self, initial=None):
+        self.pose = None if initial is None else np.asarray(initial, float)
+
+    def step(self, rgb, depth, odometry_delta, tilt=None):
+        d = check_odometry(odometry_delta)
+        if d is not None:
+            self.pose = apply_delta(self.pose, d)
+        return Estimate(*self.pose, ms=1.0)
+
+
+def test_noise_free_odometry_chains_back_to_the_truth():
+    truth = planar_pose(_scene().poses)
+    odo = noisy_odometry(truth, 0.0, 0.0, np.random.default_rng(0))
+    assert np.isnan(odo[0]).all()
+    pose = truth[0]
+    for k in range(1, len(truth)):
+        pose = apply_delta(pose, odo[k])
+    np.testing.assert_allclose(pose, truth[-1], atol=1e-9)
+
+
+def test_dead_reckoning_with_exact_odometry_has_zero_error_and_full_rr():
+    scene = _scene()
+    frames = evaluation_frames(scene, 3)
+    truth = planar_pose(scene.poses[frames])
+    records = run_sequence(DeadReckoning(), scene, frames, noisy_odometry(truth, 0, 0, np.random.default_rng(0)),
+                           initial=truth[0])
+    s = summarise(records, 0.5)
+    assert s["frames"] == len(frames) == 10
+    assert s["e_dist"] < 1e-9 and s["e_ori"] < 1e-6 and s["rr"] == 1.0 and s["ms"] == 1.0
+
+
+def test_noisy_odometry_drifts_and_rr_counts_the_threshold():
+    scene = _scene(n=200)
+    frames = evaluation_frames(scene, 1)
+    truth = planar_pose(scene.poses[frames])
+    odo = noisy_odometry(truth, 0.05, 3.0, np.random.default_rng(1))
+    records = run_sequence(DeadReckoning(), scene, frames, odo, initial=truth[0])
+    d = np.array([r.e_dist for r in records])
+    s = summarise(records, 0.5)
+    assert d[-1] > d[1]  # drift accumulates
+    assert s["rr"] == pytest.approx((d < 0.5).mean())
+    assert s["e_ori"] == pytest.approx(np.mean([r.e_ori for r in records]))
+    assert 0 < s["rr"] < 1
+
+
+def test_orientation_error_wraps_around_pi():
+    scene = _scene(n=2)
+    frames = np.array([0])
+    truth = planar_pose(scene.poses[frames])
+    off = truth[0] + np.array([0.0, 0.0, 2 * math.pi - 0.1])
+    s = summarise(run_sequence(DeadReckoning(), scene, frames, np.full((1, 3), np.nan), initial=off), 0.5)
+    assert s["e_ori"] == pytest.approx(math.degrees(0.1), abs=1e-6)
+
+
+def test_summarise_refuses_an_empty_run():
+    with pytest.raises(ValueError, match="no frames"):
+        summarise([], 0.5)
