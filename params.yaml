@@ -173,3 +173,4 @@ bench:
   rotations: [18, 36, 72]
   particles: [100, 1000, 10000]
   frames: [10, 50, 200]
+  max_seconds: 10.0
