@@ -21,6 +21,8 @@ from torch import Tensor
 
 from rnr.localization.pose import wrap_angle
 
+_CORNERS = torch.tensor([[du, dv, dr] for du in (0, 1) for dv in (0, 1) for dr in (0, 1)])
+
 
 @dataclass
 class Heatmap:
@@ -88,26 +90,22 @@ class Heatmap:
             xya = xya.double()
         R, U, V = self.R, self.U, self.V
         floor = float(log_floor)
-        table = torch.nan_to_num(self.log_prob, nan=floor, neginf=floor).clamp_min(floor).reshape(-1).to(xya.dtype)
         finite = torch.isfinite(xya).all(dim=1)
         xya = torch.where(finite.unsqueeze(1), xya, torch.zeros_like(xya))
         fu, fv, fr = self._continuous_index(xya)
         u0, v0, r0 = torch.floor(fu), torch.floor(fv), torch.floor(fr)
-        tu, tv, tr = fu - u0, fv - v0, fr - r0
-        u0, v0, r0 = u0.long(), v0.long(), r0.long()
-        out = torch.zeros_like(fu)
-        for du, wu in ((0, 1 - tu), (1, tu)):
-            u = u0 + du
-            inside_u = (u >= 0) & (u < U)
-            for dv, wv in ((0, 1 - tv), (1, tv)):
-                v = v0 + dv
-                inside = inside_u & (v >= 0) & (v < V)
-                cell = u.clamp(0, U - 1) * V + v.clamp(0, V - 1)
-                wuv = wu * wv
-                for dr, wr in ((0, 1 - tr), (1, tr)):
-                    r = torch.remainder(r0 + dr, R)
-                    val = torch.where(inside, table[r * (U * V) + cell], torch.full_like(fu, floor))
-                    out = out + wuv * wr * val
+        t = torch.stack([fu - u0, fv - v0, fr - r0])  # [3, N] fractions
+        corner = _CORNERS.to(xya.device)  # [8, 3] offsets (du, dv, dr) in {0, 1}
+        u = u0.long() + corner[:, :1]  # [8, N]
+        v = v0.long() + corner[:, 1:2]
+        r = torch.remainder(r0.long() + corner[:, 2:], R)
+        inside = (u >= 0) & (u < U) & (v >= 0) & (v < V)
+        idx = r * (U * V) + u.clamp(0, U - 1) * V + v.clamp(0, V - 1)
+        val = self.log_prob.reshape(-1).take(idx).to(xya.dtype)
+        val = torch.where(inside & (val >= floor), val, torch.full_like(val, floor))  # NaN, -inf, off-map -> floor
+        cw = corner.to(xya.dtype).unsqueeze(-1)  # [8, 3, 1]
+        weight = (cw * t.unsqueeze(0) + (1 - cw) * (1 - t.unsqueeze(0))).prod(dim=1)  # [8, N]
+        out = (weight * val).sum(dim=0)
         return torch.where(finite, out, torch.full_like(out, floor))
 
     def sample(self, n: int, generator: torch.Generator) -> Tensor:
