@@ -156,6 +156,14 @@ navigation:
   camera_height: 0.45
   camera_pitch_deg: 0.0
   mapping_frames: 300
+  obstacle_min_height: 0.05     # occupancy height band above the floor
+  obstacle_max_height: 0.6
+  floor_max_height: 0.03
+  occupancy_max_depth_m: 3.0
+  obstacle_min_points: 2
+  inflate_unknown: true         # conservative safe region
+  snap_m: 0.5
+  goal_min_confidence: 0.3
 
 bags:                          # name a real Jackal's topics here to replay its bags unchanged
   rgb_topic: /camera/rgb/image_color

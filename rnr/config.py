@@ -263,6 +263,14 @@ class NavigationConfig:
     camera_height: float = param(0.45, "Kinect mount height above the floor, metres", gt=0)
     camera_pitch_deg: float = param(0.0, "Kinect mount pitch, degrees (up positive)")
     mapping_frames: int = param(300, "frames of the recorded mapping drive of each environment", ge=10)
+    obstacle_min_height: float = param(0.05, "occupancy: points higher than this above the floor are obstacles, metres", gt=0)
+    obstacle_max_height: float = param(0.6, "occupancy: ... up to this height (the Jackal with its Kinect mount), metres", gt=0)
+    floor_max_height: float = param(0.03, "occupancy: points within this of the floor mark their cell free, metres", gt=0)
+    occupancy_max_depth_m: float = param(3.0, "occupancy: only depth nearer than this is used (Kinect noise grows as z^2), metres", gt=0)
+    obstacle_min_points: int = param(2, "occupancy: a cell is an obstacle when at least this many points fall in the height band", ge=1)
+    inflate_unknown: bool = param(True, "safe region: unknown cells are inflated like obstacles (conservative); false: only unknown cells themselves are unsafe")
+    snap_m: float = param(0.5, "planner: start and goal snap to the nearest safe cell within this; farther means no path, metres", ge=0)
+    goal_min_confidence: float = param(0.3, "set_goal raises GoalNotFound when locate_goal's confidence is below this", ge=0)
 
 
 @dataclass
