@@ -17,7 +17,7 @@ from __future__ import annotations
 import functools
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -28,14 +28,14 @@ from tqdm import tqdm
 from rnr.config import SyntheticConfig
 from rnr.data.raycast import Cell, Primitive, Renderer, Shading
 from rnr.data.scannet_layout import ExportWriter, SceneIntrinsics
-from rnr.data.synthetic_geometry import Layout, make_layout
+from rnr.data.synthetic_geometry import Landmark, Layout, make_corridor, make_laboratory, make_layout
 from rnr.data.textures import Materials, sample_material
 from rnr.io.atomic import atomic_write_json
 
-KINDS = ("random",)
+KINDS = ("random", "laboratory", "corridor")  # laboratory, corridor: the RNR-Nav environments (IV-C)
 INFLATE_M = 0.35  # the camera path keeps this far from walls and obstacle footprints
 _GRID_M = 0.05  # resolution of the path-planning grid
-_STREAMS = {"layout": 0, "trajectory": 1, "noise": 2, "invalid": 3}
+_STREAMS = {"layout": 0, "trajectory": 1, "noise": 2, "invalid": 3, "environment": 4}
 
 
 def _rng(seed: int, stream: str) -> np.random.Generator:
@@ -50,7 +50,8 @@ def intrinsics_matrix(cfg: SyntheticConfig) -> np.ndarray:
 
 @dataclass
 class Scene:
-    """Geometry and appearance of one synthetic scene; ``camera_height`` is its trajectory's height."""
+    """Geometry and appearance of one synthetic scene; ``camera_height`` is its trajectory's height;
+    ``landmarks``: the named goal poses of an RNR-Nav environment (empty for kind ``random``)."""
 
     layout: Layout
     materials: Materials
@@ -58,6 +59,7 @@ class Scene:
     camera_height: float
     seed: int
     kind: str
+    landmarks: tuple[Landmark, ...] = field(default=())
 
     @functools.cached_property
     def renderer(self) -> Renderer:
@@ -94,11 +96,23 @@ class Scene:
         return self.layout.occupancy_grid(resolution, inflate)
 
     def metadata(self) -> dict:
-        """JSON-serialisable rooms, doors, walls, obstacles, bounds, heights and lighting."""
+        """JSON-serialisable rooms, doors, walls, obstacles, bounds, heights and lighting (and the
+        landmarks, when the scene has them)."""
         s = self.shading
-        return {**self.layout.metadata(), "camera_height": round(self.camera_height, 4),
-                "light": [round(x, 4) for x in s.light], "ambient": round(s.ambient, 4),
-                "skirting_height": round(s.skirt_h, 4), "rail": [round(x, 4) for x in s.rail]}
+        out = {**self.layout.metadata(), "camera_height": round(self.camera_height, 4),
+               "light": [round(x, 4) for x in s.light], "ambient": round(s.ambient, 4),
+               "skirting_height": round(s.skirt_h, 4), "rail": [round(x, 4) for x in s.rail]}
+        if self.landmarks:
+            out["landmarks"] = [m.metadata() for m in self.landmarks]
+        return out
+
+    def landmark(self, name: str) -> Landmark:
+        """The landmark called ``name``; ValueError naming the known ones otherwise."""
+        for m in self.landmarks:
+            if m.name == name:
+                return m
+        raise ValueError(f"scene {self.kind} {self.seed}: no landmark {name!r}; "
+                         f"known: {', '.join(m.name for m in self.landmarks) or 'none'}")
 
 
 def _with_portal(cell: Cell, portal: tuple) -> Cell:
@@ -109,6 +123,8 @@ def make_scene(cfg: SyntheticConfig, seed: int, kind: str = "random") -> Scene:
     """A procedural scene of ``cfg.min_rooms..cfg.max_rooms`` furnished rooms, from ``seed`` alone."""
     if kind not in KINDS:
         raise ValueError(f"unknown synthetic scene kind {kind!r}; implemented: {', '.join(KINDS)}")
+    if kind != "random":
+        return _make_environment(cfg, seed, kind)
     rng = _rng(seed, "layout")
     materials = Materials()
     n_rooms = int(rng.integers(cfg.min_rooms, cfg.max_rooms + 1))
@@ -122,6 +138,23 @@ def make_scene(cfg: SyntheticConfig, seed: int, kind: str = "random") -> Scene:
                       rail_mat=sample_material(materials, rng, "rail"))
     height = float(rng.uniform(cfg.camera_height_min, cfg.camera_height_max))
     return Scene(layout, materials, shading, height, seed, kind)
+
+
+def _make_environment(cfg: SyntheticConfig, seed: int, kind: str) -> Scene:
+    """The RNR-Nav environment ``kind`` (laboratory or corridor) with its landmarks, from ``seed`` alone
+    (its own random stream: kind ``random`` is untouched by it)."""
+    rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(_STREAMS["environment"], KINDS.index(kind))))
+    materials = Materials()
+    layout, landmarks = (make_laboratory if kind == "laboratory" else make_corridor)(rng, materials)
+    az, el = rng.uniform(0, 2 * math.pi), math.radians(rng.uniform(35, 65))
+    rail = rng.uniform(0.9, 1.0)
+    half = rng.uniform(0.025, 0.045)
+    shading = Shading(light=(math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)),
+                      ambient=float(rng.uniform(0.55, 0.7)), skirt_h=float(rng.uniform(0.08, 0.12)),
+                      skirt_mat=sample_material(materials, rng, "skirting"), rail=(rail - half, rail + half),
+                      rail_mat=sample_material(materials, rng, "rail"))
+    height = float(rng.uniform(cfg.camera_height_min, min(cfg.camera_height_max, layout.height - 0.4)))
+    return Scene(layout, materials, shading, height, seed, kind, tuple(landmarks))
 
 
 # --------------------------------------------------------------------------- depth noise

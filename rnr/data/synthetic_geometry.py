@@ -605,3 +605,147 @@ class _RoomPlanner:
         frame = sample_material(self.materials, rng, str(rng.choice(["wood", "metal", "painted"])))
         self.box(self._world(side, a0, a0 + w, 0.0, u(0.015, 0.03)), z0, z0 + h, "picture",
                  _mats(frame, front=(side, photo)))
+
+
+# --------------------------------------------------------------------------- the RNR-Nav environments
+
+
+@dataclass(frozen=True)
+class Landmark:
+    """A named free floor pose at which a goal image is taken: ``(x, y)`` metres, ``yaw`` radians
+    (heading of the optical axis, from +x towards +y)."""
+
+    name: str
+    x: float
+    y: float
+    yaw: float
+
+    @property
+    def pose(self) -> np.ndarray:
+        """``(x, y, yaw)`` [3] float64."""
+        return np.array([self.x, self.y, self.yaw])
+
+    def metadata(self) -> dict:
+        return {"name": self.name, "pose": [round(self.x, 4), round(self.y, 4), round(self.yaw, 6)]}
+
+
+LANDMARK_CLEARANCE = 0.6  # least distance from a landmark to any wall or obstacle (the robot turns there)
+
+
+def _facing(x: float, y: float, tx: float, ty: float) -> float:
+    return math.atan2(ty - y, tx - x)
+
+
+def _settle(layout: Layout, xy: tuple[float, float], need: float) -> tuple[float, float]:
+    """``xy`` itself when it is ``need`` clear of everything, else the nearest such point within 1 m."""
+    if layout.clearance(np.array(xy)) >= need:
+        return xy
+    g = np.arange(-1.0, 1.0001, 0.05)
+    cand = np.stack(np.meshgrid(g, g, indexing="ij"), -1).reshape(-1, 2) + np.array(xy)
+    ok = layout.clearance(cand) >= need
+    if not ok.any():
+        raise ValueError(f"no free landmark pose near {xy}")
+    cand = cand[ok]
+    best = cand[np.argmin(np.linalg.norm(cand - np.array(xy), axis=1))]
+    return (round(float(best[0]), 3), round(float(best[1]), 3))
+
+
+def _landmarks(layout: Layout, specs) -> list[Landmark]:
+    """Landmarks from ``(name, x, y, target x, target y)``: settled on free floor, facing the target."""
+    out = []
+    for name, x, y, tx, ty in specs:
+        sx, sy = _settle(layout, (x, y), LANDMARK_CLEARANCE)
+        out.append(Landmark(name, float(sx), float(sy), _facing(sx, sy, tx, ty)))
+    return out
+
+
+def _wall_piece(planner: _RoomPlanner, kind: str, side: int, a0: float, w: float, d: float, h: float) -> None:
+    """Furniture ``kind`` (cabinet, wardrobe, shelf, sofa, desk) against wall ``side`` over ``[a0, a0 + w]``."""
+    rect = planner._world(side, a0, a0 + w, 0.01, 0.01 + d)
+    planner.footprints.append(rect)
+    planner.wall_spans.append((side, a0, a0 + w, h))
+    getattr(planner, f"_build_{kind if kind != 'wardrobe' else 'cabinet'}")(side, a0, w, d, h, rect)
+
+
+def make_laboratory(rng: np.random.Generator, materials: Materials) -> tuple[Layout, list[Landmark]]:
+    """One large furnished room (about 8 x 10 m) rich in distinct objects and textures: benches,
+    shelves, cabinets and a sofa along the walls, a central bench, a round table, a pillar, a plant,
+    crates and pictures, with aisles of at least ~1 m; and its 5 landmarks (each facing a different
+    part of the room, 2.3 m or more apart)."""
+    u = rng.uniform
+    W, L = round(u(7.6, 8.4), 2), round(u(9.6, 10.4), 2)
+    height = round(u(2.7, 3.0), 3)
+    room = Room(0.0, 0.0, W, L, sample_material(materials, rng, "wall"), sample_material(materials, rng, "floor"),
+                sample_material(materials, rng, "ceiling"))
+    p = _RoomPlanner(0, room, [], height, rng, materials)
+    wall_items = [  # (kind, side, a0, width, depth, height); sides 0: x = 0, 1: x = W, 2: y = 0, 3: y = L
+        ("desk", 0, 0.6, 1.8, 0.75, 0.76), ("desk", 0, 2.8, 1.6, 0.75, 0.76), ("shelf", 0, 5.2, 1.4, 0.4, 1.9),
+        ("cabinet", 0, 7.2, 1.0, 0.5, 0.9),
+        ("shelf", 1, 0.8, 1.4, 0.35, 1.8), ("wardrobe", 1, 2.6, 1.0, 0.6, 2.0), ("desk", 1, 5.0, 1.8, 0.75, 0.76),
+        ("shelf", 1, 7.4, 1.4, 0.4, 1.2),
+        ("sofa", 2, 1.2, 2.0, 0.9, 0.85), ("cabinet", 2, 4.8, 1.0, 0.5, 1.0),
+        ("shelf", 3, 1.0, 1.4, 0.4, 2.0), ("desk", 3, 3.2, 1.6, 0.7, 0.76), ("cabinet", 3, 5.6, 1.0, 0.5, 1.1),
+    ]
+    for kind, side, a0, w, d, h in wall_items:
+        _wall_piece(p, kind, side, a0 + u(-0.1, 0.1), w * u(0.9, 1.05), d, h * u(0.95, 1.05))
+    cx, cy = W / 2, L / 2
+    bench = (cx - 1.0, cy - 0.45, cx + 1.0, cy + 0.45)  # the central lab bench
+    p.footprints.append(bench)
+    p._table(bench, u(0.74, 0.8), "table")
+    rx, ry, r = 2.6, 0.78 * L, u(0.45, 0.55)  # round table
+    wood = sample_material(materials, rng, "wood")
+    p.cylinder(rx, ry, r, 0.7, 0.74, "table", wood)
+    p.cylinder(rx, ry, 0.05, 0.03, 0.7, "table", wood)
+    p.cylinder(rx, ry, 0.25, 0.0, 0.03, "table", wood)
+    p._clutter_on((rx - r / 1.5, ry - r / 1.5, rx + r / 1.5, ry + r / 1.5), 0.74, 3, 0.4)
+    p.cylinder(0.7 * W, 0.3 * L, u(0.18, 0.24), 0.0, height, "pillar", sample_material(materials, rng, "painted"))
+    px, py, pr, pot = 0.3 * W, 0.25 * L, u(0.25, 0.32), u(0.3, 0.45)  # a potted plant
+    p.cylinder(px, py, 0.55 * pr, 0.0, pot, "plant", sample_material(materials, rng, "painted"))
+    p.cylinder(px, py, pr, pot, pot + u(0.6, 1.0), "plant", sample_material(materials, rng, "plant"))
+    kx, ky = 0.72 * W, 0.75 * L  # two stacked crates
+    crate = (kx - 0.3, ky - 0.3, kx + 0.3, ky + 0.3)
+    p.box(crate, 0.0, 0.5, "crate", _mats(sample_material(materials, rng, "wood")))
+    top = _mats(sample_material(materials, rng, "wood"))
+    p.box((kx - 0.2, ky - 0.22, kx + 0.22, ky + 0.2), 0.5, 0.85, "crate", top)
+    p.cylinder(W - 1.3, 0.6, 0.18, 0.0, 0.55, "bin", sample_material(materials, rng, "metal"))
+    for _ in range(7):
+        p._picture()
+    layout = Layout([room], [], p.obstacles, height)
+    landmarks = _landmarks(layout, [
+        ("sofa_wall", 0.5 * W, 0.2 * L, 0.5 * W, 0.0), ("wardrobe_corner", W - 1.6, 0.5 * L, W, 0.35 * L),
+        ("back_shelves", 0.5 * W, 0.8 * L, 0.35 * W, L), ("bench_row", 1.5, 0.65 * L, 0.0, 0.5 * L),
+        ("plant_pillar", 0.3 * W, 0.4 * L, 0.7 * W, 0.3 * L)])
+    return layout, landmarks
+
+
+def make_corridor(rng: np.random.Generator, materials: Materials) -> tuple[Layout, list[Landmark]]:
+    """An L-shaped corridor (2.2-2.4 m wide, a 14-16 m long arm and a 5-6 m short one, joined by a
+    wide opening) with monotonous walls, floor and ceiling, a few closed doors, a fire extinguisher,
+    a bin and a notice board; and its 4 landmarks (3 m or more apart)."""
+    u = rng.uniform
+    w, la, lb = round(u(2.2, 2.4), 2), round(u(14.0, 16.0), 2), round(u(5.0, 6.0), 2)
+    height = round(u(2.5, 2.7), 3)
+    wall = materials.textured(rng, ("moon", "cell"), (2.0, 3.0), np.full(3, u(0.8, 0.92)), (0.04, 0.1), banded=True)
+    floor = materials.textured(rng, ("gravel", "cell"), (1.0, 2.0), np.full(3, u(0.45, 0.6)), (0.1, 0.2))
+    ceiling = sample_material(materials, rng, "ceiling")
+    rooms = [Room(0.0, 0.0, la, w, wall, floor, ceiling), Room(la - w, w, la, w + lb, wall, floor, ceiling)]
+    doors = [Door((0, 1), 1, w, round(la - w / 2, 3), round(w - 0.3, 3), round(height - 0.3, 3))]
+    a = _RoomPlanner(0, rooms[0], doors, height, rng, materials)
+    door_mat = sample_material(materials, rng, "painted")
+    door_x = []
+    for k, x in enumerate(np.linspace(2.5, la - w - 1.5, 4)):  # closed doors, alternating sides
+        x = float(x + u(-0.4, 0.4))
+        side = 2 if k % 2 == 0 else 3
+        a.box(a._world(side, x, x + 0.9, 0.0, 0.04), 0.0, 2.05, "door", _mats(door_mat))
+        door_x.append(x + 0.45)
+    y_far = w - 0.05 - 0.1
+    a.cylinder(0.45 * la, y_far, 0.08, 0.0, 0.6, "extinguisher", sample_material(materials, rng, "painted"))
+    a.cylinder(0.2 * la, 0.24, 0.17, 0.0, 0.6, "bin", sample_material(materials, rng, "metal"))
+    b = _RoomPlanner(1, rooms[1], doors, height, rng, materials)
+    b._picture()  # a notice board in the short arm
+    layout = Layout(rooms, doors, a.obstacles + b.obstacles, height)
+    half = w / 2
+    landmarks = _landmarks(layout, [
+        ("corridor_start", 1.2, half, la, half), ("door_view", door_x[2], half, door_x[2], 0.0),
+        ("corridor_back", 0.8 * la, half, 0.0, half), ("arm_end", la - half, w + lb - 1.2, la - half, 0.0)])
+    return layout, landmarks
