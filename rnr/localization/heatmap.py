@@ -21,8 +21,6 @@ from torch import Tensor
 
 from rnr.localization.pose import wrap_angle
 
-_CORNERS = torch.tensor([[du, dv, dr] for du in (0, 1) for dv in (0, 1) for dr in (0, 1)])
-
 
 @dataclass
 class Heatmap:
@@ -70,14 +68,6 @@ class Heatmap:
         s = self.cell_size
         return np.array([x0 + (u + 0.5) * s, y0 + (v + 0.5) * s, float(wrap_angle(2 * math.pi * r / self.R))])
 
-    def _continuous_index(self, xya: Tensor) -> tuple[Tensor, Tensor, Tensor]:
-        """Fractional (u, v, r) of poses [N, 3], with integer positions at cell centres and bin centres."""
-        x0, y0 = self.origin_xy
-        fu = (xya[:, 0] - x0) / self.cell_size - 0.5
-        fv = (xya[:, 1] - y0) / self.cell_size - 0.5
-        fr = torch.remainder(xya[:, 2], 2 * math.pi) * (self.R / (2 * math.pi))
-        return fu, fv, fr
-
     def lookup(self, xya: Tensor, log_floor: float) -> Tensor:
         """log H at poses ``xya`` [N, 3] (x, y, alpha) -> [N] (dtype of ``xya``), trilinear in (u, v, r).
 
@@ -91,22 +81,31 @@ class Heatmap:
         R, U, V = self.R, self.U, self.V
         floor = float(log_floor)
         finite = torch.isfinite(xya).all(dim=1)
-        xya = torch.where(finite.unsqueeze(1), xya, torch.zeros_like(xya))
-        fu, fv, fr = self._continuous_index(xya)
-        u0, v0, r0 = torch.floor(fu), torch.floor(fv), torch.floor(fr)
-        t = torch.stack([fu - u0, fv - v0, fr - r0])  # [3, N] fractions
-        corner = _CORNERS.to(xya.device)  # [8, 3] offsets (du, dv, dr) in {0, 1}
-        u = u0.long() + corner[:, :1]  # [8, N]
-        v = v0.long() + corner[:, 1:2]
-        r = torch.remainder(r0.long() + corner[:, 2:], R)
-        inside = (u >= 0) & (u < U) & (v >= 0) & (v < V)
-        idx = r * (U * V) + u.clamp(0, U - 1) * V + v.clamp(0, V - 1)
-        val = self.log_prob.reshape(-1).take(idx).to(xya.dtype)
-        val = torch.where(inside & (val >= floor), val, torch.full_like(val, floor))  # NaN, -inf, off-map -> floor
-        cw = corner.to(xya.dtype).unsqueeze(-1)  # [8, 3, 1]
-        weight = (cw * t.unsqueeze(0) + (1 - cw) * (1 - t.unsqueeze(0))).prod(dim=1)  # [8, N]
-        out = (weight * val).sum(dim=0)
-        return torch.where(finite, out, torch.full_like(out, floor))
+        xya = torch.where(finite.unsqueeze(1), xya, 0.0)
+        x0, y0 = self.origin_xy
+        inv = 1.0 / self.cell_size
+        f = (xya - torch.tensor([x0, y0, 0.0], dtype=xya.dtype, device=xya.device)) * \
+            torch.tensor([inv, inv, R / (2 * math.pi)], dtype=xya.dtype, device=xya.device) - \
+            torch.tensor([0.5, 0.5, 0.0], dtype=xya.dtype, device=xya.device)  # [N, 3] fractional (u, v, r)
+        f0 = torch.floor(f)
+        t = f - f0  # [N, 3] fractions towards the upper neighbour
+        lo = f0.long()
+        lo[:, 2] = torch.remainder(lo[:, 2], R)
+        hi = lo + 1
+        hi[:, 2] = torch.where(hi[:, 2] >= R, hi[:, 2] - R, hi[:, 2])  # circular yaw axis
+        idx = torch.stack([lo, hi], dim=2)  # [N, 3, 2] neighbour index per axis
+        w = torch.stack([1 - t, t], dim=2)  # [N, 3, 2] linear weights per axis
+        size = torch.tensor([U, V], device=xya.device).view(1, 2, 1)
+        inside = (idx[:, :2] >= 0) & (idx[:, :2] < size)  # [N, 2, 2]
+        uv = idx[:, :2].clamp_min(0).minimum(size - 1)
+        flat = (idx[:, 2].view(-1, 1, 1, 2) * (U * V) + uv[:, 0].view(-1, 2, 1, 1) * V
+                + uv[:, 1].view(-1, 1, 2, 1))  # [N, 2u, 2v, 2r]
+        val = self.log_prob.reshape(-1).take(flat).to(xya.dtype)
+        ok = (inside[:, 0].view(-1, 2, 1, 1) & inside[:, 1].view(-1, 1, 2, 1)) & (val >= floor)  # NaN/-inf fail
+        val = torch.where(ok, val, floor)
+        weight = w[:, 0].view(-1, 2, 1, 1) * w[:, 1].view(-1, 1, 2, 1) * w[:, 2].view(-1, 1, 1, 2)
+        out = (weight * val).sum(dim=(1, 2, 3))
+        return torch.where(finite, out, floor)
 
     def sample(self, n: int, generator: torch.Generator) -> Tensor:
         """Draw ``n`` poses [n, 3] float64 (x, y, alpha in [-pi, pi)) with probability exp(log_prob).

@@ -1,0 +1,190 @@
+"""Heatmap-weighted particle filter over planar poses (Section IV-B, eq. 9).
+
+Each particle is a pose (x, y, alpha) in the map's world frame (metres, radians; the paper's grid
+position (u, v) is the same thing in cells).  Per frame:
+
+* :meth:`ParticleFilter.predict` moves every particle by the body-frame odometry delta, applied in
+  the particle's own frame (``rnr.localization.pose.apply_delta``), plus Gaussian noise;
+* :meth:`ParticleFilter.update` weighs the particles by the correlation localizer's heatmap,
+  ``log w += tau * log H(x, y, alpha)`` (trilinear lookup, a floor off the map), normalises, keeps the
+  AMCL running means w_slow / w_fast of the average likelihood, injects particles drawn from the
+  current heatmap with probability ``max(0, 1 - w_fast / w_slow)`` (kidnapped-robot recovery) and
+  resamples systematically when ``N_eff = 1 / sum w^2`` falls below ``resample_ratio * N``;
+* :meth:`ParticleFilter.estimate` is eq. 9: the weighted mean position and
+  ``alpha = atan2(sum w sin alpha, sum w cos alpha)``, with a covariance.
+
+Everything runs in float64 on the CPU with one seeded ``torch.Generator``: a filter built with the same
+seed and fed the same inputs gives the same particles.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from rnr.config import ParticleFilterConfig
+from rnr.localization.api import Estimate, check_odometry
+from rnr.localization.heatmap import Heatmap
+from rnr.localization.pose import apply_delta, wrap_angle
+
+
+def systematic_resample(weights: Tensor, u0: float) -> Tensor:
+    """Low-variance resampling: indices [N] (int64) of normalised ``weights`` [N] at positions (m + u0) / N.
+
+    ``u0`` in [0, 1) is the single random offset; index m is the first i with cdf[i] > (m + u0) / N, where
+    cdf = cumsum(weights) / sum(weights) (so a zero weight is never drawn).
+    """
+    n = weights.shape[0]
+    cdf = torch.cumsum(weights.double(), dim=0)
+    cdf = cdf / cdf[-1]
+    positions = (torch.arange(n, dtype=torch.float64) + float(u0)) / n
+    return torch.searchsorted(cdf, positions, right=True).clamp_max(n - 1)
+
+
+def systematic_resample_reference(weights: Tensor, u0: float) -> Tensor:
+    """Plain loop reference of :func:`systematic_resample` (Probabilistic Robotics' low-variance sampler)."""
+    w = weights.double().tolist()
+    n = len(w)
+    cdf, c = [], 0.0
+    for wi in w:
+        c += wi
+        cdf.append(c)
+    cdf = [ci / cdf[-1] for ci in cdf]
+    out, i = [], 0
+    for m in range(n):
+        position = (m + float(u0)) / n
+        while position >= cdf[i] and i < n - 1:
+            i += 1
+        out.append(i)
+    return torch.tensor(out, dtype=torch.int64)
+
+
+def weighted_pose_stats(particles: Tensor, weights: Tensor) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 9 over particles [N, 3] and normalised weights [N] -> (mean (x, y, alpha) [3], covariance [3, 3]).
+
+    The yaw is the circular mean atan2(sum w sin, sum w cos); its variance is the circular variance
+    ``-2 ln |sum w e^{i alpha}|`` (equal to the ordinary variance for a small spread); the cross terms use
+    the deviations of alpha wrapped about the mean.
+    """
+    w = weights.double()
+    p = particles.double()
+    mx, my = float((w * p[:, 0]).sum()), float((w * p[:, 1]).sum())
+    s, c = float((w * torch.sin(p[:, 2])).sum()), float((w * torch.cos(p[:, 2])).sum())
+    ma = math.atan2(s, c)
+    d = torch.stack([p[:, 0] - mx, p[:, 1] - my, wrap_angle(p[:, 2] - ma)], dim=1)
+    cov = ((d * w.unsqueeze(1)).T @ d).numpy()
+    resultant = min(max(math.hypot(s, c), 1e-300), 1.0)
+    cov[2, 2] = -2.0 * math.log(resultant)
+    return np.array([mx, my, ma]), cov
+
+
+class ParticleFilter:
+    """Monte Carlo localisation on pose heatmaps; one instance per tracked robot.
+
+    Use: ``initialise(heatmap)`` (or a first ``update``), then per frame ``predict(delta)`` and
+    ``update(heatmap)``, and read ``estimate()``.
+    """
+
+    def __init__(self, cfg: ParticleFilterConfig, seed: int):
+        self.cfg = cfg
+        self.seed = int(seed)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget all particles and the running means; the random stream restarts from the seed."""
+        self.generator = torch.Generator().manual_seed(self.seed)
+        self.particles = torch.zeros(0, 3, dtype=torch.float64)  # [N, 3] (x, y, alpha)
+        self.log_weights = torch.zeros(0, dtype=torch.float64)  # [N] normalised log w
+        self.w_slow = 0.0
+        self.w_fast = 0.0
+        self.last_injected = 0
+        self.last_resampled = False
+
+    @property
+    def initialised(self) -> bool:
+        return self.particles.shape[0] > 0
+
+    @property
+    def weights(self) -> Tensor:
+        """Normalised weights [N] float64."""
+        return torch.exp(self.log_weights)
+
+    @property
+    def n_eff(self) -> float:
+        """Effective sample size 1 / sum w^2."""
+        return float(1.0 / (self.weights ** 2).sum())
+
+    def initialise(self, heatmap: Heatmap) -> None:
+        """Draw ``cfg.particles`` particles from ``heatmap`` with equal weights."""
+        n = self.cfg.particles
+        self.particles = heatmap.sample(n, self.generator)
+        self.log_weights = torch.full((n,), -math.log(n), dtype=torch.float64)
+        self.w_slow = 0.0
+        self.w_fast = 0.0
+
+    def initialise_at(self, xya: np.ndarray, std_xy: float, std_yaw: float) -> None:
+        """Start the particles around a known pose (x, y, alpha) with Gaussian spreads (m, rad)."""
+        n = self.cfg.particles
+        centre = torch.as_tensor(np.asarray(xya, dtype=np.float64))
+        if centre.shape != (3,) or not torch.isfinite(centre).all():
+            raise ValueError(f"ParticleFilter.initialise_at: pose must be finite (x, y, alpha), got {xya!r}")
+        noise = torch.randn(n, 3, generator=self.generator, dtype=torch.float64) * \
+            torch.tensor([std_xy, std_xy, std_yaw], dtype=torch.float64)
+        p = centre + noise
+        p[:, 2] = wrap_angle(p[:, 2])
+        self.particles = p
+        self.log_weights = torch.full((n,), -math.log(n), dtype=torch.float64)
+        self.w_slow = 0.0
+        self.w_fast = 0.0
+
+    def predict(self, delta: np.ndarray | None) -> None:
+        """Move the particles by the body-frame odometry ``delta`` (dx, dy, dalpha) [3] plus motion noise.
+
+        A None delta or an uninitialised filter leaves the particles as they are; a non-finite delta is a ValueError.
+        """
+        d = check_odometry(delta)
+        if d is None or not self.initialised:
+            return
+        n = self.particles.shape[0]
+        std = torch.tensor([self.cfg.motion_noise_xy, self.cfg.motion_noise_xy,
+                            math.radians(self.cfg.motion_noise_yaw_deg)], dtype=torch.float64)
+        noisy = torch.from_numpy(d) + torch.randn(n, 3, generator=self.generator, dtype=torch.float64) * std
+        self.particles = apply_delta(self.particles, noisy)
+
+    def update(self, heatmap: Heatmap) -> None:
+        """Weigh the particles by ``heatmap``; inject and resample as needed.  Initialises an empty filter."""
+        if not self.initialised:
+            self.initialise(heatmap)
+            return
+        cfg = self.cfg
+        n = self.particles.shape[0]
+        log_lik = cfg.temperature * heatmap.lookup(self.particles, cfg.log_floor)  # [N]
+        joint = self.log_weights + log_lik
+        log_total = torch.logsumexp(joint, dim=0)  # log sum_i w_i p_i: the average likelihood under the prior
+        self.log_weights = joint - log_total
+        w_avg = math.exp(float(log_total))
+        self.w_slow = w_avg if self.w_slow == 0.0 else self.w_slow + cfg.alpha_slow * (w_avg - self.w_slow)
+        self.w_fast = w_avg if self.w_fast == 0.0 else self.w_fast + cfg.alpha_fast * (w_avg - self.w_fast)
+        p_inject = max(0.0, 1.0 - self.w_fast / self.w_slow) if self.w_slow > 0 else 0.0
+        inject = torch.rand(n, generator=self.generator, dtype=torch.float64) < p_inject if p_inject > 0 else None
+        k = int(inject.sum()) if inject is not None else 0
+        self.last_injected = k
+        self.last_resampled = k > 0 or self.n_eff < cfg.resample_ratio * n
+        if self.last_resampled:
+            u0 = float(torch.rand((), generator=self.generator, dtype=torch.float64))
+            self.particles = self.particles[systematic_resample(self.weights, u0)]
+            self.log_weights = torch.full((n,), -math.log(n), dtype=torch.float64)
+        if k > 0:  # AMCL injects during resampling; drawn from the current heatmap ("sensor resetting")
+            self.particles[inject] = heatmap.sample(k, self.generator)
+
+    def estimate(self) -> Estimate:
+        """Eq. 9: weighted mean (x, y), circular-mean yaw, covariance; converged: sqrt(var x + var y) < converged_m."""
+        if not self.initialised:
+            raise RuntimeError("ParticleFilter.estimate: the filter has no particles (call initialise or update first)")
+        mean, cov = weighted_pose_stats(self.particles, self.weights)
+        spread = math.sqrt(max(cov[0, 0] + cov[1, 1], 0.0))
+        return Estimate(x=float(mean[0]), y=float(mean[1]), yaw=float(mean[2]), covariance=cov,
+                        converged=spread < self.cfg.converged_m)

@@ -1,0 +1,155 @@
+"""Particle filter (eq. 9) on synthetic heatmaps: convergence, resampling, yaw wrap, kidnapping, determinism."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from rnr.config import ParticleFilterConfig
+from rnr.localization.heatmap import Heatmap
+from rnr.localization.particle_filter import (
+    ParticleFilter,
+    systematic_resample,
+    systematic_resample_reference,
+    weighted_pose_stats,
+)
+from rnr.localization.pose import angle_error_deg, apply_delta, body_delta
+
+R, U, V, S = 18, 48, 48, 0.25  # 12 m x 12 m
+ORIGIN = (-6.0, -6.0)
+
+
+def bump_heatmap(truth, sigma_xy=0.3, sigma_yaw_deg=15.0, ghost=None):
+    """A log-softmax Gaussian bump around ``truth`` (x, y, alpha); optionally a weaker ghost bump."""
+    u = torch.arange(U, dtype=torch.float64)
+    x = ORIGIN[0] + (u + 0.5) * S
+    y = ORIGIN[1] + (u + 0.5) * S
+    a = torch.arange(R, dtype=torch.float64) * 2 * math.pi / R
+
+    def bump(p, scale):
+        dxy = (x.view(1, U, 1) - p[0]) ** 2 + (y.view(1, 1, V) - p[1]) ** 2
+        da = torch.remainder(a - p[2] + math.pi, 2 * math.pi) - math.pi
+        return scale - dxy / (2 * sigma_xy ** 2) - (da.view(R, 1, 1) ** 2) / (2 * math.radians(sigma_yaw_deg) ** 2)
+
+    logits = bump(truth, 0.0)
+    if ghost is not None:
+        logits = torch.logaddexp(logits, bump(ghost, -1.0))
+    return Heatmap(torch.log_softmax(logits.reshape(-1), 0).reshape(R, U, V).float(), ORIGIN, S)
+
+
+def trajectory(n, start=(-3.0, -2.0, 0.3), step=0.15, turn_deg=4.0):
+    poses = [np.array(start)]
+    for _ in range(n - 1):
+        poses.append(apply_delta(poses[-1], np.array([step, 0.0, math.radians(turn_deg)])))
+    return np.stack(poses)
+
+
+def run(pf, truths, rng, odo_xy=0.02, odo_yaw_deg=1.0, kidnap_at=None):
+    errors = []
+    for i, truth in enumerate(truths):
+        if i > 0:
+            delta = body_delta(truths[i - 1], truth)
+            if kidnap_at is not None and i == kidnap_at:
+                delta = np.zeros(3)  # the robot does not know it was carried away
+            noisy = delta + rng.normal(0, [odo_xy, odo_xy, math.radians(odo_yaw_deg)])
+            pf.predict(noisy)
+        pf.update(bump_heatmap(torch.as_tensor(truth)))
+        est = pf.estimate()
+        errors.append((math.hypot(est.x - truth[0], est.y - truth[1]), float(angle_error_deg(est.yaw, truth[2]))))
+    return np.array(errors)
+
+
+def small_cfg(**kw):
+    return ParticleFilterConfig(particles=kw.pop("particles", 500), **kw)
+
+
+def test_converges_to_moving_truth():
+    pf = ParticleFilter(small_cfg(), seed=0)
+    assert not pf.initialised
+    errors = run(pf, trajectory(30), np.random.default_rng(0))
+    assert pf.initialised
+    assert errors[-10:, 0].max() < 0.15, errors[-10:, 0]
+    assert errors[-10:, 1].max() < 5.0, errors[-10:, 1]
+    assert pf.estimate().converged
+    assert pf.estimate().covariance.shape == (3, 3)
+
+
+def test_ghost_peak_does_not_win_with_odometry():
+    """A heatmap with a second, weaker mode: the filter stays on the true track."""
+    truths = trajectory(25)
+    pf = ParticleFilter(small_cfg(), seed=1)
+    rng = np.random.default_rng(1)
+    for i, truth in enumerate(truths):
+        if i > 0:
+            pf.predict(body_delta(truths[i - 1], truth) + rng.normal(0, [0.02, 0.02, 0.02]))
+        ghost = torch.tensor([truth[0] + 3.0, truth[1] + 2.0, truth[2] + 1.0]) if i >= 5 else None
+        pf.update(bump_heatmap(torch.as_tensor(truth), ghost=ghost))
+    est = pf.estimate()
+    assert math.hypot(est.x - truths[-1][0], est.y - truths[-1][1]) < 0.2
+
+
+def test_systematic_resample_equals_reference():
+    g = torch.Generator().manual_seed(3)
+    for n in (1, 7, 100, 1000):
+        w = torch.rand(n, generator=g, dtype=torch.float64) ** 4
+        w[torch.rand(n, generator=g) < 0.3] = 0.0
+        if w.sum() == 0:
+            w[0] = 1.0
+        w = w / w.sum()
+        for u0 in (0.0, 0.37, 0.999999):
+            fast = systematic_resample(w, u0)
+            assert torch.equal(fast, systematic_resample_reference(w, u0))
+            assert bool((w[fast] > 0).all())
+    one_hot = torch.zeros(10, dtype=torch.float64)
+    one_hot[6] = 1.0
+    assert torch.equal(systematic_resample(one_hot, 0.5), torch.full((10,), 6))
+
+
+def test_yaw_mean_across_pi():
+    p = torch.tensor([[0.0, 0.0, math.pi - 0.05], [0.0, 0.0, -math.pi + 0.05]], dtype=torch.float64)
+    mean, cov = weighted_pose_stats(p, torch.tensor([0.5, 0.5], dtype=torch.float64))
+    assert abs(abs(mean[2]) - math.pi) < 1e-9
+    assert cov[2, 2] == pytest.approx(0.05 ** 2, rel=1e-2)
+    mean, _ = weighted_pose_stats(p, torch.tensor([0.75, 0.25], dtype=torch.float64))
+    assert 0 < mean[2] < math.pi and angle_error_deg(mean[2], math.pi - 0.025) < 0.1
+
+
+def test_tracks_through_the_yaw_wrap():
+    truths = trajectory(24, start=(-2.0, -3.0, math.radians(150)), step=0.1, turn_deg=5.0)  # 150 deg -> -115 deg
+    pf = ParticleFilter(small_cfg(), seed=2)
+    errors = run(pf, truths, np.random.default_rng(2))
+    assert errors[8:, 1].max() < 6.0, errors[:, 1]
+    assert errors[8:, 0].max() < 0.2
+
+
+def test_kidnapped_robot_recovers_by_injection():
+    truths = trajectory(40)
+    truths[20:] += np.array([4.0, 3.0, 2.0])  # teleported between frames 19 and 20
+    truths[20:, 2] = np.remainder(truths[20:, 2] + math.pi, 2 * math.pi) - math.pi
+    pf = ParticleFilter(small_cfg(), seed=4)
+    errors = run(pf, truths, np.random.default_rng(4), kidnap_at=20)
+    assert errors[15:20, 0].max() < 0.2
+    assert errors[20, 0] > 3.0
+    recovered = [i for i in range(20, 40) if errors[i:, 0].max() < 0.5]
+    # w_fast has to fall below the slowly adapting w_slow first (AMCL), then injection pulls the filter back
+    assert recovered and recovered[0] <= 30, errors[20:, 0]
+
+
+def test_seeded_determinism_and_errors():
+    truths = trajectory(8)
+    a = ParticleFilter(small_cfg(), seed=7)
+    b = ParticleFilter(small_cfg(), seed=7)
+    ea = run(a, truths, np.random.default_rng(0))
+    eb = run(b, truths, np.random.default_rng(0))
+    assert np.array_equal(ea, eb) and torch.equal(a.particles, b.particles)
+    c = ParticleFilter(small_cfg(), seed=8)
+    run(c, truths, np.random.default_rng(0))
+    assert not torch.equal(a.particles, c.particles)
+    a.reset()
+    assert not a.initialised
+    with pytest.raises(RuntimeError, match="no particles"):
+        a.estimate()
+    a.initialise(bump_heatmap(torch.as_tensor(truths[0])))
+    with pytest.raises(ValueError, match="not finite"):
+        a.predict(np.array([0.1, math.nan, 0.0]))
