@@ -1,0 +1,97 @@
+"""Table II (localization on the test scenes): checked metrics, Markdown and LaTeX in the paper's layout.
+
+Metrics per method: ``e_dist`` mean distance error [m], ``e_ori`` mean absolute yaw error [deg],
+``rr`` fraction of frames with e_dist below ``localization.success_m`` (the paper's RR, 0.5 m),
+``ms`` mean localization time per frame [ms].
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from rnr.errors import DataError
+from rnr.reporting.inputs import fmt, hz, mapping, number, numeric_extras, section
+
+METHODS = ("loc_nerf", "rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf")  # the paper's row order
+METHOD_LABELS = {"loc_nerf": "Loc-NeRF", "rnr_map": "RNR-Map", "rnr_map_pf": "RNR-Map w/ PF",
+                 "rnr_map_pp": "RNR-Map++", "rnr_map_pp_pf": "RNR-Map++ w/ PF"}
+KEYS = ("e_dist", "e_ori", "rr", "ms")
+# Table II of the paper (ScanNet test scenes): e_dist [m], e_ori [deg], RR [fraction], time [ms];
+# the paper quotes times only for RNR-Map++ w/ PF (33.8 ms) and Loc-NeRF (2340 ms), in its text.
+PAPER_TABLE_II: dict[str, dict[str, float | None]] = {
+    "loc_nerf": {"e_dist": 1.472, "e_ori": 44.738, "rr": 0.443, "ms": 2340.0},
+    "rnr_map": {"e_dist": 0.375, "e_ori": 14.671, "rr": 0.901, "ms": None},
+    "rnr_map_pf": {"e_dist": 0.156, "e_ori": 5.804, "rr": 0.957, "ms": None},
+    "rnr_map_pp": {"e_dist": 0.293, "e_ori": 10.552, "rr": 0.945, "ms": None},
+    "rnr_map_pp_pf": {"e_dist": 0.119, "e_ori": 4.117, "rr": 0.971, "ms": 33.8},
+}
+_BOUNDS = {"e_dist": (0.0, None), "e_ori": (0.0, 180.0), "rr": (0.0, 1.0), "ms": (0.0, None)}
+
+
+def localization_metrics(data: Any, path: Path | str) -> tuple[dict[str, Any], dict[str, str]]:
+    """Checked ``{method: {e_dist, e_ori, rr, ms, extras...}, extras...}`` and the per-method notes.
+
+    ``data`` is the parsed ``reports/localization.json`` (``{"localization": {...}}`` or the bare
+    object). Every method of :data:`METHODS` must be there with the four keys (``null`` = not run).
+    """
+    loc = section(data, "localization", path)
+    out: dict[str, Any] = {}
+    notes: dict[str, str] = {}
+    for method in METHODS:
+        entry = mapping(loc, method, path, "localization")
+        row = {k: number(entry, k, path, f"localization.{method}", nullable=True, lo=_BOUNDS[k][0], hi=_BOUNDS[k][1])
+               for k in KEYS}
+        row.update(numeric_extras(entry, set(KEYS) | {"note"}))
+        if "note" in entry:
+            if not isinstance(entry["note"], str):
+                raise DataError(f"{path}: `localization.{method}.note` must be a string")
+            notes[method] = entry["note"]
+        out[method] = row
+    out.update(numeric_extras(loc, set(METHODS)))
+    return out, notes
+
+
+def _cell(value: float | None, paper: float | None, digits: int, scale: float = 1.0) -> str:
+    return f"{fmt(value, digits, scale)} ({fmt(paper, digits, scale) if paper is not None else '–'})"
+
+
+def localization_markdown(loc: dict[str, Any], notes: dict[str, str] | None = None) -> str:
+    """Table II in Markdown, each cell 'ours (paper)'; a time column and its rate in Hz."""
+    rows = ["| Method | e_dist (m) ↓ | e_ori (°) ↓ | RR (%) ↑ | time (ms) ↓ | rate (Hz) ↑ |",
+            "|:--|--:|--:|--:|--:|--:|"]
+    for method in METHODS:
+        r, p = loc[method], PAPER_TABLE_II[method]
+        label = METHOD_LABELS[method] + (" ¹" if notes and method in notes else "")
+        rate, paper_rate = hz(r["ms"]), hz(p["ms"])
+        rows.append(f"| {label} | {_cell(r['e_dist'], p['e_dist'], 3)} | {_cell(r['e_ori'], p['e_ori'], 3)} | "
+                    f"{_cell(r['rr'], p['rr'], 1, 100.0)} | {_cell(r['ms'], p['ms'], 1)} | "
+                    f"{_cell(rate, paper_rate, 2)} |")
+    text = "\n".join(rows) + "\n\nEach cell: ours (the paper's, ScanNet test scenes; – where the paper gives none).\n"
+    for method, note in (notes or {}).items():
+        text += f"¹ {METHOD_LABELS[method]}: {note}\n"
+    return text
+
+
+def localization_latex(loc: dict[str, Any]) -> str:
+    """Table II as a booktabs tabular in the paper's layout (ours; best of each column in bold)."""
+    lower = {"e_dist": True, "e_ori": True, "rr": False, "ms": True}
+    best = {}
+    for k in KEYS:
+        values = [loc[m][k] for m in METHODS if loc[m][k] is not None]
+        best[k] = (min if lower[k] else max)(values) if values else None
+    lines = [r"\begin{tabular}{l|cccc}", r"\toprule",
+             r"\textbf{Method} & $\boldsymbol{e_{dist}(m)}$ $\downarrow$ & "
+             r"$\boldsymbol{e_{ori}(^{\circ})}$ $\downarrow$ & \textbf{RR(\%)} $\uparrow$ & "
+             r"\textbf{Time(ms)} $\downarrow$ \\", r"\midrule"]
+    for method in METHODS:
+        if method in ("rnr_map", "rnr_map_pp"):
+            lines.append(r"\midrule")
+        cells = []
+        for k, digits, scale in (("e_dist", 3, 1.0), ("e_ori", 3, 1.0), ("rr", 1, 100.0), ("ms", 1, 1.0)):
+            v = loc[method][k]
+            text = fmt(v, digits, scale)
+            cells.append(rf"\textbf{{{text}}}" if v is not None and v == best[k] else text)
+        lines.append(f"{METHOD_LABELS[method]} & " + " & ".join(cells) + r" \\")
+    lines += [r"\bottomrule", r"\end{tabular}"]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,115 @@
+"""Table III (image-goal navigation): checked metrics, Markdown and LaTeX in the paper's layout.
+
+Per method and environment the successes ``k`` of ``n`` episodes and ``success = k / n``; the
+``total`` pools both environments; ``loc_ms`` is the mean localization time per step [ms].
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from rnr.errors import DataError
+from rnr.reporting.inputs import fmt, hz, mapping, number, numeric_extras, section
+
+METHODS = ("rnr_map_optim", "rnr_nav")  # the paper's row order
+METHOD_LABELS = {"rnr_map_optim": "RNR-Map w/ Optim.", "rnr_nav": "RNR-Nav (ours)"}
+ENVIRONMENTS = ("laboratory", "corridor")
+ENV_LABELS = {"laboratory": "Laboratory", "corridor": "Corridor", "total": "Total"}
+# Table III of the paper (real Jackal runs): successes k of n per environment, localization ms
+PAPER_TABLE_III: dict[str, dict[str, Any]] = {
+    "rnr_map_optim": {"laboratory": (4, 20), "corridor": (1, 12), "total": (5, 32), "loc_ms": 248.0},
+    "rnr_nav": {"laboratory": (19, 20), "corridor": (8, 12), "total": (27, 32), "loc_ms": 39.4},
+}
+
+
+def _count(entry: dict[str, Any], key: str, path: Path | str, where: str) -> int:
+    value = entry.get(key)
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise DataError(f"{path}: `{where}.{key}` must be a non-negative integer, got {value!r}")
+    return value
+
+
+def _episodes(entry: dict[str, Any], path: Path | str, where: str) -> dict[str, Any]:
+    k, n = _count(entry, "k", path, where), _count(entry, "n", path, where)
+    if n == 0 or k > n:
+        raise DataError(f"{path}: `{where}` needs 0 <= k <= n and n >= 1, got k={k}, n={n}")
+    if "success" in entry:
+        given = number(entry, "success", path, where, lo=0.0, hi=1.0)
+        if abs(given - k / n) > 1e-6:
+            raise DataError(f"{path}: `{where}.success` = {given} disagrees with k / n = {k}/{n}")
+    return {"success": k / n, "k": k, "n": n, **numeric_extras(entry, {"k", "n", "success"})}
+
+
+def navigation_metrics(data: Any, path: Path | str) -> dict[str, Any]:
+    """Checked ``{method: {laboratory|corridor|total: {success, k, n}, loc_ms}}`` from ``navigation.json``.
+
+    ``total`` is computed from the environments; when the file gives one it must agree.
+    """
+    nav = section(data, "navigation", path)
+    out: dict[str, Any] = {}
+    for method in METHODS:
+        entry = mapping(nav, method, path, "navigation")
+        row: dict[str, Any] = {}
+        for env in ENVIRONMENTS:
+            row[env] = _episodes(mapping(entry, env, path, f"navigation.{method}"), path, f"navigation.{method}.{env}")
+        k = sum(row[e]["k"] for e in ENVIRONMENTS)
+        n = sum(row[e]["n"] for e in ENVIRONMENTS)
+        if "total" in entry:
+            given = _episodes(mapping(entry, "total", path, f"navigation.{method}"), path, f"navigation.{method}.total")
+            if (given["k"], given["n"]) != (k, n):
+                raise DataError(f"{path}: `navigation.{method}.total` is {given['k']}/{given['n']} but the "
+                                f"environments sum to {k}/{n}")
+        row["total"] = {"success": k / n, "k": k, "n": n}
+        row["loc_ms"] = number(entry, "loc_ms", path, f"navigation.{method}", nullable=True, lo=0.0)
+        row.update(numeric_extras(entry, set(ENVIRONMENTS) | {"total", "loc_ms"}))
+        out[method] = row
+    out.update(numeric_extras(nav, set(METHODS)))
+    return out
+
+
+def _rate(k: int, n: int) -> str:
+    return f"{100.0 * k / n:.1f} ({k}/{n})"
+
+
+def navigation_markdown(nav: dict[str, Any]) -> str:
+    """Table III in Markdown: success % (k/n) and localization time, ours beside the paper's."""
+    rows = ["| Method | Environment | Success (%) ↑ | paper | Loc. time (ms) ↓ | paper |", "|:--|:--|--:|--:|--:|--:|"]
+    for method in METHODS:
+        r, p = nav[method], PAPER_TABLE_III[method]
+        for i, env in enumerate((*ENVIRONMENTS, "total")):
+            label = METHOD_LABELS[method] if i == 0 else ""
+            time, paper_time = "", ""
+            if i == 0:
+                rate = hz(r["loc_ms"])
+                time = f"{fmt(r['loc_ms'], 1)} ({fmt(rate, 2)} Hz)"
+                paper_time = f"{p['loc_ms']:.1f} ({hz(p['loc_ms']):.2f} Hz)"
+            ours = _rate(r[env]["k"], r[env]["n"])
+            if env == "total":
+                ours, env_label = f"**{ours}**", "**Total**"
+            else:
+                env_label = ENV_LABELS[env]
+            rows.append(f"| {label} | {env_label} | {ours} | {_rate(*p[env])} | {time} | {paper_time} |")
+    return ("\n".join(rows) + "\n\nOurs: simulated Laboratory and Corridor environments; the paper's: a real Jackal "
+            "UGV with a Kinect v1.\n")
+
+
+def navigation_latex(nav: dict[str, Any]) -> str:
+    """Table III as a booktabs tabular in the paper's layout (needs multirow)."""
+    lines = [r"\begin{tabular}{@{}c c | c c@{}}", r"\toprule",
+             r"\textbf{Method} & \textbf{Environment} & {\textbf{Success Rate} (\%) $\uparrow$} & "
+             r"\textbf{Loc. Time($\boldsymbol{ms}$)} $\downarrow$ \\ \midrule"]
+    labels = {"rnr_map_optim": r"\begin{tabular}[c]{@{}c@{}}RNR-Map\\ w/ Optim.\end{tabular}",
+              "rnr_nav": r"\textbf{RNR-Nav (Ours)}"}
+    for j, method in enumerate(METHODS):
+        r = nav[method]
+        rate = hz(r["loc_ms"])
+        time = (rf"\multirow{{3}}{{*}}{{\begin{{tabular}}[c]{{@{{}}c@{{}}}}{fmt(r['loc_ms'], 1)} \\ "
+                rf"({fmt(rate, 2)}Hz)\end{{tabular}}}}")
+        for i, env in enumerate((*ENVIRONMENTS, "total")):
+            first = rf"\multirow{{3}}{{*}}{{{labels[method]}}}" if i == 0 else ""
+            cell = _rate(r[env]["k"], r[env]["n"])
+            end = r" \\" + (r" \midrule" if env == "total" and j < len(METHODS) - 1 else "")
+            lines.append(f"{first} & {ENV_LABELS[env]} & {{{cell}}} & {time if i == 0 else ''}{end}")
+    lines += [r"\bottomrule", r"\end{tabular}"]
+    return "\n".join(lines) + "\n"

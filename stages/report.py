@@ -1,0 +1,81 @@
+"""DVC stage ``report``: reports/metrics.json, Tables II-III and timings (md + tex), reports/README.md.
+
+``python -m stages.report`` reads the stages' metrics (schemas: ``rnr/reporting/report.py``); a missing
+input stops it with exit code 2 and names the file and the stage that writes it.
+``python -m stages.report --from-metrics FILE --out DIR`` renders the tables and README from a
+metrics file in the ``metrics.json`` layout instead (no params, data or other inputs read).
+"""
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from rnr.config import Config, to_dict
+from rnr.errors import DataError
+from rnr.reporting.environment import (
+    data_summary,
+    detect_profile,
+    load_overlays,
+    machine,
+    package_versions,
+    param_diffs,
+)
+from rnr.reporting.report import (
+    INPUTS,
+    RunInfo,
+    collect,
+    figures_in,
+    load_inputs,
+    lpips_reason,
+    render_from_metrics,
+    variant_tag,
+    write_report,
+)
+from stages._common import run_stage
+
+REPORTS = Path("reports")
+CONFIGS = Path("configs")
+
+
+def main(cfg: Config) -> str:
+    raw = load_inputs(".")
+    proposed = variant_tag(cfg.weight, cfg.pe)
+    report = collect(raw, proposed)
+    params = to_dict(cfg)
+    profile = detect_profile(params, load_overlays(CONFIGS))
+    info = RunInfo(profile=profile.label, params_diff=param_diffs(params),
+                   data=data_summary(raw["manifest"], INPUTS["manifest"][0]), packages=package_versions(),
+                   machine=machine(), figures=figures_in(REPORTS), lpips_reason=lpips_reason(raw["stages"]))
+    write_report(report, info, REPORTS)
+    h = report.metrics["headline"]
+    fmt = lambda v, d, s=1.0: "n/a" if v is None else f"{v * s:.{d}f}"  # noqa: E731
+    return (f"profile {profile.name}; Full PSNR {fmt(h['recon_full_psnr'], 2)} dB, RR w/ PF "
+            f"{fmt(h['loc_rr_pf'], 1, 100)} %, navigation success {fmt(h['nav_success'], 1, 100)} %, "
+            f"localization {fmt(h['loc_ms'], 1)} ms -> {REPORTS}/README.md")
+
+
+def render(metrics_file: Path, out_dir: Path, proposed: str = "true_true") -> None:
+    """Render the tables and README from a metrics file (the ``--from-metrics`` mode)."""
+    try:
+        metrics = json.loads(Path(metrics_file).read_text())
+    except (OSError, json.JSONDecodeError) as err:
+        raise DataError(f"{metrics_file}: cannot read the metrics: {err}") from err
+    render_from_metrics(metrics, out_dir, proposed)
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(prog="python -m stages.report", description=__doc__.split("\n")[0])
+    parser.add_argument("--from-metrics", type=Path, help="render from this metrics.json instead of the stages")
+    parser.add_argument("--out", type=Path, default=REPORTS, help="output folder of --from-metrics")
+    parser.add_argument("--proposed", default="true_true", help="recon variant of the proposed model (--from-metrics)")
+    args = parser.parse_args()
+    if args.from_metrics is None:
+        run_stage("report", main)
+    else:
+        try:
+            render(args.from_metrics, args.out, args.proposed)
+        except (DataError, ValueError) as err:
+            print(f"report: error: {err}", file=sys.stderr)
+            sys.exit(2)
+        print(f"report: rendered {args.from_metrics} into {args.out}")

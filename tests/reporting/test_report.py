@@ -1,0 +1,253 @@
+import copy
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from rnr.config import Config, deep_merge, from_dict, to_dict
+from rnr.errors import DataError
+from rnr.reporting.environment import data_summary, detect_profile, param_diffs
+from rnr.reporting.reading import targets
+from rnr.reporting.recon_table import VARIANT_ORDER, recon_metrics
+from rnr.reporting.report import INPUTS, RunInfo, collect, load_inputs, render_from_metrics, write_report
+from stages.report import render
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def recon_json():
+    results = {}
+    for k, tag in enumerate(VARIANT_ORDER):
+        row = {"psnr": 18.0 + 0.4 * k, "ssim": 0.62 + 0.01 * k}
+        results[tag] = {"seen": dict(row, psnr=row["psnr"] + 0.05), "full": dict(row, map_gain_db=0.5 + k),
+                        "observed_cells_median": 400}
+    return recon_metrics(results)
+
+
+def localization_json(rr_pf=0.982):
+    def row(e_dist, e_ori, rr, ms):
+        return {"e_dist": e_dist, "e_ori": e_ori, "rr": rr, "ms": ms, "frames": 600}
+
+    return {"localization": {"rnr_map": row(0.412, 15.2, 0.861, 21.4), "rnr_map_pf": row(0.171, 6.1, 0.944, 27.9),
+                             "rnr_map_pp": row(0.338, 11.7, 0.902, 22.6),
+                             "rnr_map_pp_pf": row(0.131, 4.52, rr_pf, 28.7),
+                             "loc_nerf": dict(row(1.205, 38.9, 0.517, 1873.0), note="100 particles at most on the CPU"),
+                             "frames": 600, "scenes": 6}}
+
+
+def navigation_json(nav_k_lab=17):
+    return {"navigation": {"rnr_nav": {"laboratory": {"k": nav_k_lab, "n": 20}, "corridor": {"k": 7, "n": 12},
+                                       "loc_ms": 41.2},
+                           "rnr_map_optim": {"laboratory": {"k": 6, "n": 20}, "corridor": {"k": 2, "n": 12},
+                                             "total": {"k": 8, "n": 32}, "loc_ms": 262.5}}}
+
+
+def bench_json():
+    return {"bench": {"f_reg_ms": 9.7, "localization_pf_ms": 28.7, "loc_nerf_ms": 1873.0, "optim_ms": 262.5,
+                      "loc_nerf_ratio": 1873.0 / 28.7, "optim_ratio": 262.5 / 28.7, "device": "cpu (2 threads)",
+                      "scaling": {"map_128": 28.7}}}
+
+
+def manifest_json():
+    scene = {"name": "synth_test_000", "frames": list(range(198)), "dropped": {"invalid_pose": [67, 139]}}
+    return {"splits": {"train": {"source": "synthetic", "scenes": [dict(scene, name="synth_train_000")]},
+                       "test": {"source": "synthetic", "scenes": [scene]}}}
+
+
+def write_inputs(root: Path, **overrides) -> Path:
+    files = {"reports/recon.json": recon_json(), "reports/localization.json": localization_json(),
+             "reports/navigation.json": navigation_json(), "reports/bench.json": bench_json(),
+             "data/prepared/manifest.json": manifest_json(),
+             "reports/stages/prepare_data.json": {"seconds": 320.5, "train": {"scenes": 24}},
+             "reports/stages/train_autoencoder_true_true.json": {"seconds": 397.4, "steps": 600},
+             "reports/stages/eval_recon_true_true.json": {"lpips_available": False, "lpips_reason": "no lpips"}}
+    files.update(overrides)
+    for name, data in files.items():
+        (root / name).parent.mkdir(parents=True, exist_ok=True)
+        (root / name).write_text(json.dumps(data))
+    return root
+
+
+def build(root: Path, proposed="true_true"):
+    raw = load_inputs(root)
+    report = collect(raw, proposed)
+    info = RunInfo(profile="default", data=data_summary(raw["manifest"], "manifest.json"),
+                   figures=["recon_samples.png"], lpips_reason="no lpips")
+    write_report(report, info, root / "reports")
+    return report, (root / "reports" / "README.md").read_text()
+
+
+def test_every_stage_lands_in_metrics_json_with_the_headline(tmp_path):
+    write_inputs(tmp_path)
+    build(tmp_path)
+    m = json.loads((tmp_path / "reports/metrics.json").read_text())
+    assert list(m)[0] == "headline"
+    assert m["headline"] == {"recon_full_psnr": pytest.approx(19.2), "loc_rr_pf": 0.982,
+                             "nav_success": pytest.approx(24 / 32), "loc_ms": 28.7}
+    assert m["localization"]["rnr_map_pp_pf"] == {"e_dist": 0.131, "e_ori": 4.52, "rr": 0.982, "ms": 28.7,
+                                                  "frames": 600}
+    assert "note" not in m["localization"]["loc_nerf"] and m["localization"]["scenes"] == 6
+    assert m["navigation"]["rnr_nav"]["laboratory"] == {"success": 0.85, "k": 17, "n": 20}
+    assert m["navigation"]["rnr_map_optim"]["total"] == {"success": 0.25, "k": 8, "n": 32}
+    assert m["bench"]["scaling"] == {"map_128": 28.7} and "device" not in m["bench"]
+    assert m["stages"] == {"prepare_data": {"seconds": 320.5}, "train_autoencoder_true_true": {"seconds": 397.4}}
+    assert m["recon"]["true_true"]["full"]["psnr"] == pytest.approx(19.2)
+
+
+def test_headline_follows_the_proposed_variant(tmp_path):
+    write_inputs(tmp_path)
+    report, _ = build(tmp_path, proposed="false_true")
+    assert report.metrics["headline"]["recon_full_psnr"] == pytest.approx(18.8)
+
+
+def test_tables_show_ours_beside_the_paper(tmp_path):
+    write_inputs(tmp_path)
+    _, readme = build(tmp_path)
+    tables = tmp_path / "reports/tables"
+    loc_md = (tables / "localization.md").read_text()
+    assert "| RNR-Map++ w/ PF | 0.131 (0.119) | 4.520 (4.117) | 98.2 (97.1) | 28.7 (33.8) |" in loc_md
+    assert "| Loc-NeRF ¹ | 1.205 (1.472) |" in loc_md and "¹ Loc-NeRF: 100 particles at most" in loc_md
+    assert "| RNR-Map | 0.412 (0.375) | 15.200 (14.671) | 86.1 (90.1) | 21.4 (–) |" in loc_md
+    nav_md = (tables / "navigation.md").read_text()
+    assert "| RNR-Nav (ours) | Laboratory | 85.0 (17/20) | 95.0 (19/20) | 41.2 (24.27 Hz) | 39.4 (25.38 Hz) |" in nav_md
+    assert "| **Total** | **25.0 (8/32)** | 15.6 (5/32) |" in nav_md
+    bench_md = (tables / "bench.md").read_text()
+    assert "| 9.7 | 103.09 | 12.1 | 82.64 |" in bench_md and "| 65.3× | 69.2× |" in bench_md
+    for name in ("localization", "navigation", "bench"):
+        tex = (tables / f"{name}.tex").read_text()
+        assert tex.startswith(r"\begin{tabular}") and r"\toprule" in tex and tex.rstrip().endswith(r"\end{tabular}")
+    assert r"RNR-Map++ w/ PF & \textbf{0.131} & \textbf{4.520} & \textbf{98.2} & 28.7 \\" in \
+        (tables / "localization.tex").read_text()
+    assert r"& Total & {75.0 (24/32)} &" in (tables / "navigation.tex").read_text()
+    # README: every table with the paper's numbers, the figure linked relatively, stage times, the data
+    assert loc_md.splitlines()[2] in readme and "95.0 (19/20)" in readme and "19.20 (19.11)" in readme
+    assert "![" in readme and "](figures/recon_samples.png)" in readme
+    assert "| `train_autoencoder_true_true` | 397.4 |" in readme and "**717.9**" in readme
+    assert "| test | synthetic | 1 | 198 | 2 invalid_pose |" in readme
+    assert "LPIPS n/a: no lpips" in readme
+
+
+def test_reading_follows_the_numbers(tmp_path):
+    good, bad = tmp_path / "good", tmp_path / "bad"
+    write_inputs(good)
+    write_inputs(bad, **{"reports/localization.json": localization_json(rr_pf=0.803),
+                         "reports/navigation.json": navigation_json(nav_k_lab=1)})
+    _, readme_good = build(good)
+    _, readme_bad = build(bad)
+    claim = "RNR-Map++ w/ PF reaches the paper's RR"
+    assert f"| {claim} | 97.1 % | 98.2 % | met |" in readme_good
+    assert f"| {claim} | 97.1 % | 80.3 % | **missed** |" in readme_bad
+    assert "its RR is 98.2 %, 1.1 % above the paper's 97.1 %" in readme_good
+    assert "its RR is 80.3 %, 16.8 % below the paper's 97.1 %" in readme_bad
+    assert "so ours is ahead by 50.0 points" in readme_good  # 24/32 against 8/32
+    assert "so ours is behind by 0.0 points" not in readme_bad and "so ours is not ahead: a tie" in readme_bad
+    assert "missed: " in readme_bad and claim in readme_bad.split("missed: ")[1].split("\n")[0]
+    assert claim not in readme_good.split("### The paper's claims")[0]
+    assert "Reconstruction: the proposed model (RNR-Map++ (weight + PE)) renders the Full set at 19.20 dB PSNR, " \
+           "0.09 dB above the paper's 19.11 dB" in readme_good
+
+
+def test_claims_are_unknown_not_met_when_a_number_is_missing():
+    loc = localization_json()["localization"]
+    loc["rnr_map_pp_pf"]["rr"] = None
+    raw = {"recon": recon_json(), "localization": {"localization": loc}, "navigation": navigation_json(),
+           "bench": bench_json()}
+    report = collect(raw, "true_true")
+    status = {t.claim: t.met for t in targets(report.metrics)}
+    assert status["RNR-Map++ w/ PF reaches the paper's RR"] is None
+    assert status["Weight + PE renders best (Full PSNR)"] is True
+    assert report.metrics["headline"]["loc_rr_pf"] is None
+
+
+@pytest.mark.parametrize("name, stage", [("reports/localization.json", "eval_localization"),
+                                         ("reports/navigation.json", "navigate"), ("reports/bench.json", "bench"),
+                                         ("reports/recon.json", "recon_report"),
+                                         ("data/prepared/manifest.json", "prepare_data")])
+def test_a_missing_input_names_the_file_and_its_stage(tmp_path, name, stage):
+    write_inputs(tmp_path)
+    (tmp_path / name).unlink()
+    with pytest.raises(DataError, match=rf"{name} is missing: it is written by the `{stage}` stage"):
+        load_inputs(tmp_path)
+
+
+def test_the_stage_exits_2_and_names_the_missing_file(tmp_path):
+    write_inputs(tmp_path)
+    (tmp_path / "reports/navigation.json").unlink()
+    (tmp_path / "params.yaml").write_text((REPO / "params.yaml").read_text())
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    proc = subprocess.run([sys.executable, "-m", "stages.report"], cwd=tmp_path, env=env, capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 2
+    assert "report: error: reports/navigation.json is missing: it is written by the `navigate` stage" in proc.stderr
+
+
+@pytest.mark.parametrize("name, data, message", [
+    ("reports/localization.json", {"localization": {**localization_json()["localization"], "rnr_map_pp_pf":
+                                   {"e_dist": 0.1, "e_ori": 4.0, "rr": 97.1, "ms": 30.0}}},
+     r"`localization.rnr_map_pp_pf.rr` = 97.1 is outside \[0.0, 1.0\]"),
+    ("reports/localization.json", {"localization": {"loc_nerf": {}}}, "missing key `localization.loc_nerf.e_dist`"),
+    ("reports/navigation.json", {"navigation": {**navigation_json()["navigation"], "rnr_nav":
+                                 {"laboratory": {"k": 3, "n": 2}, "corridor": {"k": 1, "n": 2}, "loc_ms": 1.0}}},
+     "`navigation.rnr_nav.laboratory` needs 0 <= k <= n"),
+    ("reports/navigation.json", {"navigation": {**navigation_json()["navigation"], "rnr_map_optim":
+                                 {**navigation_json()["navigation"]["rnr_map_optim"], "total": {"k": 9, "n": 32}}}},
+     "is 9/32 but the environments sum to 8/32"),
+    ("reports/bench.json", {"bench": {"f_reg_ms": 9.7}}, "missing key `bench.localization_pf_ms`"),
+])
+def test_bad_inputs_name_the_file_and_key(tmp_path, name, data, message):
+    write_inputs(tmp_path, **{name: data})
+    with pytest.raises(DataError, match=message) as err:
+        collect(load_inputs(tmp_path), "true_true", paths={k: str(tmp_path / v[0]) for k, v in INPUTS.items()})
+    assert name in str(err.value)
+
+
+def test_render_from_a_metrics_dict_reproduces_the_stage_outputs(tmp_path):
+    write_inputs(tmp_path)
+    build(tmp_path)
+    metrics = json.loads((tmp_path / "reports/metrics.json").read_text())
+    out = tmp_path / "again"
+    render_from_metrics(copy.deepcopy(metrics), out, info=RunInfo(profile="default"))
+    assert json.loads((out / "metrics.json").read_text()) == metrics
+    for name in ("localization.tex", "navigation.md", "navigation.tex", "bench.tex"):
+        assert (out / "tables" / name).read_text() == (tmp_path / "reports/tables" / name).read_text()
+    # notes and the device are not metrics: the re-rendered tables lack only those
+    first = (tmp_path / "reports/tables/localization.md").read_text().replace(" ¹", "").splitlines()
+    assert (out / "tables/localization.md").read_text().splitlines() == first[:-1]
+    assert "cpu (2 threads)" not in (out / "tables/bench.md").read_text()
+    # the stage's --from-metrics function, with a changed number
+    metrics["localization"]["rnr_map_pp_pf"]["rr"] = 0.5
+    (tmp_path / "m.json").write_text(json.dumps(metrics))
+    render(tmp_path / "m.json", tmp_path / "third")
+    assert "50.0 (97.1)" in (tmp_path / "third/tables/localization.md").read_text()
+    with pytest.raises(DataError, match="missing section"):
+        render_from_metrics({"recon": metrics["recon"]}, tmp_path / "x")
+
+
+def test_profile_detection_and_param_diffs():
+    defaults = to_dict(Config())
+    assert detect_profile(defaults, {}).label == "default" and param_diffs(defaults) == []
+    smoke_overlay = {"data": {"train": {"scenes": 2}}, "train_autoencoder": {"steps": 6, "rays": 128}}
+    paper_overlay = {"data": {"train": {"scenes": 500}}, "model": {"renderer": {"layers": 8}}}
+    overlays = {"smoke": smoke_overlay, "paper": paper_overlay}
+    run = to_dict(from_dict(deep_merge(defaults, deep_merge(smoke_overlay, {"train_autoencoder": {"steps": 9},
+                                                                            "weight": False}))))
+    profile = detect_profile(run, overlays)
+    assert profile.name == "smoke"
+    assert profile.label == "smoke + 2 override(s): weight, train_autoencoder.steps"
+    assert param_diffs(run) == [("weight", True, False), ("data.train.scenes", 24, 2),
+                                ("train_autoencoder.steps", 600, 9), ("train_autoencoder.rays", 1024, 128)]
+    paper = to_dict(from_dict(deep_merge(defaults, paper_overlay)))
+    assert detect_profile(paper, overlays).label == "paper"
+
+
+def test_real_overlays_are_detected():
+    from rnr.reporting.environment import load_overlays
+
+    overlays = load_overlays(REPO / "configs")
+    assert {"smoke", "paper"} <= set(overlays)
+    for name in ("smoke", "paper"):
+        cfg = to_dict(from_dict(deep_merge(to_dict(Config()), overlays[name])))
+        assert detect_profile(cfg, overlays).label == name
