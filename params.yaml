@@ -83,6 +83,7 @@ train_autoencoder:
   depth_weight: 0.1      # L1(rgb) + 0.1 L1(depth)
   grad_clip: 1.0
   checkpoint_every: 100
+  clips_per_step: 1      # torchrun processes share a step's clips and rays
 
 eval_recon:
   full_stride: 10        # Full set: every 10th frame of each test scene
@@ -156,6 +157,19 @@ navigation:
   camera_height: 0.45
   camera_pitch_deg: 0.0
   mapping_frames: 300
+  kinect_width: 640             # simulated Kinect v1 (sim.py renders at the f=128 size)
+  kinect_height: 480
+  kinect_fx: 525.0
+  kinect_fy: 525.0
+  kinect_cx: 319.5
+  kinect_cy: 239.5
+  depth_min_m: 0.5
+  depth_max_m: 5.0
+  depth_noise: 0.0019
+  edge_hole_prob: 0.5
+  record_focal: 128.0           # recorded bags at the map focal (525: full VGA)
+  mapping_rate_hz: 10.0
+  mapping_grid_m: 2.0
   obstacle_min_height: 0.05     # occupancy height band above the floor
   obstacle_max_height: 0.6
   floor_max_height: 0.03
@@ -163,6 +177,7 @@ navigation:
   obstacle_min_points: 2
   inflate_unknown: true         # conservative safe region
   snap_m: 0.5
+  clearance_cost_m: 0.25
   goal_min_confidence: 0.3
 
 bags:                          # name a real Jackal's topics here to replay its bags unchanged
@@ -173,6 +188,7 @@ bags:                          # name a real Jackal's topics here to replay its 
   pose_topic: /orb_slam3/camera_pose
   tf_static_topic: /tf_static
   max_sync_s: 0.02
+  compress: true
 
 bench:
   warmup: 3

@@ -166,6 +166,7 @@ class TrainAutoencoderConfig:
     depth_weight: float = param(0.1, "weight of the L1 depth loss (the original's L1(depth)/10)", ge=0)
     grad_clip: float = param(1.0, "clip the gradient norm to this before each Adam step (0 = off)", ge=0)
     checkpoint_every: int = param(100, "steps between checkpoints (a killed run resumes from the last one)", ge=1)
+    clips_per_step: int = param(1, "clips per step (each rays rays); torchrun processes share them, the result does not depend on their number", ge=1)
 
 
 @dataclass
@@ -263,6 +264,19 @@ class NavigationConfig:
     camera_height: float = param(0.45, "Kinect mount height above the floor, metres", gt=0)
     camera_pitch_deg: float = param(0.0, "Kinect mount pitch, degrees (up positive)")
     mapping_frames: int = param(300, "frames of the recorded mapping drive of each environment", ge=10)
+    kinect_width: int = param(640, "sim Kinect v1 image width, pixels", ge=16)
+    kinect_height: int = param(480, "sim Kinect v1 image height, pixels", ge=16)
+    kinect_fx: float = param(525.0, "sim Kinect v1 focal length fx, pixels", gt=0)
+    kinect_fy: float = param(525.0, "sim Kinect v1 focal length fy, pixels", gt=0)
+    kinect_cx: float = param(319.5, "sim Kinect v1 principal point x, pixels", ge=0)
+    kinect_cy: float = param(239.5, "sim Kinect v1 principal point y, pixels", ge=0)
+    depth_min_m: float = param(0.5, "sim Kinect: depth nearer than this reads 0 (invalid), metres", ge=0)
+    depth_max_m: float = param(5.0, "sim Kinect: depth beyond this reads 0 (invalid), metres", gt=0)
+    depth_noise: float = param(0.0019, "sim Kinect: depth noise std is depth_noise * z^2, metres", ge=0)
+    edge_hole_prob: float = param(0.5, "sim Kinect: probability that a pixel on a depth discontinuity reads 0", ge=0, le=1)
+    record_focal: float = param(128.0, "focal length of the images in the recorded bags (128: at the map focal, 156x117; 525: full VGA)", gt=0)
+    mapping_rate_hz: float = param(10.0, "frame rate of the recorded mapping drive (message stamps)", gt=0)
+    mapping_grid_m: float = param(2.0, "mapping drive: spacing of the viewpoints it visits (it turns a full circle at each), metres", gt=0)
     obstacle_min_height: float = param(0.05, "occupancy: points higher than this above the floor are obstacles, metres", gt=0)
     obstacle_max_height: float = param(0.6, "occupancy: ... up to this height (the Jackal with its Kinect mount), metres", gt=0)
     floor_max_height: float = param(0.03, "occupancy: points within this of the floor mark their cell free, metres", gt=0)
@@ -270,6 +284,7 @@ class NavigationConfig:
     obstacle_min_points: int = param(2, "occupancy: a cell is an obstacle when at least this many points fall in the height band", ge=1)
     inflate_unknown: bool = param(True, "safe region: unknown cells are inflated like obstacles (conservative); false: only unknown cells themselves are unsafe")
     snap_m: float = param(0.5, "planner: start and goal snap to the nearest safe cell within this; farther means no path, metres", ge=0)
+    clearance_cost_m: float = param(0.25, "planner: cells closer than this beyond the safe radius cost up to 3x, keeping paths off the margin's edge, metres", ge=0)
     goal_min_confidence: float = param(0.3, "set_goal raises GoalNotFound when locate_goal's confidence is below this", ge=0)
 
 
@@ -284,6 +299,7 @@ class BagsConfig:
     pose_topic: str = param("/orb_slam3/camera_pose", "geometry_msgs/msg/PoseStamped reference poses (ORB-SLAM3 in the paper)")
     tf_static_topic: str = param("/tf_static", "tf2_msgs/msg/TFMessage static transforms (camera mount)")
     max_sync_s: float = param(0.02, "colour, depth, odometry and pose messages within this many seconds are one frame", gt=0)
+    compress: bool = param(True, "zstd-compress the MCAP chunks of written bags (rosbag2 storage compression)")
 
 
 @dataclass
