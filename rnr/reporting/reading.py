@@ -97,8 +97,8 @@ def targets(metrics: dict[str, Any], proposed: str = "true_true") -> list[Target
         red = [_reduction(loc[a]["e_dist"], loc[a + "_pf"]["e_dist"]) for a in ("rnr_map", "rnr_map_pp")]
         paper_red = [_reduction(p[a]["e_dist"], p[a + "_pf"]["e_dist"]) for a in ("rnr_map", "rnr_map_pp")]
         out.append(Target("The particle filter lowers e_dist (RNR-Map / RNR-Map++)",
-                          " / ".join(f"−{100 * x:.1f} %" for x in paper_red),
-                          " / ".join(_f(None if x is None else -x, 1, " %", 100.0) for x in red),
+                          " / ".join(_signed(-100 * x, " %", 1) for x in paper_red),
+                          " / ".join(_signed(None if x is None else -100 * x, " %", 1) for x in red),
                           _all([None if x is None else x > 0 for x in red])))
         out.append(Target("RNR-Map++ localizes more accurately than RNR-Map (e_dist, without / with PF)",
                           f"{p['rnr_map_pp']['e_dist']:.3f} < {p['rnr_map']['e_dist']:.3f}, "
@@ -153,11 +153,19 @@ def targets_markdown(items: list[Target]) -> str:
     return "\n".join(rows) + "\n"
 
 
-def _cmp(ours: float, paper: float, unit: str, digits: int, higher: str = "above", lower: str = "below") -> str:
+def _cmp(ours: float, paper: float, unit: str, digits: int, higher: str = "above", lower: str = "below",
+         diff_unit: str | None = None) -> str:
+    """'<|ours - paper|><diff_unit> above/below the paper's <paper><unit>' (percentages differ in points)."""
     diff = ours - paper
     if round(diff, digits) == 0:
         return f"on par with the paper's {paper:.{digits}f}{unit}"
-    return f"{abs(diff):.{digits}f}{unit} {higher if diff > 0 else lower} the paper's {paper:.{digits}f}{unit}"
+    gap_unit = unit if diff_unit is None else diff_unit
+    return f"{abs(diff):.{digits}f}{gap_unit} {higher if diff > 0 else lower} the paper's {paper:.{digits}f}{unit}"
+
+
+def _pct_cmp(ours: float, paper: float) -> str:
+    """Fractions compared as percentages, their gap in percentage points."""
+    return _cmp(100 * ours, 100 * paper, " %", 1, diff_unit=" points")
 
 
 def _setting(data: dict[str, dict[str, Any]] | None, profile: str) -> str:
@@ -165,7 +173,8 @@ def _setting(data: dict[str, dict[str, Any]] | None, profile: str) -> str:
         return f"Profile `{profile}`."
     sources = {s.get("source") for s in data.values()}
     test = data.get("test", {})
-    where = f"{test.get('scenes', '?')} {test.get('source', '?')} test scenes"
+    n = test.get("scenes", "?")
+    where = f"{n} {test.get('source', '?')} test scene{'' if n == 1 else 's'}"
     if sources == {"scannet"}:
         return (f"Profile `{profile}`: Tables I-II come from {where}, the paper's setting (it used the 100 official "
                 "ScanNet test scenes); navigation runs in simulated environments, the paper's on a real robot.")
@@ -176,7 +185,7 @@ def _setting(data: dict[str, dict[str, Any]] | None, profile: str) -> str:
 
 def _recon_paragraph(r: dict[str, Any], proposed: str) -> str:
     full = _psnr(r, proposed)
-    text = f"Reconstruction: the proposed model ({VARIANT_LABELS[proposed]}) renders the Full set at "
+    text = f"Reconstruction: the proposed model, {VARIANT_LABELS[proposed]}, renders the Full set at "
     text += "n/a" if full is None else f"{full:.2f} dB PSNR, {_cmp(full, _paper_psnr(proposed), ' dB', 2)}"
     pe, w = _mean_gain(r, PE_PAIRS), _mean_gain(r, WEIGHT_PAIRS)
     pe_p, w_p = _mean_gain(r, PE_PAIRS, paper=True), _mean_gain(r, WEIGHT_PAIRS, paper=True)
@@ -203,7 +212,7 @@ def _loc_paragraph(loc: dict[str, Any]) -> str:
                      f"{b['e_dist']:.3f} m ({-100 * red:+.1f} %; paper: "
                      f"{-100 * _reduction(p['rnr_map_pp']['e_dist'], p['rnr_map_pp_pf']['e_dist']):+.1f} %)")
     if b["rr"] is not None:
-        parts.append(f"its RR is {100 * b['rr']:.1f} %, {_cmp(100 * b['rr'], 100 * p['rnr_map_pp_pf']['rr'], ' %', 1)}")
+        parts.append(f"its RR is {100 * b['rr']:.1f} %, {_pct_cmp(b['rr'], p['rnr_map_pp_pf']['rr'])}")
     base = loc["rnr_map_pf"]["e_dist"]
     if base is not None and b["e_dist"] is not None:
         better = b["e_dist"] < base
@@ -227,7 +236,7 @@ def _nav_paragraph(nav: dict[str, Any]) -> str:
     ours, base = nav["rnr_nav"], nav["rnr_map_optim"]
     t, bt = ours["total"], base["total"]
     text = (f"Navigation: RNR-Nav reaches the goal in {t['k']} of {t['n']} episodes ({100 * t['success']:.1f} %, "
-            f"{_cmp(100 * t['success'], 100 * p['rnr_nav']['total'][0] / p['rnr_nav']['total'][1], ' %', 1)}), "
+            f"{_pct_cmp(t['success'], p['rnr_nav']['total'][0] / p['rnr_nav']['total'][1])}), "
             f"RNR-Map w/ Optim. in {bt['k']} of {bt['n']} ({100 * bt['success']:.1f} %; paper: 15.6 %)")
     diff = t["success"] - bt["success"]
     text += (", so ours is ahead by " if diff > 0 else ", so ours is not ahead: " if diff == 0 else

@@ -1,11 +1,13 @@
 import copy
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+import yaml
 
 from rnr.config import Config, deep_merge, from_dict, to_dict
 from rnr.errors import DataError
@@ -140,13 +142,13 @@ def test_reading_follows_the_numbers(tmp_path):
     claim = "RNR-Map++ w/ PF reaches the paper's RR"
     assert f"| {claim} | 97.1 % | 98.2 % | met |" in readme_good
     assert f"| {claim} | 97.1 % | 80.3 % | **missed** |" in readme_bad
-    assert "its RR is 98.2 %, 1.1 % above the paper's 97.1 %" in readme_good
-    assert "its RR is 80.3 %, 16.8 % below the paper's 97.1 %" in readme_bad
+    assert "its RR is 98.2 %, 1.1 points above the paper's 97.1 %" in readme_good
+    assert "its RR is 80.3 %, 16.8 points below the paper's 97.1 %" in readme_bad
     assert "so ours is ahead by 50.0 points" in readme_good  # 24/32 against 8/32
     assert "so ours is behind by 0.0 points" not in readme_bad and "so ours is not ahead: a tie" in readme_bad
     assert "missed: " in readme_bad and claim in readme_bad.split("missed: ")[1].split("\n")[0]
     assert claim not in readme_good.split("### The paper's claims")[0]
-    assert "Reconstruction: the proposed model (RNR-Map++ (weight + PE)) renders the Full set at 19.20 dB PSNR, " \
+    assert "Reconstruction: the proposed model, RNR-Map++ (weight + PE), renders the Full set at 19.20 dB PSNR, " \
            "0.09 dB above the paper's 19.11 dB" in readme_good
 
 
@@ -182,6 +184,24 @@ def test_the_stage_exits_2_and_names_the_missing_file(tmp_path):
                           text=True, timeout=60)
     assert proc.returncode == 2
     assert "report: error: reports/navigation.json is missing: it is written by the `navigate` stage" in proc.stderr
+
+
+def test_the_stage_reports_the_profile_the_overrides_and_the_machine(tmp_path):
+    write_inputs(tmp_path)
+    params = to_dict(Config())
+    params["weight"] = False
+    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
+    shutil.copytree(REPO / "configs", tmp_path / "configs")
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    proc = subprocess.run([sys.executable, "-m", "stages.report"], cwd=tmp_path, env=env, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "report: profile default; Full PSNR 18.80 dB, RR w/ PF 98.2 %, navigation success 75.0 %" in proc.stdout
+    readme = (tmp_path / "reports/README.md").read_text()
+    assert "**Profile:** `default + 1 override(s): weight`" in readme and "| `weight` | `True` | `False` |" in readme
+    assert "Weight ✗, PE ✓" in readme and "torch " in readme and "logical cores" in readme
+    assert json.loads((tmp_path / "reports/metrics.json").read_text())["headline"]["recon_full_psnr"] == \
+        pytest.approx(18.8)
 
 
 @pytest.mark.parametrize("name, data, message", [
