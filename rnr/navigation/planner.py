@@ -168,31 +168,33 @@ def line_of_sight(safe: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
 def shortcut(safe: np.ndarray, path: list[Cell], cost: np.ndarray | None = None) -> list[Cell]:
     """Greedy line-of-sight shortcutting ("string pulling"): from each kept cell of ``path`` walk on while
     the later cells stay visible (cell centres joined by a segment on safe cells) and keep the last visible
-    one.  With ``cost`` [U, V] a shortcut may not cross cells dearer than the dearest cell of the stretch it
-    replaces, so it keeps the path's distance from the safe region's edge.  The first and last cells stay."""
+    one.  With ``cost`` [U, V] a shortcut must also cost no more than the stretch of path it replaces (the
+    segment's cost-weighted length, sampled every fifth of a cell), so it keeps the path's distance from the
+    safe region's edge.  The first and last cells stay; every kept segment is on safe cells."""
     if len(path) <= 2:
         return list(path)
     safe = np.asarray(safe, bool)
     centres = np.asarray(path, np.float64) + 0.5
-    path_cost_at = None if cost is None else np.asarray(cost)[tuple(np.asarray(path).T)]
+    if cost is not None:
+        cost = np.asarray(cost, np.float64)
+        c = cost[tuple(np.asarray(path).T)]
+        steps = np.linalg.norm(np.diff(centres, axis=0), axis=1) * 0.5 * (c[:-1] + c[1:])
+        along = np.concatenate([[0.0], np.cumsum(steps)])
 
-    def visible(i: int, j: int, limit: float) -> bool:
+    def visible(i: int, j: int) -> bool:
         if not line_of_sight(safe, centres[i], centres[j]):
             return False
         if cost is None:
             return True
         cells = segment_cells(centres[i], centres[j])
-        return bool((cost[cells[:, 0], cells[:, 1]] <= limit + 1e-9).all())
+        straight = float(np.linalg.norm(centres[j] - centres[i]) * cost[cells[:, 0], cells[:, 1]].mean())
+        return straight <= along[j] - along[i] + 1e-9
 
     out, i = [path[0]], 0
     while i < len(path) - 1:
         j = i + 1
-        limit = -math.inf if cost is None else float(path_cost_at[i:j + 1].max())
-        while j + 1 < len(path):
-            nxt = limit if cost is None else max(limit, float(path_cost_at[j + 1]))
-            if not visible(i, j + 1, nxt):
-                break
-            j, limit = j + 1, nxt
+        while j + 1 < len(path) and visible(i, j + 1):
+            j += 1
         out.append(path[j])
         i = j
     return out

@@ -1,0 +1,187 @@
+"""The navigator in closed loop with a planar point robot: it reaches the goal round an obstacle and stops
+within ``stop_m`` without leaving the safe region; it refuses goals it cannot find or reach; it replans
+on a jump of the pose estimate.
+
+The "localizer" here reports the robot's true pose (the planner and the action choice are under test,
+not localization); the robot loop applies the real action semantics of ``NavigationConfig``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from rnr.config import NavigationConfig
+from rnr.localization.api import Estimate
+from rnr.localization.pose import apply_delta, body_delta
+from rnr.navigation.actions import Action
+from rnr.navigation.navigator import GoalNotFound, Navigator
+from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap
+
+CFG = NavigationConfig()
+RGB, DEPTH = np.zeros((4, 4, 3), np.uint8), np.ones((4, 4), np.float32)
+
+
+class TruePose:
+    """Reports ``pose`` (x, y, alpha) [3] plus an optional ``offset`` [3]; counts its steps."""
+
+    def __init__(self, pose):
+        self.pose, self.offset, self.calls, self.resets = np.asarray(pose, float), np.zeros(3), 0, 0
+
+    def reset(self, initial=None):
+        self.resets += 1
+
+    def step(self, rgb, depth, odometry_delta, tilt=None):
+        self.calls += 1
+        x, y, a = self.pose + self.offset
+        return Estimate(x, y, a)
+
+
+def room_with_wall(split: bool = False) -> OccupancyMap:
+    """6 m x 4 m at 0.05 m, walled, with a wall from y = 0 to 2.75 m at x = 2.5 .. 3.5 (to the top if ``split``)."""
+    s = np.full((120, 80), FREE, np.uint8)
+    s[:2] = s[-2:] = OCCUPIED
+    s[:, :2] = s[:, -2:] = OCCUPIED
+    s[50:70, : 80 if split else 55] = OCCUPIED
+    return OccupancyMap(s, (0.0, 0.0), 0.05)
+
+
+def navigator(occ, goal, confidence=0.9, start=(1.0, 1.0, -math.pi / 2)):
+    loc = TruePose(start)
+    nav = Navigator(loc, occ, CFG, lambda rgb, depth, tilt: (np.asarray(goal, float), confidence))
+    return nav, loc
+
+
+def drive(nav: Navigator, loc: TruePose, max_steps: int = 300):
+    """The kinematic loop: real action amounts, odometry from the true motion; returns the poses and actions."""
+    poses, actions, previous = [loc.pose.copy()], [], None
+    for _ in range(max_steps):
+        odometry = None if previous is None else body_delta(previous, loc.pose)
+        action = nav.act(RGB, DEPTH, odometry)
+        actions.append(action)
+        if action == Action.STOP:
+            break
+        previous = loc.pose.copy()
+        step = {Action.FORWARD: (CFG.forward_m, 0.0, 0.0), Action.LEFT: (0.0, 0.0, math.radians(CFG.turn_deg)),
+                Action.RIGHT: (0.0, 0.0, -math.radians(CFG.turn_deg))}[action]
+        loc.pose = apply_delta(loc.pose, np.array(step))
+        poses.append(loc.pose.copy())
+    return np.array(poses), actions
+
+
+def test_drives_round_the_wall_to_the_goal_and_stops_within_stop_m_inside_the_safe_region():
+    occ = room_with_wall()
+    goal = np.array([5.0, 1.0, 0.0])
+    nav, loc = navigator(occ, goal)
+    nav.set_goal(RGB, DEPTH, start=loc.pose)
+    poses, actions = drive(nav, loc)
+    assert actions[-1] == Action.STOP and nav.status == "stopped"
+    assert np.hypot(*(poses[-1, :2] - goal[:2])) < CFG.stop_m
+    assert len(actions) < 120 and actions.count(Action.FORWARD) >= 18  # ~6 m of path round the wall
+    # every forward step stays on safe cells (sampled along the motion)
+    for a, b in zip(poses[:-1], poses[1:], strict=True):
+        for t in np.linspace(0, 1, 11):
+            u, v = occ.world_to_cell(a[:2] + t * (b[:2] - a[:2]))
+            assert nav.safe[u, v], f"unsafe cell at {a[:2] + t * (b[:2] - a[:2])}"
+    assert poses[:, 1].max() > 2.75 + 0.3  # it went round the top of the wall
+    reasons = [e["reason"] for e in nav.events if e["kind"] == "replan"]
+    assert reasons[0] == "start" and reasons.count("local_goal") >= 3 and "jump" not in reasons
+    assert nav.path_world.shape[1] == 2 and nav.last_estimate is not None and math.isfinite(nav.decision_ms)
+    assert nav.act(RGB, DEPTH, np.zeros(3)) == Action.STOP  # it stays stopped
+
+
+def test_turns_towards_the_local_goal_before_moving():
+    nav, loc = navigator(room_with_wall(), (2.0, 1.0, 0.0), start=(1.0, 1.0, math.pi / 2))
+    nav.set_goal(RGB, DEPTH)
+    assert nav.act(RGB, DEPTH, None) == Action.RIGHT  # goal at -90 degrees
+    loc.pose = np.array([1.0, 1.0, -math.pi / 2])
+    assert nav.act(RGB, DEPTH, np.zeros(3)) == Action.LEFT
+    loc.pose = np.array([1.0, 1.0, math.radians(4.0)])  # within half a turn step
+    assert nav.act(RGB, DEPTH, np.zeros(3)) == Action.FORWARD
+
+
+def test_stops_at_once_when_the_target_is_within_stop_m():
+    nav, loc = navigator(room_with_wall(), (1.2, 1.1, 0.0))
+    nav.set_goal(RGB, DEPTH)
+    assert nav.act(RGB, DEPTH, None) == Action.STOP
+    assert nav.events[-1]["kind"] == "stop" and nav.events[-1]["target_m"] < CFG.stop_m
+
+
+def test_goal_not_found_on_low_confidence_and_no_goal_set():
+    nav, _ = navigator(room_with_wall(), (5.0, 1.0, 0.0), confidence=0.5 * CFG.goal_min_confidence)
+    with pytest.raises(GoalNotFound, match="goal_min_confidence") as e:
+        nav.set_goal(RGB, DEPTH)
+    assert e.value.reason == "low_confidence" and nav.target is None
+    with pytest.raises(ValueError, match="before set_goal"):
+        nav.act(RGB, DEPTH, None)
+    nav, _ = navigator(room_with_wall(), (5.0, 1.0, 0.0), confidence=float("nan"))
+    with pytest.raises(GoalNotFound):
+        nav.set_goal(RGB, DEPTH)
+
+
+def test_goal_not_found_without_a_safe_path_or_inside_an_obstacle():
+    nav, loc = navigator(room_with_wall(split=True), (5.0, 1.0, 0.0))
+    with pytest.raises(GoalNotFound, match="no safe path") as e:
+        nav.set_goal(RGB, DEPTH, start=loc.pose)
+    assert e.value.reason == "no_path"
+    nav, loc = navigator(room_with_wall(), (3.0, 1.0, 0.0))  # in the middle of the wall, 0.5 m from its side
+    with pytest.raises(GoalNotFound, match="snap_m") as e:
+        nav.set_goal(RGB, DEPTH, start=loc.pose)
+    assert e.value.reason == "unsafe_goal"
+
+
+def test_a_goal_near_a_wall_snaps_into_the_safe_region_and_stops_there():
+    occ = room_with_wall()
+    nav, loc = navigator(occ, (2.3, 1.0, 0.0))  # 0.2 m from the wall: inside the inflated margin
+    nav.set_goal(RGB, DEPTH, start=loc.pose)
+    assert 0.1 < nav.events[-1]["snapped_m"] <= CFG.snap_m
+    poses, actions = drive(nav, loc)
+    assert actions[-1] == Action.STOP
+    assert np.hypot(*(poses[-1, :2] - nav.goal_xy)) < CFG.stop_m
+
+
+def test_replans_when_the_estimate_jumps_but_not_for_the_robots_own_motion():
+    nav, loc = navigator(room_with_wall(), (5.0, 1.0, 0.0))
+    nav.set_goal(RGB, DEPTH)
+    drive(nav, loc, max_steps=20)
+    reasons = [e["reason"] for e in nav.events if e["kind"] == "replan"]
+    assert "jump" not in reasons
+    loc.offset = np.array([0.0, 2.0 * CFG.replan_jump_m, 0.0])
+    nav.act(RGB, DEPTH, np.zeros(3))
+    replan = [e for e in nav.events if e["kind"] == "replan"][-1]
+    assert replan["reason"] == "jump" and replan["step"] == nav.steps
+    assert replan["y"] == pytest.approx(loc.pose[1] + 2.0 * CFG.replan_jump_m)
+    # the path now starts where the estimate is
+    assert np.hypot(*(nav.path_world[0] - (loc.pose[:2] + loc.offset[:2]))) < 0.1
+
+
+def test_with_no_path_from_the_estimate_it_looks_around_then_stops():
+    occ = room_with_wall()
+    nav, loc = navigator(occ, (5.0, 1.0, 0.0), start=(3.0, 1.0, 0.0))  # estimate inside the wall
+    nav.set_goal(RGB, DEPTH)
+    actions = [nav.act(RGB, DEPTH, None if k == 0 else np.zeros(3)) for k in range(40)]
+    turns = math.ceil(360 / CFG.turn_deg)
+    assert actions[:turns] == [Action.LEFT] * turns and actions[turns] == Action.STOP
+    assert nav.status == "no_path" and nav.path_world is None
+
+
+def test_reset_resets_the_localizer_and_keeps_the_goal():
+    nav, loc = navigator(room_with_wall(), (5.0, 1.0, 0.0))
+    nav.set_goal(RGB, DEPTH)
+    nav.act(RGB, DEPTH, None)
+    nav.reset(np.array([1.0, 1.0, 0.0]))
+    assert loc.resets == 1 and nav.last_estimate is None and nav.path_world is None and nav.events == []
+    assert nav.target is not None and nav.status == "navigating"
+
+
+def test_a_start_inside_the_margin_drives_out_without_nearing_the_wall():
+    occ = room_with_wall()
+    nav, loc = navigator(occ, (5.0, 1.0, 0.0), start=(1.0, 0.3, math.pi))  # 0.2 m from the bottom wall
+    nav.set_goal(RGB, DEPTH, start=loc.pose)
+    poses, actions = drive(nav, loc)
+    assert actions[-1] == Action.STOP and np.hypot(*(poses[-1, :2] - (5.0, 1.0))) < CFG.stop_m
+    cells = occ.world_to_cell(poses[:, :2])
+    clearance = nav.clearance[cells[:, 0], cells[:, 1]]
+    assert clearance.min() >= clearance[0] - 1e-9
