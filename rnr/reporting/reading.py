@@ -174,7 +174,8 @@ def _setting(data: dict[str, dict[str, Any]] | None, profile: str) -> str:
     sources = {s.get("source") for s in data.values()}
     test = data.get("test", {})
     n = test.get("scenes", "?")
-    where = f"{n} {test.get('source', '?')} test scene{'' if n == 1 else 's'}"
+    source = {"scannet": "ScanNet", "synthetic": "synthetic"}.get(test.get("source"), test.get("source", "?"))
+    where = f"{n} {source} test scene{'' if n == 1 else 's'}"
     if sources == {"scannet"}:
         return (f"Profile `{profile}`: Tables I-II come from {where}, the paper's setting (it used the 100 official "
                 "ScanNet test scenes); navigation runs in simulated environments, the paper's on a real robot.")
@@ -217,18 +218,25 @@ def _loc_paragraph(loc: dict[str, Any]) -> str:
     if base is not None and b["e_dist"] is not None:
         better = b["e_dist"] < base
         parts.append(f"with the filter, RNR-Map++ is {'more' if better else 'less'} accurate than RNR-Map "
-                     f"({b['e_dist']:.3f} vs {base:.3f} m; paper: 0.119 vs 0.156 m)")
+                     f"({b['e_dist']:.3f} vs {base:.3f} m; paper: {p['rnr_map_pp_pf']['e_dist']:.3f} vs "
+                     f"{p['rnr_map_pf']['e_dist']:.3f} m)")
     ln = loc["loc_nerf"]
     if ln["rr"] is not None and b["rr"] is not None:
-        parts.append(f"Loc-NeRF reaches RR {100 * ln['rr']:.1f} % (paper: 44.3 %), "
+        parts.append(f"Loc-NeRF reaches RR {100 * ln['rr']:.1f} % (paper: {100 * p['loc_nerf']['rr']:.1f} %), "
                      f"{'below' if ln['rr'] < b['rr'] else 'not below'} ours")
     if b["ms"]:
         rate = 1000 / b["ms"]
-        parts.append(f"ours takes {b['ms']:.1f} ms per frame ({rate:.1f} Hz; paper: 33.8 ms, 29.6 Hz), "
+        parts.append(f"ours takes {b['ms']:.1f} ms per frame ({rate:.1f} Hz; paper: {p['rnr_map_pp_pf']['ms']:.1f} ms, "
+                     f"{1000 / p['rnr_map_pp_pf']['ms']:.1f} Hz), "
                      f"{'within' if rate >= REALTIME_HZ else 'short of'} the {REALTIME_HZ:.0f} Hz real-time mark")
     if ln["ms"] and b["ms"]:
-        parts.append(f"Loc-NeRF takes {ln['ms']:.0f} ms, {ln['ms'] / b['ms']:.1f}× ours (paper: 69.2×)")
+        parts.append(f"Loc-NeRF takes {ln['ms']:.0f} ms, {ln['ms'] / b['ms']:.1f}× ours (paper: "
+                     f"{p['loc_nerf']['ms'] / p['rnr_map_pp_pf']['ms']:.1f}×)")
     return ("Localization: " + "; ".join(parts) + ".") if parts else ""
+
+
+def _share(counts: tuple[int, int]) -> float:
+    return counts[0] / counts[1]
 
 
 def _nav_paragraph(nav: dict[str, Any]) -> str:
@@ -237,18 +245,22 @@ def _nav_paragraph(nav: dict[str, Any]) -> str:
     t, bt = ours["total"], base["total"]
     text = (f"Navigation: RNR-Nav reaches the goal in {t['k']} of {t['n']} episodes ({100 * t['success']:.1f} %, "
             f"{_pct_cmp(t['success'], p['rnr_nav']['total'][0] / p['rnr_nav']['total'][1])}), "
-            f"RNR-Map w/ Optim. in {bt['k']} of {bt['n']} ({100 * bt['success']:.1f} %; paper: 15.6 %)")
+            f"RNR-Map w/ Optim. in {bt['k']} of {bt['n']} ({100 * bt['success']:.1f} %; paper: "
+            f"{100 * _share(p['rnr_map_optim']['total']):.1f} %)")
     diff = t["success"] - bt["success"]
     text += (", so ours is ahead by " if diff > 0 else ", so ours is not ahead: " if diff == 0 else
              ", so ours is behind by ") + (f"{100 * abs(diff):.1f} points" if diff != 0 else "a tie")
     lab, cor = ours["laboratory"]["success"], ours["corridor"]["success"]
     text += (f". The corridor is {'harder' if cor < lab else 'not harder'} than the laboratory for RNR-Nav "
-             f"({100 * cor:.1f} % vs {100 * lab:.1f} %; paper: 66.7 % vs 95.0 %)")
+             f"({100 * cor:.1f} % vs {100 * lab:.1f} %; paper: {100 * _share(p['rnr_nav']['corridor']):.1f} % vs "
+             f"{100 * _share(p['rnr_nav']['laboratory']):.1f} %)")
     if ours["loc_ms"] and base["loc_ms"]:
         ratio = base["loc_ms"] / ours["loc_ms"]
+        paper_ratio = p["rnr_map_optim"]["loc_ms"] / p["rnr_nav"]["loc_ms"]
         text += (f". Its localization takes {ours['loc_ms']:.1f} ms per step, "
                  + (f"{ratio:.1f}× faster than" if ratio >= 1 else f"{1 / ratio:.1f}× slower than")
-                 + f" optimisation's {base['loc_ms']:.1f} ms (paper: 39.4 vs 248 ms, 6.3×)")
+                 + f" optimisation's {base['loc_ms']:.1f} ms (paper: {p['rnr_nav']['loc_ms']:.1f} vs "
+                 f"{p['rnr_map_optim']['loc_ms']:.0f} ms, {paper_ratio:.1f}×)")
     return text + "."
 
 
