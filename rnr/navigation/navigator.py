@@ -7,7 +7,8 @@ frame, asks the localizer for the current pose and returns one of the four actio
 
 * STOP when the estimated distance to the target (or to the safe cell the goal snapped to) is below
   ``cfg.stop_m``;
-* the path from the estimated pose is (re)planned when there is none yet, when the local goal is
+* the path from the estimated pose (A* on the safe region, cells near its edge dearer by
+  ``cfg.clearance_cost_m``, shortcut by line of sight) is (re)planned when there is none yet, when the local goal is
   reached (within 3/4 of a forward step), when the estimate jumps by more than ``cfg.replan_jump_m``
   from where the last estimate and the odometry put it, or when a forward step is blocked;
 * the local goal is the point ``cfg.local_goal_m`` along the path, pulled back until the straight

@@ -66,49 +66,53 @@ def _search(safe: np.ndarray, start: Cell, goal: Cell, heuristic: bool,
     start, goal = _check(safe, start, "start"), _check(safe, goal, "goal")
     if not (safe[start] and safe[goal]):
         return None, math.inf
+    # flat indices into the grid padded by one blocked cell: no bounds checks in the inner loop
     n_u, n_v = safe.shape
-    free = safe.ravel().tolist()
-    half = None if cost is None else (0.5 * cost.ravel()).tolist()
-    g = [math.inf] * (n_u * n_v)
-    parent = [-1] * (n_u * n_v)
-    closed = bytearray(n_u * n_v)
-    s, t = start[0] * n_v + start[1], goal[0] * n_v + goal[1]
-    gu, gv = goal
+    w = n_v + 2
+    free = np.pad(safe, 1, constant_values=False).ravel().tolist()
+    half = None if cost is None else (0.5 * np.pad(cost, 1, constant_values=1.0)).ravel().tolist()
+    if heuristic:
+        du = np.abs(np.arange(-1, n_u + 1) - goal[0])[:, None]
+        dv = np.abs(np.arange(-1, n_v + 1) - goal[1])[None, :]
+        h = (du + dv + (SQRT2 - 2.0) * np.minimum(du, dv)).ravel().tolist()
+    else:
+        h = None
+    steps = [(dv + du * w, dv and du * w, du and dv, length) for du, dv, length in _STEPS]
+    n = (n_u + 2) * w
+    g = [math.inf] * n
+    parent = [-1] * n
+    closed = bytearray(n)
+    s, t = (start[0] + 1) * w + start[1] + 1, (goal[0] + 1) * w + goal[1] + 1
     g[s] = 0.0
-    heap = [(octile(start, goal) if heuristic else 0.0, 0, s)]
+    heap = [(h[s] if heuristic else 0.0, 0, s)]
     tie = 1
+    push, pop = heapq.heappush, heapq.heappop
     while heap:
-        _, _, i = heapq.heappop(heap)
+        _, _, i = pop(heap)
         if closed[i]:
             continue
         if i == t:
             break
         closed[i] = 1
-        u, v = divmod(i, n_v)
         gi = g[i]
-        for du, dv, step in _STEPS:
-            nu, nv = u + du, v + dv
-            if not (0 <= nu < n_u and 0 <= nv < n_v):
-                continue
-            j = nu * n_v + nv
+        for off, corner_u, corner_v, length in steps:
+            j = i + off
             if not free[j] or closed[j]:
                 continue
-            if du and dv and not (free[u * n_v + nv] and free[nu * n_v + v]):
-                continue  # no corner cutting
-            gj = gi + (step if half is None else step * (half[i] + half[j]))
+            if corner_u and not (free[i + corner_u] and free[i + corner_v]):
+                continue  # a diagonal step may not cut past a blocked cell
+            gj = gi + (length if half is None else length * (half[i] + half[j]))
             if gj < g[j]:
-                g[j], parent[j] = gj, i
-                f = gj
-                if heuristic:
-                    a, b = abs(nu - gu), abs(nv - gv)
-                    f += a + b + (SQRT2 - 2.0) * min(a, b)
-                heapq.heappush(heap, (f, tie, j))
+                g[j] = gj
+                parent[j] = i
+                push(heap, (gj + h[j] if heuristic else gj, tie, j))
                 tie += 1
     if not math.isfinite(g[t]):
         return None, math.inf
     path, i = [], t
     while i != -1:
-        path.append(divmod(i, n_v))
+        u, v = divmod(i, w)
+        path.append((u - 1, v - 1))
         i = parent[i]
     return path[::-1], g[t]
 
@@ -181,12 +185,12 @@ def shortcut(safe: np.ndarray, path: list[Cell], cost: np.ndarray | None = None)
         steps = np.linalg.norm(np.diff(centres, axis=0), axis=1) * 0.5 * (c[:-1] + c[1:])
         along = np.concatenate([[0.0], np.cumsum(steps)])
 
-    def visible(i: int, j: int) -> bool:
-        if not line_of_sight(safe, centres[i], centres[j]):
+    def visible(i: int, j: int) -> bool:  # path cells lie in the grid, and so do the segments between them
+        cells = segment_cells(centres[i], centres[j])
+        if not safe[cells[:, 0], cells[:, 1]].all():
             return False
         if cost is None:
             return True
-        cells = segment_cells(centres[i], centres[j])
         straight = float(np.linalg.norm(centres[j] - centres[i]) * cost[cells[:, 0], cells[:, 1]].mean())
         return straight <= along[j] - along[i] + 1e-9
 
