@@ -1,4 +1,9 @@
-"""DVC stage ``train_autoencoder@<weight>-<pe>``: train one Weight x PE variant of RNR-Map++."""
+"""DVC stage ``train_autoencoder@<weight>-<pe>``: train one Weight x PE variant of RNR-Map++.
+
+Runs as one process (``python -m stages.train_autoencoder true true``) or data-parallel under
+``torchrun --nproc_per_node=N -m stages.train_autoencoder true true`` (see
+:mod:`rnr.training.distributed`); only rank 0 writes the model, checkpoint, metrics and figure.
+"""
 
 import sys
 from pathlib import Path
@@ -7,6 +12,7 @@ from rnr.config import Config
 from rnr.io.atomic import atomic_write_json
 from rnr.reporting.figures import plot_loss_curve
 from rnr.training.autoencoder import load_split, train_autoencoder
+from rnr.training.distributed import distributed
 from stages._common import run_stage
 from stages._variant import variant_from_argv
 
@@ -19,14 +25,17 @@ FIGURE = Path(f"reports/figures/loss_{VARIANT.tag}.png")
 
 
 def main(cfg: Config) -> str:
-    summary = train_autoencoder(cfg, VARIANT, load_split(RESIZED, "train"), MODEL, CHECKPOINT)
+    with distributed(cfg.device) as ctx:
+        summary = train_autoencoder(cfg, VARIANT, load_split(RESIZED, "train"), MODEL, CHECKPOINT, ctx=ctx)
+    if not ctx.is_main:
+        return f"rank {ctx.rank} of {ctx.world_size} done"
     history = summary.pop("history")
     plot_loss_curve(history, FIGURE, title=f"Autoencoder training: {VARIANT.label} (weight={VARIANT.weight}, "
                                            f"pe={VARIANT.pe})")
     atomic_write_json(METRICS, summary)
     return (f"{VARIANT.label} ({VARIANT.tag}): {summary['steps']} steps in {summary['seconds']} s "
-            f"({summary['seconds_per_step']} s/step), final loss {summary['final_loss']}, "
-            f"batch PSNR {summary['final_psnr']} dB")
+            f"({summary['seconds_per_step']} s/step) on {ctx.world_size} x {ctx.device.type}, "
+            f"final loss {summary['final_loss']}, batch PSNR {summary['final_psnr']} dB")
 
 
 if __name__ == "__main__":

@@ -6,8 +6,11 @@ eqs. 4 and 7, with gradients).  The renderer, conditioned on that map, renders r
 the context frames (*seen*) and of the other clip frames (*unseen*), half each, and the loss is
 L1 colour + ``depth_weight`` x L1 z-depth (depth only where the sensor measured it).  Adam.
 
-Randomness comes from ``(seed, step)`` only (:func:`rnr.training.checkpoint.step_rng`), so a
-run killed and resumed from its last checkpoint ends exactly where an uninterrupted run ends.
+A step may hold ``clips_per_step`` clips (the loss is their mean).  Randomness comes from
+``(seed, step, clip)`` only (:func:`rnr.training.checkpoint.step_rng`), so a run killed and
+resumed from its last checkpoint ends exactly where an uninterrupted run ends, and the processes
+of a ``torchrun`` launch (:mod:`rnr.training.distributed`) each draw the whole step and train on
+their share of its clips and rays: 1 or N processes compute the same step.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ from rnr.io.atomic import atomic_write_bytes
 from rnr.mapping import MapEncoder, MapGrid, grid_for_scene, register_frames, weighted_map
 from rnr.rendering import MapRenderer, camera_rays
 from rnr.training.checkpoint import load_checkpoint, restore, save_checkpoint, step_rng
+from rnr.training.distributed import DistContext, all_reduce_sum, barrier, shard_clips
 
 
 @dataclass(frozen=True)
@@ -138,22 +142,126 @@ def reconstruction_loss(pred: dict[str, torch.Tensor], rays: dict[str, torch.Ten
                   "psnr": -10.0 * math.log10(max(mse, 1e-10))}
 
 
-def training_step(model: RNRMapModel, scenes: list[SceneFrames], cfg: TrainAutoencoderConfig, seed: int,
-                  step: int) -> tuple[torch.Tensor, dict[str, float]]:
-    """Loss of one clip (seen and unseen rays) at ``step``; deterministic given ``(seed, step)``."""
-    rng, gen = step_rng(seed, step)
+@dataclass
+class ClipDraw:
+    """Everything one clip of a step draws: the scene, its context / unseen frame indices, the shifted
+    grid, all ``cfg.rays`` rays (``sample_rays`` keys, CPU) and the generator of their stratified samples."""
+
+    scene: SceneFrames
+    context: np.ndarray
+    unseen: np.ndarray
+    grid: MapGrid
+    rays: dict[str, torch.Tensor]
+    generator: torch.Generator
+
+
+def draw_clip(scenes: list[SceneFrames], cfg: TrainAutoencoderConfig, model_cfg: ModelConfig, seed: int,
+              step: int, clip: int = 0) -> ClipDraw:
+    """Clip ``clip`` of ``step``: deterministic given ``(seed, step, clip)``, whichever process draws it."""
+    rng, gen = step_rng(seed, step, stream=clip)
     scene = scenes[int(rng.integers(0, len(scenes)))]
     context, unseen = sample_clip(len(scene), cfg, rng)
-    rgb, depth, poses = frames_to_tensors(scene, context)
-    grid = clip_grid(scene.poses[np.concatenate([context, unseen])], model.cfg, rng)
-    K = torch.from_numpy(scene.K.astype(np.float32))
-    M, _ = model.build_map(rgb, depth, K, poses, grid)
+    grid = clip_grid(scene.poses[np.concatenate([context, unseen])], model_cfg, rng)
     half = cfg.rays // 2
     batches = [sample_rays(scene, context, half, rng), sample_rays(scene, unseen, cfg.rays - half, rng)]
     rays = {k: torch.cat([b[k] for b in batches]) for k in batches[0]}
-    pred = model.renderer.render_rays(M, grid.origin_xy, grid.cell_size, rays["origins"], rays["dirs"],
-                                      rays["z_scale"], stratified=True, generator=gen, chunk=cfg.rays)
-    return reconstruction_loss(pred, rays, cfg.depth_weight)
+    return ClipDraw(scene, context, unseen, grid, rays, gen)
+
+
+def _piece_generator(draw: ClipDraw, first: int, samples: int, device: torch.device) -> torch.Generator:
+    """The generator whose next draw gives the stratified samples of rays ``first:`` of the clip.
+
+    On the CPU the clip generator is advanced past the ``first`` rays' draws, so a piece gets
+    exactly the samples the whole clip would give it; CUDA generators cannot be advanced so, and
+    a piece gets its own seeded stream (deterministic for a given number of processes)."""
+    gen = draw.generator
+    if device.type == "cpu":
+        if first:
+            torch.rand(first, samples, generator=gen)
+        return gen
+    cuda_gen = torch.Generator(device=device)
+    cuda_gen.manual_seed(int(np.random.SeedSequence([gen.initial_seed(), first]).generate_state(1)[0]))
+    return cuda_gen
+
+
+class ClipPieces(nn.Module):
+    """One process's forward pass of a step: for each piece (a clip and a range of its rays), build
+    the clip's map from its context frames and render that range of rays.  It wraps the model so
+    that DistributedDataParallel sees one forward per step."""
+
+    def __init__(self, model: RNRMapModel):
+        super().__init__()
+        self.model = model
+
+    def forward(self, draws: dict[int, ClipDraw], pieces: list[tuple[int, int, int]],
+                device: torch.device) -> list[dict[str, torch.Tensor]]:
+        model, preds = self.model, []
+        for c, first, stop in pieces:
+            draw = draws[c]
+            rgb, depth, poses = (t.to(device) for t in frames_to_tensors(draw.scene, draw.context))
+            K = torch.from_numpy(draw.scene.K.astype(np.float32)).to(device)
+            M, _ = model.build_map(rgb, depth, K, poses, draw.grid)
+            rays = {k: v[first:stop].to(device) for k, v in draw.rays.items()}
+            gen = _piece_generator(draw, first, model.renderer.cfg.samples, device)
+            preds.append(model.renderer.render_rays(M, draw.grid.origin_xy, draw.grid.cell_size, rays["origins"],
+                                                    rays["dirs"], rays["z_scale"], stratified=True, generator=gen,
+                                                    chunk=stop - first))
+        return preds
+
+
+def piece_loss(pred: dict[str, torch.Tensor], rays: dict[str, torch.Tensor], first: int, stop: int,
+               depth_weight: float) -> tuple[torch.Tensor, torch.Tensor, dict[str, float] | None]:
+    """A piece's share of its clip's :func:`reconstruction_loss` and of its statistics.
+
+    ``rays``: the clip's whole ray set (CPU), of which ``pred`` renders ``first:stop``.  Returns
+    (loss part, float64 [3] = parts of l1_rgb, l1_depth and the colour MSE, the statistics of
+    :func:`reconstruction_loss` when the piece is the whole clip, else None); the parts of the pieces
+    of a clip sum to the clip's values (up to float summation order)."""
+    n, device = len(rays["rgb"]), pred["rgb"].device
+    if first == 0 and stop == n:  # a whole clip: reconstruction_loss itself
+        rays = {k: v.to(device) for k, v in rays.items()}
+        loss, stats = reconstruction_loss(pred, rays, depth_weight)
+        mse = float(((pred["rgb"].detach() - rays["rgb"]) ** 2).mean())
+        return loss, torch.tensor([stats["l1_rgb"], stats["l1_depth"], mse], dtype=torch.float64), stats
+    rgb, depth = rays["rgb"][first:stop].to(device), rays["depth"][first:stop].to(device)
+    err = pred["rgb"] - rgb
+    l1_rgb = err.abs().sum() / (3 * n)
+    valid = depth > 0
+    n_valid = int((rays["depth"] > 0).sum())
+    l1_depth = ((pred["depth"][valid] - depth[valid]).abs().sum() / n_valid if n_valid
+                else pred["depth"].sum() * 0)
+    sq = float((err.detach() ** 2).sum()) / (3 * n)
+    parts = torch.tensor([float(l1_rgb.detach()), float(l1_depth.detach()), sq], dtype=torch.float64)
+    return l1_rgb + depth_weight * l1_depth, parts, None
+
+
+def training_step(model: RNRMapModel, scenes: list[SceneFrames], cfg: TrainAutoencoderConfig, seed: int,
+                  step: int, ctx: DistContext | None = None,
+                  forward: nn.Module | None = None) -> tuple[torch.Tensor, dict[str, float]]:
+    """This process's loss of ``step`` and the step's statistics over all processes.
+
+    The step is ``cfg.clips_per_step`` clips of ``cfg.rays`` rays, deterministic given ``(seed,
+    step)``; the process takes its share (:func:`rnr.training.distributed.shard_clips`).  The loss
+    returned is this process's part of the step's mean clip loss times the number of processes, so
+    DDP's gradient average is the gradient of the whole step's loss.  ``forward`` is the
+    (DDP-wrapped) :class:`ClipPieces` of ``model``; the statistics are all-reduced.
+    """
+    ctx = ctx or DistContext()
+    forward = forward or ClipPieces(model)
+    clips = cfg.clips_per_step
+    pieces = shard_clips(clips, cfg.rays, ctx.rank, ctx.world_size)
+    draws = {c: draw_clip(scenes, cfg, model.cfg, seed, step, c) for c, _, _ in pieces}
+    preds = forward(draws, pieces, ctx.device)
+    parts = [piece_loss(pred, draws[c].rays, first, stop, cfg.depth_weight)
+             for pred, (c, first, stop) in zip(preds, pieces, strict=True)]
+    if clips == 1 and not ctx.is_distributed:  # the plain single-clip step, exactly as it always was
+        return parts[0][0], parts[0][2]
+    loss = torch.stack([p[0] for p in parts]).sum() / clips
+    if ctx.is_distributed:
+        loss = loss * ctx.world_size
+    l1_rgb, l1_depth, mse = (float(v) for v in all_reduce_sum(sum(p[1] for p in parts) / clips, ctx))
+    return loss, {"loss": l1_rgb + cfg.depth_weight * l1_depth, "l1_rgb": l1_rgb, "l1_depth": l1_depth,
+                  "psnr": -10.0 * math.log10(max(mse, 1e-10))}
 
 
 def load_split(resized_dir: Path, split: str) -> list[SceneFrames]:
@@ -178,49 +286,62 @@ def checkpoint_config(cfg: Config, variant: Variant) -> dict[str, Any]:
 
 
 def train_autoencoder(cfg: Config, variant: Variant, scenes: list[SceneFrames], model_path: Path,
-                      checkpoint_path: Path, stop_after: int | None = None) -> dict[str, Any]:
+                      checkpoint_path: Path, stop_after: int | None = None,
+                      ctx: DistContext | None = None) -> dict[str, Any]:
     """Train one variant, resuming from ``checkpoint_path`` when it holds a compatible checkpoint.
 
     Writes the final weights to ``model_path`` and returns a summary with the loss history.
     ``stop_after`` ends the run early after that many steps (tests use it to simulate a kill).
+    ``ctx`` (:func:`rnr.training.distributed.distributed`): this process's rank and device; the
+    default is one process on the CPU.  With several processes the model is wrapped in
+    DistributedDataParallel, every process returns the same summary, and only rank 0 writes files.
     """
+    from torch.nn.parallel import DistributedDataParallel
+
+    ctx = ctx or DistContext()
     tcfg = cfg.train_autoencoder
     torch.manual_seed(cfg.seed)  # initial weights
-    model = RNRMapModel(cfg.model, variant)
+    model = RNRMapModel(cfg.model, variant).to(ctx.device)
     optimizer = torch.optim.Adam(model.parameters(), lr=tcfg.lr)
     modules = {"model": model}
     ck_cfg = checkpoint_config(cfg, variant)
     history: list[dict[str, float]] = []
     start = 0
+    say = print if ctx.is_main else (lambda *_: None)
     if checkpoint_path.exists():
         try:
             blob = load_checkpoint(checkpoint_path, ck_cfg)
         except DataError as err:
-            print(f"train_autoencoder[{variant.tag}]: starting afresh: {err}")
+            say(f"train_autoencoder[{variant.tag}]: starting afresh: {err}")
         else:
             restore(blob, modules, optimizer)
             start, history = blob["step"], blob["history"]
-            print(f"train_autoencoder[{variant.tag}]: resuming from step {start} ({checkpoint_path})")
+            say(f"train_autoencoder[{variant.tag}]: resuming from step {start} ({checkpoint_path})")
+    forward: nn.Module = ClipPieces(model)
+    if ctx.is_distributed:
+        forward = DistributedDataParallel(forward, device_ids=None)
     t0 = time.perf_counter()
     end = tcfg.steps if stop_after is None else min(tcfg.steps, start + stop_after)
-    bar = tqdm(range(start, end), desc=f"train {variant.tag}", unit="step", initial=start, total=tcfg.steps)
+    bar = tqdm(range(start, end), desc=f"train {variant.tag}", unit="step", initial=start, total=tcfg.steps,
+               disable=not ctx.is_main)
     for step in bar:
-        loss, stats = training_step(model, scenes, tcfg, cfg.seed, step)
+        loss, stats = training_step(model, scenes, tcfg, cfg.seed, step, ctx, forward)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
-        if not torch.isfinite(loss):
-            raise FloatingPointError(f"train_autoencoder[{variant.tag}]: loss is {float(loss)} at step {step}")
+        if not math.isfinite(stats["loss"]):  # the step's loss over all processes: every rank stops
+            raise FloatingPointError(f"train_autoencoder[{variant.tag}]: loss is {stats['loss']} at step {step}")
         if tcfg.grad_clip > 0:
             torch.nn.utils.clip_grad_norm_(model.parameters(), tcfg.grad_clip)
         optimizer.step()
         history.append({"step": step, **stats})
         if step % 10 == 0:
             bar.set_postfix(loss=f"{stats['loss']:.4f}", psnr=f"{stats['psnr']:.2f}")
-        if (step + 1) % tcfg.checkpoint_every == 0 or step + 1 == end:
+        if ctx.is_main and ((step + 1) % tcfg.checkpoint_every == 0 or step + 1 == end):
             save_checkpoint(checkpoint_path, step + 1, modules, optimizer, history, ck_cfg)
     seconds = time.perf_counter() - t0
-    if end == tcfg.steps:
+    if end == tcfg.steps and ctx.is_main:
         save_model(model_path, model, variant, cfg.model)
+    barrier(ctx)  # the files exist before any process returns
     done = end - start
     tail = history[-max(1, len(history) // 10):]
     return {
@@ -228,6 +349,7 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: list[SceneFrames], 
         "seconds_per_step": round(seconds / max(done, 1), 4),
         "final_loss": round(float(np.mean([h["loss"] for h in tail])), 5),
         "final_psnr": round(float(np.mean([h["psnr"] for h in tail])), 3),
+        "processes": ctx.world_size,
         "history": history,
     }
 
