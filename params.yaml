@@ -197,4 +197,5 @@ bench:
   rotations: [18, 36, 72]
   particles: [100, 1000, 10000]
   frames: [10, 50, 200]
-  max_seconds: 10.0
+  max_seconds: 4.0
+  min_repeats: 3

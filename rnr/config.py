@@ -312,7 +312,8 @@ class BenchConfig:
     rotations: list[int] = param([18, 36, 72], "rotation counts of the localization scaling curve")
     particles: list[int] = param([100, 1000, 10000], "particle counts of the filter scaling curve")
     frames: list[int] = param([10, 50, 200], "frame counts of the mapping scaling curve")
-    max_seconds: float = param(10.0, "time budget of one measurement: slow calls get fewer repeats (at least 3) and warm-ups (at least 1)", gt=0)
+    max_seconds: float = param(4.0, "time budget of one measurement: slow calls get fewer repeats (at least min_repeats) and warm-ups (at least 1)", gt=0)
+    min_repeats: int = param(3, "timed runs of a measurement even when they overrun max_seconds", ge=1)
 
 
 @dataclass
