@@ -177,6 +177,7 @@ def write_jackal_bag(path: Path | str, frames: Iterable[BagFrame], cfg: BagsConf
     ts = m.ts
     count = 0
     with atomic_dir(path) as tmp:
+        tmp.chmod(0o755)  # a bag folder readable like one ros2 bag record makes
         inner = tmp / path.name
         writer = Writer(inner, version=9, storage_plugin=StoragePlugin.MCAP)
         if cfg.compress:

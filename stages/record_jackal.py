@@ -1,0 +1,25 @@
+"""DVC stage ``record_jackal``: the simulated Jackal's mapping drives of the laboratory and the corridor,
+as ROS 2 bags (data/bags/<kind>_mapping/bag) with each environment's landmarks and occupancy
+ground truth (data/bags/<kind>_mapping/environment.json)."""
+
+from pathlib import Path
+
+from rnr.config import Config
+from rnr.io.atomic import atomic_write_json
+from rnr.navigation.record import record_mapping_run
+from stages._common import run_stage
+
+KINDS = ("laboratory", "corridor")
+OUT = Path("data/bags")
+METRICS = Path("reports/stages/record_jackal.json")
+
+
+def main(cfg: Config) -> str:
+    runs = [record_mapping_run(kind, cfg, cfg.seed, OUT / f"{kind}_mapping") for kind in KINDS]
+    atomic_write_json(METRICS, {"runs": runs})
+    return "; ".join(f"{r['kind']}: {r['frames']} frames, {r['travel_m']} m, {r['bag_bytes'] / 1e6:.1f} MB bag "
+                     f"in {r['seconds']} s" for r in runs)
+
+
+if __name__ == "__main__":
+    run_stage("record_jackal", main)
