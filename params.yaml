@@ -97,12 +97,15 @@ localization:
   unet_width: 32
   unet_levels: 2
   head_width: 16
+  rotate_features: true   # F_q once, then rotate its features (one U-Net pass instead of R)
   steps: 800
   lr: 0.001
   batch: 8
   target_sigma_cells: 1.0
   origin_shift_cells: 8
   checkpoint_every: 100
+  query_pool: 48         # training frames per scene with precomputed query maps
+  eval_queries: 4        # held-out frames per training scene (train top-1 accuracy)
   odometry_noise_xy: 0.02      # evaluation: noise on relative ground-truth poses, m per frame
   odometry_noise_yaw_deg: 1.0
   max_frames: 0
@@ -132,6 +135,8 @@ loc_nerf:
   motion_noise_yaw_deg: 2.0
   jitter_particles: 12
   jitter_m: 0.2
+  init_xy_m: 0.5                # known start pose: particles within +-0.5 m, +-20 deg
+  init_yaw_deg: 20.0
 
 optim:
   iterations: 10

@@ -188,12 +188,15 @@ class LocalizationConfig:
     unet_width: int = param(32, "channels of the first F_k / F_q U-Net level (doubled per level)", ge=4)
     unet_levels: int = param(2, "down-sampling levels of the F_k / F_q U-Nets", ge=1, le=4)
     head_width: int = param(16, "channels of the F_E head over the R x U x V correlation volume", ge=1)
+    rotate_features: bool = param(True, "run F_q once and rotate its features (same plain / weighted rule) instead of running F_q on R rotated query maps")
     steps: int = param(800, "training steps of each localizer", ge=1)
     lr: float = param(1e-3, "Adam learning rate", gt=0)
     batch: int = param(8, "queries per training step", ge=1)
     target_sigma_cells: float = param(1.0, "std of the Gaussian target around the true (u, v) cell, in cells (0 = one-hot)", ge=0)
     origin_shift_cells: int = param(8, "key maps' origins are shifted by up to this many cells in training", ge=0)
     checkpoint_every: int = param(100, "steps between checkpoints (a killed run resumes from the last one)", ge=1)
+    query_pool: int = param(48, "training frames per scene whose query maps are precomputed (0 = all frames)", ge=0)
+    eval_queries: int = param(4, "held-out frames per training scene for the stage's top-1 accuracy", ge=0)
     odometry_noise_xy: float = param(0.02, "std of the noise added to relative ground-truth translations in evaluation, metres per frame", ge=0)
     odometry_noise_yaw_deg: float = param(1.0, "std of the noise added to relative ground-truth yaw in evaluation, degrees per frame", ge=0)
     max_frames: int = param(0, "evaluate at most this many Full frames per test scene (0 = all)", ge=0)
@@ -231,6 +234,8 @@ class LocNerfConfig:
     motion_noise_yaw_deg: float = param(2.0, "std of the yaw noise per step, degrees", ge=0)
     jitter_particles: int = param(12, "convergence protection: this many particles are jittered each step", ge=0)
     jitter_m: float = param(0.2, "uniform jitter of those particles' positions, metres", ge=0)
+    init_xy_m: float = param(0.5, "with a known start pose, particles start uniformly within +- this (m) of it", ge=0)
+    init_yaw_deg: float = param(20.0, "with a known start pose, particles start within +- this yaw (degrees)", ge=0)
 
 
 @dataclass
