@@ -89,3 +89,20 @@ def test_odometry_without_drift_is_the_true_motion(tmp_path):
     diff = odo - body_delta(truth[0], truth)
     diff[:, 2] = (diff[:, 2] + np.pi) % (2 * np.pi) - np.pi
     assert np.abs(diff).max() < 1e-9
+
+
+def test_bag_frames_build_a_map_with_existing_code(recorded):
+    import torch
+
+    from rnr.evaluation.recon import build_scene_map
+    from rnr.training.autoencoder import RNRMapModel, Variant
+
+    cfg, out, _ = recorded
+    torch.manual_seed(0)
+    torch.set_num_threads(1)
+    scene_frames = bag_to_scene_frames(read_jackal_bag(out / "bag", cfg.bags), cfg.resize, "corridor",
+                                       map_fraction=0.25)
+    model = RNRMapModel(cfg.model, Variant(weight=True, pe=True)).eval()
+    with torch.no_grad():
+        gmap, _ = build_scene_map(model, scene_frames, cfg)
+    assert (gmap.N > 0).sum() > 20  # the corridor's floor cells observed
