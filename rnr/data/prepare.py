@@ -111,7 +111,9 @@ def check_frames(reader: SceneReader, max_frames: int, skip_bad: bool) -> tuple[
     """Kept frame ids and dropped ids by reason.
 
     Frames are first strided down to ``max_frames`` (0 = all).  A corrupt or missing file is an
-    error unless ``skip_bad``, when it is counted under ``unreadable``.
+    error unless ``skip_bad``, when it is counted under ``unreadable``.  Only with ``skip_bad`` is
+    the colour image decoded here too (it costs a JPEG decode per frame); otherwise a corrupt colour
+    image stops the resize stage with an error naming the file and frame.
     """
     ids = list(reader.frame_ids)
     if max_frames and len(ids) > max_frames:
@@ -122,6 +124,8 @@ def check_frames(reader: SceneReader, max_frames: int, skip_bad: bool) -> tuple[
         try:
             pose = reader.read_pose(i)
             depth = reader.read_depth(i)
+            if skip_bad:
+                reader.read_color(i)
         except DataError:
             if not skip_bad:
                 raise

@@ -10,18 +10,22 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
+from pathlib import Path
 
 import torch
 from torch import Tensor
 
 from rnr.config import MapConfig
+from rnr.errors import DataError
 from rnr.mapping.registration import MapGrid
 
 FORMAT_VERSION = 1
 
 
-class MapConfigError(ValueError):
-    """A saved map was built with another grid, latent size, registration filter or variant."""
+class MapConfigError(DataError):
+    """A saved map was built with another grid, latent size, registration filter or variant.
+
+    A :class:`rnr.errors.DataError` (and so a ValueError): stages report it as one clear line."""
 
 
 # Softmax weights can leave a cell with a vanishing sum N (1e-30); S / N is then still a bounded
@@ -113,3 +117,24 @@ class GlobalMap:
         if data["S"].shape[0] != latent_dim:
             raise MapConfigError(f"saved S {tuple(data['S'].shape)} does not hold D={latent_dim} latents")
         return cls(grid, cfg, weight, pe, data["S"], data["N"])
+
+
+def load_map(path: Path | str, cfg: MapConfig, latent_dim: int, *, weight: bool, pe: bool) -> GlobalMap:
+    """A map file written with ``torch.save(gmap.to_dict())``, read with ``weights_only=True``.
+
+    A missing, unreadable or foreign file is a DataError naming it; a map of another configuration
+    a :class:`MapConfigError` naming the file and every differing key."""
+    path = Path(path)
+    try:
+        data = torch.load(path, map_location="cpu", weights_only=True)
+    except FileNotFoundError:
+        raise DataError(f"{path}: no such map (run build_maps)") from None
+    except Exception as err:  # unpickling errors come in many types
+        raise DataError(f"{path}: not a readable map ({err})") from None
+    missing = [k for k in ("format_version", "origin_xy", "S", "N") if not isinstance(data, dict) or k not in data]
+    if missing:
+        raise DataError(f"{path}: not a map of this project (no {', '.join(missing)})")
+    try:
+        return GlobalMap.from_dict(data, cfg, latent_dim, weight=weight, pe=pe)
+    except MapConfigError as err:
+        raise MapConfigError(f"{path}: {err}") from None

@@ -52,10 +52,23 @@ def load_checkpoint(path: Path | str, config: dict[str, Any]) -> dict[str, Any]:
     if not isinstance(blob, dict) or "step" not in blob:
         raise DataError(f"{path}: not a checkpoint of this project")
     if blob.get("config") != config:
-        theirs = blob.get("config") or {}
-        keys = sorted(k for k in set(theirs) | set(config) if theirs.get(k) != config.get(k))
+        keys = differing_keys(blob.get("config") or {}, config)
         raise DataError(f"{path}: made with a different configuration (differs in: {', '.join(keys)})")
     return blob
+
+
+def differing_keys(saved: Any, expected: Any, prefix: str = "") -> list[str]:
+    """Dotted keys whose values differ between two nested mappings (``train.lr``, ``model.map.size``)."""
+    if not (isinstance(saved, dict) and isinstance(expected, dict)):
+        return [] if saved == expected else [prefix or "(the whole configuration)"]
+    keys: list[str] = []
+    for k in sorted(set(saved) | set(expected), key=str):
+        name = f"{prefix}.{k}" if prefix else str(k)
+        if k not in saved or k not in expected:
+            keys.append(name)
+        else:
+            keys.extend(differing_keys(saved[k], expected[k], name))
+    return keys
 
 
 def restore(blob: dict[str, Any], modules: dict[str, torch.nn.Module], optimizer: torch.optim.Optimizer) -> None:

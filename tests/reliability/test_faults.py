@@ -122,6 +122,8 @@ def test_a_leftover_temp_file_is_not_read_as_a_frame(tmp_path, fixture_dir):
 
     scene = tmp_path / "scene"
     shutil.copytree(fixture_dir / "export" / "scene_sun3d_studyroom", scene)
+    for path in scene.rglob("*"):
+        path.chmod(0o644 if path.is_file() else 0o755)
     n = len(ExportReader(scene).frame_ids)
     for sub, name in (("color", "7.jpg"), ("depth", "7.png"), ("pose", "7.txt")):
         (scene / sub / f".{name}.x1y2.tmp").write_bytes(b"half")
