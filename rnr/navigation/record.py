@@ -128,16 +128,24 @@ def frame_poses(drive: np.ndarray, n: int) -> np.ndarray:
     return drive[idx]
 
 
-def record_mapping_run(kind: str, cfg: Config, seed: int, out_dir: Path | str) -> dict:
+def record_mapping_run(kind: str, cfg: Config, seed: int, out_dir: Path | str, *, reverse: bool = False,
+                       frames: int | None = None, robot_seed: int | None = None) -> dict:
     """Drive the simulated Jackal over environment ``kind`` and write ``out_dir/bag`` (rosbag2) and
-    ``out_dir/environment.json``; returns a summary (frames, metres, bag bytes, seconds)."""
+    ``out_dir/environment.json``; returns a summary (frames, metres, bag bytes, seconds).
+
+    The mapping drive is the coverage drive with ``navigation.mapping_frames`` frames; a *localization*
+    drive for replay is the same environment driven the other way (``reverse``) with fewer ``frames``
+    and its own noise (``robot_seed``)."""
     t0 = time.perf_counter()
     out_dir = Path(out_dir)
     nav = cfg.navigation
     scene = make_scene(cfg.synthetic, seed, kind)
     drive = coverage_drive(scene, cfg)
-    poses = frame_poses(drive, nav.mapping_frames)
-    robot = SimRobot(scene, nav, seed, focal=nav.record_focal, crop=0)
+    if reverse:
+        drive = drive[::-1].copy()
+        drive[:, 2] = wrap_angle(drive[:, 2] + np.pi)
+    poses = frame_poses(drive, frames or nav.mapping_frames)
+    robot = SimRobot(scene, nav, seed if robot_seed is None else robot_seed, focal=nav.record_focal, crop=0)
     robot.reset(poses[0])
     start = poses[0]
     mount = camera_pose(np.zeros(3), robot.tilt)
