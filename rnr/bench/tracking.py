@@ -1,0 +1,141 @@
+"""One tracking step of each localizer on the same frame, and a navigation decision.
+
+The protocol, identical for every localizer so that their ratios compare like with like: before each
+timed call the localizer is ``reset`` to the previous frame's true pose (untimed), then one
+``step(rgb, depth, odometry_delta, tilt)`` is timed on the query frame with the true body-frame
+odometry between the two frames.  The baselines keep their particles and poses on the CPU, so the three
+localizers all run on the CPU here.  Modules are imported inside the functions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+
+from rnr.bench.components import ComponentResult, time_call
+from rnr.bench.inputs import UNTRAINED_NOTE
+from rnr.bench.localization import LocalizationCase, localization_case
+from rnr.config import Config
+
+CPU = torch.device("cpu")
+
+
+@dataclass
+class TrackingStep:
+    """The step every localizer is timed on: frame ``rgb`` [H, W, 3] uint8 / ``depth`` [H, W] m at ``K`` [3, 3],
+    ``start`` (x, y, alpha) of the previous frame, body-frame ``delta`` [3], the known ``tilt``."""
+
+    rgb: np.ndarray
+    depth: np.ndarray
+    K: np.ndarray
+    start: np.ndarray
+    delta: np.ndarray
+    tilt: Any
+    truth: np.ndarray
+
+
+def tracking_step(case: LocalizationCase) -> TrackingStep:
+    """The case's query frame, with the previous frame's pose as the start."""
+    from rnr.localization.pose import body_delta, planar_pose
+
+    i = case.query_index
+    poses = case.inputs.poses
+    start, truth = planar_pose(poses[i - 1]), planar_pose(poses[i])
+    rgb, depth = case.frame
+    return TrackingStep(rgb, depth, case.inputs.K, start, body_delta(start, truth), case.tilt, truth)
+
+
+def render_map(cfg: Config, case: LocalizationCase) -> Any:
+    """The rendering baselines' scene: a seeded, untrained renderer over the case's global map."""
+    from rnr.baselines.render_map import RenderMap
+    from rnr.rendering import MapRenderer
+
+    torch.manual_seed(cfg.seed)
+    renderer = MapRenderer(cfg.model.renderer, cfg.model.encoder.latent_dim)
+    gmap = case.gmap
+    return RenderMap(renderer, gmap.latents().detach().cpu(), gmap.grid.origin_xy, gmap.grid.cell_size,
+                     (gmap.N > 0).cpu())
+
+
+def time_localizer(cfg: Config, name: str, localizer: Any, step: TrackingStep, sizes: dict[str, Any],
+                   note: str) -> ComponentResult:
+    """Time ``localizer.step`` on ``step``, reset to ``step.start`` before each call (untimed)."""
+    timing = time_call(cfg, lambda: localizer.step(step.rgb, step.depth, step.delta, step.tilt),
+                       setup=lambda: localizer.reset(step.start))
+    h, w = step.rgb.shape[:2]
+    return ComponentResult(name, timing, "cpu", {"width": w, "height": h} | sizes, f"{note}; {UNTRAINED_NOTE}")
+
+
+def loc_nerf_step(cfg: Config, case: LocalizationCase | None = None) -> ComponentResult:
+    """``LocNerf.step`` from a known start (``loc_nerf.max_particles`` particles) on the query frame."""
+    from rnr.baselines.loc_nerf import LocNerf
+
+    case = case or localization_case(cfg, CPU)
+    step = tracking_step(case)
+    c = cfg.loc_nerf
+    loc = LocNerf(c, render_map(cfg, case), step.K, step.tilt, seed=cfg.seed)
+    loc.reset(step.start)
+    sizes = {"particles": int(loc.particles.shape[0]), "pixels": c.batch_pixels, "downsample": c.downsample,
+             "samples": cfg.model.renderer.samples}
+    return time_localizer(cfg, "loc_nerf_step", loc, step, sizes,
+                          "renders batch_pixels rays for every particle, MSE^-power weights, resampling")
+
+
+def optim_step(cfg: Config, case: LocalizationCase | None = None) -> ComponentResult:
+    """``OptimTracking.step`` (``optim.iterations`` Adam steps of ``optim.rays`` rendered rays) on the query frame."""
+    from rnr.baselines.optim_tracking import OptimTracking
+
+    case = case or localization_case(cfg, CPU)
+    step = tracking_step(case)
+    o = cfg.optim
+    loc = OptimTracking(o, render_map(cfg, case), step.K, step.tilt, seed=cfg.seed,
+                        max_depth_m=cfg.model.map.max_depth_m)
+    sizes = {"iterations": o.iterations, "rays": o.rays, "samples": cfg.model.renderer.samples}
+    return time_localizer(cfg, "optim_step", loc, step, sizes,
+                          "photometric + depth L1 pose optimisation through the renderer (autograd)")
+
+
+def navigation_decision(cfg: Config, case: LocalizationCase | None = None) -> list[ComponentResult]:
+    """``Navigator.decide`` (the navigation module alone, the localizer excluded) on the benchmark scene's
+    true occupancy grid: with a fresh plan (A*, shortcuts, local goal) and on a kept path."""
+    from rnr.baselines.optim_tracking import OptimTracking
+    from rnr.localization.api import Estimate
+    from rnr.localization.pose import planar_pose
+    from rnr.navigation.navigator import GoalNotFound, Navigator
+    from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap
+
+    case = case or localization_case(cfg, CPU)
+    step = tracking_step(case)
+    inputs = case.inputs
+    # the scene's true occupancy: the benchmark walk's cameras (1-1.7 m high) see too little floor for from_frames
+    occupied, origin = inputs.scene.occupancy_grid(cfg.navigation.occupancy_resolution)
+    occupancy = OccupancyMap(np.where(occupied, OCCUPIED, FREE).astype(np.uint8), origin,
+                             cfg.navigation.occupancy_resolution)
+    # a real Localizer for the constructor; decide() never calls it (act() = localizer.step + decide)
+    localizer = OptimTracking(cfg.optim, render_map(cfg, case), step.K, step.tilt, seed=cfg.seed)
+    goals = planar_pose(inputs.poses[::-1])
+    target: list[np.ndarray] = []
+    nav = Navigator(localizer, occupancy, cfg.navigation, lambda rgb, depth, tilt: (target[0], 1.0))
+    for goal in goals:  # the farthest pose along the walk that a safe path reaches from the start
+        target[:] = [goal]
+        try:
+            nav.set_goal(step.rgb, step.depth, step.tilt, start=step.start)
+            break
+        except GoalNotFound:
+            continue
+    else:
+        raise ValueError("navigation_decision: no pose of the benchmark walk is reachable by a safe path")
+    estimate = Estimate(*(float(v) for v in step.start))
+    distance = float(np.hypot(*(target[0][:2] - step.start[:2])))
+    sizes = {"occupancy_cells": list(occupancy.shape), "resolution": occupancy.resolution,
+             "goal_distance_m": round(distance, 3)}
+    plan = time_call(cfg, lambda: nav.decide(estimate), setup=lambda: nav.reset(step.start))
+    nav.reset(step.start)
+    nav.decide(estimate)
+    follow = time_call(cfg, lambda: nav.decide(estimate))
+    note = "Navigator.decide: the localizer excluded (act() adds one localizer step)"
+    return [ComponentResult("nav_decide_plan", plan, "cpu", sizes, f"{note}; with a fresh A* plan"),
+            ComponentResult("nav_decide", follow, "cpu", sizes, f"{note}; following the kept path")]
