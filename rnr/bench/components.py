@@ -66,7 +66,7 @@ def synthetic_render(cfg: Config, device: torch.device | str | None = None) -> C
 
 
 def resize_frame(cfg: Config, device: torch.device | str | None = None) -> ComponentResult:
-    """``rnr.data.resize.FrameResampler`` on one synthetic sensor frame: depth (nearest) and colour (area + bilinear)."""
+    """``rnr.data.resize.FrameResampler`` on one synthetic sensor frame: depth (nearest), colour (area + bilinear)."""
     inputs = bench_inputs(cfg)
     w, h = inputs.full_size
     rgb, depth = inputs.scene.render(inputs.poses[0], inputs.K_full, w, h)
@@ -118,7 +118,8 @@ def render_image(cfg: Config, device: torch.device | str | None = None) -> Compo
     K = torch.from_numpy(inputs.K.astype(np.float32)).to(dev)
     T = torch.from_numpy(inputs.poses[1].astype(np.float32)).to(dev)
     w, h = inputs.size
-    timing = time_call(cfg, lambda: renderer.render_image(latents, gmap.grid.origin_xy, gmap.grid.cell_size, K, T, h, w))
+    origin, cell = gmap.grid.origin_xy, gmap.grid.cell_size
+    timing = time_call(cfg, lambda: renderer.render_image(latents, origin, cell, K, T, h, w))
     r = cfg.model.renderer
     return ComponentResult("render_image", timing, str(dev),
                            {"width": w, "height": h, "rays": w * h, "samples": r.samples, "mlp": [r.layers, r.width]},

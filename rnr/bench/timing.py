@@ -82,8 +82,8 @@ def measure(fn: Callable[[], Any], warmup: int, repeats: int, sync: Callable[[],
     taken that long the rest of the warm-up is skipped (at least one runs), and once the timed calls
     have, the rest of the repeats (at least ``min(min_repeats, repeats)`` run); ``Timing.n`` says how
     many were timed.  ``setup()``, if given, runs untimed before every call (e.g. to reset a filter's
-    state, so that every call does the same work).  ValueError if ``warmup < 0``, ``repeats < 1``, ``min_repeats < 1`` or
-    ``max_seconds <= 0``.
+    state, so that every call does the same work).  ValueError if ``warmup < 0``, ``repeats < 1``,
+    ``min_repeats < 1`` or ``max_seconds <= 0``.
     """
     if warmup < 0 or repeats < 1 or min_repeats < 1:
         raise ValueError(f"measure: need warmup >= 0, repeats >= 1 and min_repeats >= 1, got warmup={warmup}, "
