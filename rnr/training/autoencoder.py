@@ -350,6 +350,7 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: list[SceneFrames], 
         "final_loss": round(float(np.mean([h["loss"] for h in tail])), 5),
         "final_psnr": round(float(np.mean([h["psnr"] for h in tail])), 3),
         "processes": ctx.world_size,
+        "threads": torch.get_num_threads(),  # CPU reductions (conv / matmul backward) differ in the last bits per count
         "history": history,
     }
 
