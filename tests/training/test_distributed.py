@@ -76,7 +76,7 @@ def test_shares_of_a_step_sum_to_the_whole_step(scenes, clips, world):
         torch.testing.assert_close(shared[k], whole[k], rtol=1e-4, atol=1e-6, msg=k)
     if clips == 1:  # one process, one clip: exactly the old single-clip step
         loss, stats = training_step(model, scenes, tcfg, 3, 5)
-        assert float(loss) == stats["loss"] == pytest.approx(whole_loss, rel=1e-6)
+        assert float(loss.detach()) == stats["loss"] == pytest.approx(whole_loss, rel=1e-6)
 
 
 def test_torchrun_two_cpu_processes_train_like_one(tmp_path, scenes):
