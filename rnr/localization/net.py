@@ -13,8 +13,9 @@ running F_q once and rotating its features with the same rule (``rotate_features
 (eq. 8) ``rot(F_q(M_q) * N_q) / rot(N_q)`` or plain ``rot(F_q(M_q))``.  Template cells outside the
 rotated observed area are zeroed, and each rotation's scores are divided by its count of valid cells.
 
-F_E: two 3x3x3 convolutions over the (R, U, V) volume (circular along R, zeros along U, V) added
-to a learned multiple of the scores -> logits; cells outside the key map's search area (the convex
+F_E: two 3x3x3 convolutions over the (R, U, V) volume (circular along R, zeros along U, V; computed as
+2D convolutions of rolled yaw bins, held equal to ``F.conv3d``) added to a learned multiple of the
+scores -> logits; cells outside the key map's search area (the convex
 hull of its observed cells: a camera stands on floor that the map need not have seen) are -inf;
 log-softmax jointly over R * U * V.
 """
@@ -89,7 +90,10 @@ class LocalizationNet(nn.Module):
         self.cfg, self.latent_dim, self.rotation = cfg, latent_dim, rotation
         self.f_k = UNet(latent_dim + 1, cfg.feature_dim, cfg.unet_width, cfg.unet_levels)
         self.f_q = UNet(latent_dim + 1, cfg.feature_dim, cfg.unet_width, cfg.unet_levels)
-        self.f_e = nn.ModuleList([nn.Conv3d(1, cfg.head_width, 3), nn.Conv3d(cfg.head_width, 1, 3)])
+        # F_E as 3x3x3 convolutions written as 2D convs over (U, V) of the 3 neighbouring yaw bins (rolled,
+        # so circular along R): Conv2d is far faster than Conv3d on a CPU, and the result is the same.
+        self.f_e = nn.ModuleList([nn.Conv2d(3, cfg.head_width, 3, padding=1),
+                                  nn.Conv2d(cfg.head_width, 3, 3, padding=1)])
         self.score_scale = nn.Parameter(torch.tensor(10.0))
 
     # ------------------------------------------------------------------ key side
@@ -131,13 +135,24 @@ class LocalizationNet(nn.Module):
 
     # ------------------------------------------------------------------ F_E
     def head(self, scores: Tensor) -> Tensor:
-        """F_E: normalised scores [B, R, h, w] -> logits [B, R, h, w]."""
-        x = scores[:, None]
-        for i, conv in enumerate(self.f_e):
-            x = conv(F.pad(F.pad(x, (1, 1, 1, 1, 0, 0)), (0, 0, 0, 0, 1, 1), mode="circular"))
-            if i + 1 < len(self.f_e):
-                x = F.leaky_relu(x, 0.1)
-        return self.score_scale * scores + x[:, 0]
+        """F_E: normalised scores [B, R, h, w] -> logits [B, R, h, w]; two 3x3x3 convolutions over (R, U, V),
+        circular along R, zero-padded along U and V, plus a learned multiple of the scores."""
+        b, R, h, w = scores.shape
+        x = torch.stack([torch.roll(scores, k, dims=1) for k in (1, 0, -1)], dim=2)  # x[:, r, k] = s[r - 1 + k]
+        x = F.leaky_relu(self.f_e[0](x.reshape(b * R, 3, h, w)), 0.1)
+        y = self.f_e[1](x).view(b, R, 3, h, w)  # y[:, r, k]: what bin r sends to bin r + 1 - k
+        out = sum(torch.roll(y[:, :, k], 1 - k, dims=1) for k in range(3))
+        return self.score_scale * scores + out
+
+    def head_reference(self, scores: Tensor) -> Tensor:
+        """``head`` as ``F.conv3d`` with circular padding along R (the reference)."""
+        w1 = self.f_e[0].weight[:, None]  # [h, 1, 3 (dr), 3, 3]: input channel k of head() is bin r - 1 + k
+        w2 = self.f_e[1].weight.permute(1, 0, 2, 3)[None]  # [1, h, 3 (dr), 3, 3]: output k reaches bin r + 1 - k
+        x = F.pad(F.pad(scores[:, None], (1, 1, 1, 1, 0, 0)), (0, 0, 0, 0, 1, 1), mode="circular")
+        x = F.leaky_relu(F.conv3d(x, w1, self.f_e[0].bias), 0.1)
+        x = F.pad(F.pad(x, (1, 1, 1, 1, 0, 0)), (0, 0, 0, 0, 1, 1), mode="circular")
+        out = F.conv3d(x, w2, self.f_e[1].bias.sum().view(1))[:, 0]
+        return self.score_scale * scores + out
 
     def forward(self, key: KeyMap, M_q: Tensor, N_q: Tensor, *, direct: bool = False) -> Tensor:
         """Log heatmaps [B, R, U, V] of query maps ``M_q`` [B, D, w, w], ``N_q`` [B, w, w] on ``key``.
@@ -145,18 +160,24 @@ class LocalizationNet(nn.Module):
         ``direct`` correlates with ``F.conv2d`` instead of the FFT (the reference).  Cells outside
         ``key.area`` are -inf; each heatmap is a log-softmax over all R * U * V entries.
         """
+        log_prob = self.log_heatmap_box(key, M_q, N_q, direct=direct)
+        u0, v0, h, w = key.box
+        full = log_prob.new_full((log_prob.shape[0], log_prob.shape[1], *key.shape), -torch.inf)
+        full[:, :, u0:u0 + h, v0:v0 + w] = log_prob
+        return full
+
+    def log_heatmap_box(self, key: KeyMap, M_q: Tensor, N_q: Tensor, *, direct: bool = False) -> Tensor:
+        """``forward`` inside ``key.box`` only: [B, R, h, w] (everything outside the box is -inf)."""
         T, valid = self.templates(M_q, N_q)
         u0, v0, h, w = key.box
         if direct:
             raw = torch.stack([correlate_direct(key.features, t) for t in T])
         else:
             raw = correlate_fft(key.spectrum, T, (h, w))
-        logits = self.head(normalise_scores(raw, valid))
+        scores = normalise_scores(raw, valid)
+        logits = self.head_reference(scores) if direct else self.head(scores)
         logits = logits.masked_fill(~key.area_box, -torch.inf)
-        log_prob = logits - torch.logsumexp(logits.flatten(1), dim=1)[:, None, None, None]
-        full = log_prob.new_full((log_prob.shape[0], log_prob.shape[1], *key.shape), -torch.inf)
-        full[:, :, u0:u0 + h, v0:v0 + w] = log_prob
-        return full
+        return logits - torch.logsumexp(logits.flatten(1), dim=1)[:, None, None, None]
 
 
 def count_parameters(module: nn.Module) -> int:

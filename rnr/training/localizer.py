@@ -1,0 +1,379 @@
+"""Training the correlation localizer (Section IV-B) on frozen RNR-Map(++) encoders.
+
+Methods: ``rnr_map`` = the unweighted, PE-less autoencoder variant with the plain rotation (the
+original RNR-Map); ``proposed`` = the variant of the top-level ``weight`` / ``pe`` with the weighted
+rotation of eq. 8.
+
+Data, computed once before the loop with the frozen encoder:
+* one key map per training scene from its ``map_frames`` on ``grid_for_scene``.  Each step shifts it by
+  a random whole number of cells (up to ``origin_shift_cells``) with zero fill: exactly the map that
+  registering into a grid with that shifted origin gives (whole-cell shifts keep every in-cell position,
+  so the positional encoding is unchanged), without re-encoding the frames;
+* the query maps of ``query_pool`` random frames per scene (egocentric, ``rnr.localization.query``);
+* ``eval_queries`` further held-out frames per scene (neither map nor pool frames) for the accuracy.
+
+A step draws one scene, a shift and ``batch`` pool queries; the target is a Gaussian (std
+``target_sigma_cells``) over the cells around the camera position, linear between the two yaw bins
+nearest to its yaw, restricted to the key's search area and renormalised; the loss is the
+cross-entropy with the log heatmap; Adam.  Randomness comes from ``(seed, step)`` only, so a run
+resumed from a checkpoint equals an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor
+from tqdm import tqdm
+
+from rnr.config import Config, LocalizationConfig, MapConfig, to_dict
+from rnr.data.store import SceneFrames
+from rnr.errors import DataError
+from rnr.io.atomic import atomic_write_bytes
+from rnr.localization.heatmap import Heatmap
+from rnr.localization.net import LocalizationNet
+from rnr.localization.pose import camera_tilt, planar_pose
+from rnr.localization.query import query_map
+from rnr.mapping import GlobalMap, MapEncoder, grid_for_scene, register_frames
+from rnr.training.autoencoder import Variant, frames_to_tensors, load_model
+from rnr.training.checkpoint import load_checkpoint, restore, save_checkpoint, step_rng
+
+METHODS = ("rnr_map", "proposed")
+ARCHITECTURE = ("window", "rotations", "feature_dim", "unet_width", "unet_levels", "head_width", "rotate_features")
+"""The localization fields a trained net's shape depends on (a saved net must agree with them)."""
+
+
+def method_variant(cfg: Config, method: str) -> tuple[Variant, str]:
+    """(autoencoder variant, rotation) of a method name."""
+    if method == "rnr_map":
+        return Variant(weight=False, pe=False), "plain"
+    if method == "proposed":
+        return Variant(weight=cfg.weight, pe=cfg.pe), "weighted"
+    raise ValueError(f"unknown localizer method {method!r}; expected one of {METHODS}")
+
+
+def autoencoder_path(cfg: Config, method: str, models_dir: Path = Path("models/autoencoder")) -> Path:
+    return models_dir / f"{method_variant(cfg, method)[0].tag}.pt"
+
+
+# ---------------------------------------------------------------------------------------------- data
+
+
+@dataclass
+class SceneData:
+    """One training scene: base key map (M [D, U, V], N [U, V], grid) and query maps with true poses."""
+
+    key_M: Tensor
+    key_N: Tensor
+    origin_xy: tuple[float, float]
+    cell_size: float
+    query_M: Tensor  # [Q, D, w, w]
+    query_N: Tensor  # [Q, w, w]
+    query_xya: np.ndarray  # [Q, 3] true (x, y, alpha)
+    eval_M: Tensor  # [E, D, w, w]
+    eval_N: Tensor
+    eval_xya: np.ndarray
+
+
+def usable_frames(scene: SceneFrames, max_depth_m: float) -> np.ndarray:
+    """Indices of frames with a finite pose and some valid depth."""
+    finite = np.isfinite(scene.poses).all(axis=(1, 2))
+    d = scene.depth.reshape(len(scene), -1)
+    has_depth = ((d > 0) & (d <= max_depth_m * 1000.0)).any(axis=1)
+    return np.flatnonzero(finite & has_depth)
+
+
+def _query_maps(encoder: MapEncoder, scene: SceneFrames, idx: np.ndarray, window: int, map_cfg: MapConfig,
+                chunk: int = 16) -> tuple[Tensor, Tensor]:
+    D = encoder.latent_dim
+    if len(idx) == 0:
+        return torch.zeros(0, D, window, window), torch.zeros(0, window, window)
+    K = torch.from_numpy(scene.K.astype(np.float32))
+    Ms, Ns = [], []
+    for start in range(0, len(idx), chunk):
+        part = idx[start:start + chunk]
+        rgb, depth, _ = frames_to_tensors(scene, part)
+        q = query_map(encoder, rgb, depth, K, [camera_tilt(scene.poses[i]) for i in part], window, map_cfg)
+        Ms.append(q.M)
+        Ns.append(q.N)
+    return torch.cat(Ms), torch.cat(Ns)
+
+
+@torch.no_grad()
+def prepare_scene(encoder: MapEncoder, scene: SceneFrames, cfg: Config, rng: np.random.Generator) -> SceneData:
+    """Key map, query pool and held-out queries of one scene (frozen encoder)."""
+    lc, map_cfg = cfg.localization, cfg.model.map
+    grid = grid_for_scene(scene.poses, map_cfg)
+    gmap = GlobalMap.empty(grid, map_cfg, encoder.latent_dim, weight=encoder.weight, pe=encoder.pe)
+    K = torch.from_numpy(scene.K.astype(np.float32))
+    map_frames = np.asarray(scene.map_frames)
+    map_frames = map_frames[np.isfinite(scene.poses[map_frames]).all(axis=(1, 2))]
+    for start in range(0, len(map_frames), 16):
+        rgb, depth, poses = frames_to_tensors(scene, map_frames[start:start + 16])
+        local = register_frames(encoder, rgb, depth, K, poses, grid, map_cfg)
+        gmap.add(local.S, local.N)
+    if not (gmap.N > 0).any():
+        raise DataError(f"scene {scene.name}: its map frames register nothing (no key map to localize against)")
+    candidates = np.setdiff1d(usable_frames(scene, map_cfg.max_depth_m), map_frames)
+    candidates = rng.permutation(candidates)
+    n_eval = min(lc.eval_queries, len(candidates) // 2)
+    held_out, rest = candidates[:n_eval], candidates[n_eval:]
+    pool = np.sort(rest if lc.query_pool == 0 else rest[:lc.query_pool])
+    if len(pool) == 0:
+        raise DataError(f"scene {scene.name}: no frame with a pose and depth left for training queries")
+    qM, qN = _query_maps(encoder, scene, pool, lc.window, map_cfg)
+    eM, eN = _query_maps(encoder, scene, np.sort(held_out), lc.window, map_cfg)
+    return SceneData(gmap.latents(), gmap.N.clone(), grid.origin_xy, grid.cell_size, qM, qN,
+                     planar_pose(scene.poses[pool]), eM, eN, planar_pose(scene.poses[np.sort(held_out)]))
+
+
+def shift_map(M: Tensor, N: Tensor, du: int, dv: int) -> tuple[Tensor, Tensor]:
+    """The map of a grid whose origin moved by (du, dv) cells: cell (u, v) takes old cell (u + du, v + dv),
+    zeros where that falls outside.  ``M`` [D, U, V], ``N`` [U, V]."""
+    U, V = N.shape
+    M2, N2 = torch.zeros_like(M), torch.zeros_like(N)
+    us, ud = (slice(du, U), slice(0, U - du)) if du >= 0 else (slice(0, U + du), slice(-du, U))
+    vs, vd = (slice(dv, V), slice(0, V - dv)) if dv >= 0 else (slice(0, V + dv), slice(-dv, V))
+    M2[:, ud, vd] = M[:, us, vs]
+    N2[ud, vd] = N[us, vs]
+    return M2, N2
+
+
+# ---------------------------------------------------------------------------------------------- target, loss
+
+
+def pose_target(xya: np.ndarray, origin_xy: tuple[float, float], cell_size: float, shape: tuple[int, int, int],
+                sigma_cells: float) -> Tensor:
+    """Target distributions [B, R, U, V] (unnormalised over masked cells) of true poses ``xya`` [B, 3]:
+    a Gaussian of std ``sigma_cells`` around the position over cell centres (the containing cell if 0),
+    times a linear split between the two yaw bins nearest to alpha."""
+    R, U, V = shape
+    B = len(xya)
+    pos = (np.asarray(xya[:, :2], dtype=np.float64) - np.asarray(origin_xy)) / cell_size  # continuous cells
+    if sigma_cells > 0:
+        cu, cv = np.arange(U) + 0.5, np.arange(V) + 0.5
+        gu = np.exp(-0.5 * ((cu[None] - pos[:, :1]) / sigma_cells) ** 2)
+        gv = np.exp(-0.5 * ((cv[None] - pos[:, 1:]) / sigma_cells) ** 2)
+        spatial = gu[:, :, None] * gv[:, None, :]
+    else:
+        spatial = np.zeros((B, U, V))
+        iu, iv = np.floor(pos[:, 0]).astype(int), np.floor(pos[:, 1]).astype(int)
+        inside = (iu >= 0) & (iu < U) & (iv >= 0) & (iv < V)
+        spatial[np.flatnonzero(inside), iu[inside], iv[inside]] = 1.0
+    rf = np.remainder(xya[:, 2], 2 * math.pi) / (2 * math.pi / R)
+    r0 = np.floor(rf).astype(int) % R
+    frac = rf - np.floor(rf)
+    yaw = np.zeros((B, R))
+    yaw[np.arange(B), r0] += 1 - frac
+    yaw[np.arange(B), (r0 + 1) % R] += frac
+    return torch.from_numpy(yaw[:, :, None, None] * spatial[:, None]).float()
+
+
+def heatmap_loss(log_prob: Tensor, target: Tensor) -> tuple[Tensor, int]:
+    """Mean cross-entropy over the queries whose target has mass on finite cells (renormalised there).
+    ``log_prob``, ``target`` [B, R, U, V] -> (loss, number of queries used)."""
+    finite = torch.isfinite(log_prob)
+    t = torch.where(finite, target, torch.zeros_like(target))
+    mass = t.flatten(1).sum(1)
+    keep = mass > 1e-8
+    if not keep.any():
+        return log_prob.new_zeros(()) * 0.0, 0
+    t = t[keep] / mass[keep][:, None, None, None]
+    lp = torch.where(finite[keep], log_prob[keep], torch.zeros_like(log_prob[keep]))
+    return -(t * lp).flatten(1).sum(1).mean(), int(keep.sum())
+
+
+def top1_within(log_prob: Tensor, xya: np.ndarray, origin_xy: tuple[float, float], cell_size: float,
+                radius_m: float = 1.0) -> np.ndarray:
+    """[B] bool: the heatmap's most probable cell lies within ``radius_m`` of the true position."""
+    hits = []
+    for lp, pose in zip(log_prob.detach(), xya, strict=True):
+        best = Heatmap(lp.float(), origin_xy, cell_size).argmax()
+        hits.append(float(np.hypot(best[0] - pose[0], best[1] - pose[1])) < radius_m)
+    return np.array(hits, dtype=bool)
+
+
+# ---------------------------------------------------------------------------------------------- training
+
+
+def training_step(net: LocalizationNet, data: list[SceneData], lc: LocalizationConfig, seed: int,
+                  step: int) -> tuple[Tensor, dict[str, float]]:
+    """Loss of one step (deterministic given ``(seed, step)``)."""
+    rng, _ = step_rng(seed, step, stream=4)
+    sd = data[int(rng.integers(0, len(data)))]
+    du, dv = (int(x) for x in rng.integers(-lc.origin_shift_cells, lc.origin_shift_cells + 1, 2))
+    M, N = shift_map(sd.key_M, sd.key_N, du, dv)
+    origin = (sd.origin_xy[0] + du * sd.cell_size, sd.origin_xy[1] + dv * sd.cell_size)
+    pick = rng.choice(len(sd.query_M), size=lc.batch, replace=len(sd.query_M) < lc.batch)
+    key = net.key_map(M, N, origin, sd.cell_size)
+    log_prob = net.log_heatmap_box(key, sd.query_M[pick], sd.query_N[pick])  # outside the box: -inf, no loss
+    box_origin = (origin[0] + key.box[0] * sd.cell_size, origin[1] + key.box[1] * sd.cell_size)
+    target = pose_target(sd.query_xya[pick], box_origin, sd.cell_size, tuple(log_prob.shape[1:]),
+                         lc.target_sigma_cells)
+    loss, used = heatmap_loss(log_prob, target)
+    top1 = top1_within(log_prob, sd.query_xya[pick], box_origin, sd.cell_size)
+    return loss, {"loss": float(loss.detach()), "top1_1m": float(top1.mean()), "used": used}
+
+
+@torch.no_grad()
+def evaluate(net: LocalizationNet, data: list[SceneData]) -> dict[str, float]:
+    """Top-1 accuracy within 1 m (and 0.5 m) of the held-out queries on each scene's unshifted key map."""
+    hits1, hits05 = [], []
+    for sd in data:
+        if len(sd.eval_M) == 0:
+            continue
+        key = net.key_map(sd.key_M, sd.key_N, sd.origin_xy, sd.cell_size)
+        lp = net(key, sd.eval_M, sd.eval_N)
+        hits1.append(top1_within(lp, sd.eval_xya, sd.origin_xy, sd.cell_size, 1.0))
+        hits05.append(top1_within(lp, sd.eval_xya, sd.origin_xy, sd.cell_size, 0.5))
+    if not hits1:
+        return {"heldout_queries": 0, "heldout_top1_1m": float("nan"), "heldout_top1_0.5m": float("nan")}
+    h1, h05 = np.concatenate(hits1), np.concatenate(hits05)
+    return {"heldout_queries": int(len(h1)), "heldout_top1_1m": round(float(h1.mean()), 4),
+            "heldout_top1_0.5m": round(float(h05.mean()), 4)}
+
+
+def checkpoint_config(cfg: Config, method: str) -> dict[str, Any]:
+    variant, rotation = method_variant(cfg, method)
+    return {"seed": cfg.seed, "method": method, "variant": variant.tag, "rotation": rotation,
+            "model": to_dict(cfg.model), "localization": to_dict(cfg.localization), "data": to_dict(cfg.data),
+            "synthetic": to_dict(cfg.synthetic)}
+
+
+def train_localizer(cfg: Config, method: str, scenes: list[SceneFrames], encoder: MapEncoder, model_path: Path,
+                    checkpoint_path: Path, stop_after: int | None = None) -> dict[str, Any]:
+    """Train one localizer on ``scenes`` with the frozen ``encoder``; resume from a compatible checkpoint.
+
+    Writes ``model_path`` when all ``localization.steps`` are done; returns a summary with the history.
+    ``stop_after`` ends the run after that many steps (tests use it to simulate a kill).
+    """
+    lc = cfg.localization
+    variant, rotation = method_variant(cfg, method)
+    if (encoder.weight, encoder.pe) != (variant.weight, variant.pe):
+        raise ValueError(f"method {method} needs the {variant.tag} encoder, got weight={encoder.weight}, "
+                         f"pe={encoder.pe}")
+    encoder.eval().requires_grad_(False)
+    t_prep = time.perf_counter()
+    prep_rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 4, 0]))
+    data = [prepare_scene(encoder, s, cfg, prep_rng) for s in tqdm(scenes, desc=f"prepare {method}", unit="scene")]
+    prep_seconds = time.perf_counter() - t_prep
+    torch.manual_seed(cfg.seed)
+    net = LocalizationNet(lc, encoder.latent_dim, rotation)
+    optimizer = torch.optim.Adam(net.parameters(), lr=lc.lr)
+    modules = {"net": net}
+    ck_cfg = checkpoint_config(cfg, method)
+    history: list[dict[str, float]] = []
+    start = 0
+    if checkpoint_path.exists():
+        try:
+            blob = load_checkpoint(checkpoint_path, ck_cfg)
+        except DataError as err:
+            print(f"train_localizer[{method}]: starting afresh: {err}")
+        else:
+            restore(blob, modules, optimizer)
+            start, history = blob["step"], blob["history"]
+            print(f"train_localizer[{method}]: resuming from step {start} ({checkpoint_path})")
+    end = lc.steps if stop_after is None else min(lc.steps, start + stop_after)
+    t0 = time.perf_counter()
+    bar = tqdm(range(start, end), desc=f"train localizer {method}", unit="step", initial=start, total=lc.steps)
+    for step in bar:
+        loss, stats = training_step(net, data, lc, cfg.seed, step)
+        if not torch.isfinite(loss):
+            raise FloatingPointError(f"train_localizer[{method}]: loss is {float(loss)} at step {step}")
+        optimizer.zero_grad(set_to_none=True)
+        if stats["used"] > 0:
+            loss.backward()
+            optimizer.step()
+        history.append({"step": step, **stats})
+        if step % 10 == 0:
+            bar.set_postfix(loss=f"{stats['loss']:.3f}", top1=f"{stats['top1_1m']:.2f}")
+        if (step + 1) % lc.checkpoint_every == 0 or step + 1 == end:
+            save_checkpoint(checkpoint_path, step + 1, modules, optimizer, history, ck_cfg)
+    seconds = time.perf_counter() - t0
+    finished = end == lc.steps
+    if finished:
+        save_localizer(model_path, net, method, variant, lc)
+    done = max(end - start, 1)
+    head = history[:max(1, len(history) // 10)]
+    tail = history[-max(1, len(history) // 10):]
+    summary = {
+        "method": method, "variant": variant.tag, "rotation": rotation, "rotate_features": lc.rotate_features,
+        "steps": len(history), "seconds": round(seconds, 1), "seconds_per_step": round(seconds / done, 4),
+        "prepare_seconds": round(prep_seconds, 1),
+        "first_loss": round(float(np.mean([h["loss"] for h in head])), 5) if history else float("nan"),
+        "final_loss": round(float(np.mean([h["loss"] for h in tail])), 5) if history else float("nan"),
+        "train_top1_1m": round(float(np.mean([h["top1_1m"] for h in tail])), 4) if history else float("nan"),
+        "skipped_queries": int(sum(lc.batch - h["used"] for h in history)),
+        "history": history,
+    }
+    if finished:
+        net.eval()
+        summary.update(evaluate(net, data))
+    return summary
+
+
+# ---------------------------------------------------------------------------------------------- model files
+
+
+def save_localizer(path: Path, net: LocalizationNet, method: str, variant: Variant, lc: LocalizationConfig) -> None:
+    """Final weights and what they need (loads with ``weights_only=True``), written atomically."""
+    buf = io.BytesIO()
+    torch.save({"state": net.state_dict(), "method": method, "variant": variant.tag, "rotation": net.rotation,
+                "latent_dim": net.latent_dim, "architecture": {k: getattr(lc, k) for k in ARCHITECTURE}}, buf)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def load_localization_net(path: Path, lc: LocalizationConfig) -> tuple[LocalizationNet, dict[str, Any]]:
+    """A trained net and its file's header (method, variant, rotation); refuses another architecture."""
+    try:
+        blob = torch.load(path, map_location="cpu", weights_only=True)
+    except FileNotFoundError:
+        raise DataError(f"{path}: no such localizer (run train_localizer)") from None
+    except Exception as err:
+        raise DataError(f"{path}: not a readable localizer ({err})") from None
+    if not isinstance(blob, dict) or "state" not in blob or "architecture" not in blob:
+        raise DataError(f"{path}: not a localizer of this project")
+    ours = {k: getattr(lc, k) for k in ARCHITECTURE}
+    diffs = [f"localization.{k}: saved {blob['architecture'].get(k)!r}, configured {v!r}" for k, v in ours.items()
+             if blob["architecture"].get(k) != v]
+    if diffs:
+        raise DataError(f"{path}: trained with another localizer architecture ({'; '.join(diffs)})")
+    net = LocalizationNet(lc, int(blob["latent_dim"]), blob["rotation"])
+    net.load_state_dict(blob["state"])
+    net.eval()
+    return net, {k: blob[k] for k in ("method", "variant", "rotation", "latent_dim")}
+
+
+def load_encoder(cfg: Config, method: str, models_dir: Path = Path("models/autoencoder")) -> MapEncoder:
+    """The frozen encoder of a method's autoencoder variant."""
+    variant, _ = method_variant(cfg, method)
+    encoder = load_model(autoencoder_path(cfg, method, models_dir), cfg.model, variant).encoder
+    return encoder.eval().requires_grad_(False)
+
+
+def plot_localizer_curves(history: list[dict[str, float]], path: Path, title: str) -> None:
+    """Loss and batch top-1 accuracy (within 1 m) against the step."""
+    from rnr.reporting.figures import plt, save_figure
+
+    steps = np.array([h["step"] for h in history])
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.4))
+    for ax, key, label in ((axes[0], "loss", "cross-entropy"), (axes[1], "top1_1m", "batch top-1 within 1 m")):
+        values = np.array([h[key] for h in history], dtype=np.float64)
+        window = max(1, len(values) // 25)
+        ax.plot(steps, values, color="#bbbbbb", lw=0.8, label="per step")
+        if len(values) >= window > 1:
+            smooth = np.convolve(values, np.ones(window) / window, mode="valid")
+            ax.plot(steps[window - 1:], smooth, color="#d62728", lw=1.8, label=f"mean of {window}")
+        ax.set_xlabel("step")
+        ax.set_ylabel(label)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    save_figure(fig, path)
