@@ -1,0 +1,95 @@
+"""Localizer training on a tiny generated scene: resumable, deterministic, it learns, targets are right."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from rnr.config import SyntheticConfig, from_dict
+from rnr.data.resize import map_frame_indices
+from rnr.data.store import SceneFrames
+from rnr.data.synthetic import intrinsics_matrix, make_scene, make_trajectory
+from rnr.errors import DataError
+from rnr.mapping import MapEncoder
+from rnr.training.localizer import load_localization_net, method_variant, pose_target, shift_map, train_localizer
+
+TINY = {
+    "model": {"map": {"size": 48}, "encoder": {"width": 8, "latent_dim": 4, "pe_bands": 2}},
+    "localization": {"window": 12, "rotations": 8, "feature_dim": 4, "unet_width": 4, "unet_levels": 1,
+                     "head_width": 2, "steps": 12, "batch": 4, "lr": 0.01, "checkpoint_every": 4,
+                     "origin_shift_cells": 3, "query_pool": 0, "eval_queries": 3},
+}
+
+
+@pytest.fixture(scope="module")
+def tiny_scene() -> SceneFrames:
+    """Twenty noise-free frames of a generated room at 40 x 30 pixels, f = 32."""
+    cfg = SyntheticConfig(width=40, height=30, fx=32.0, fy=32.0, cx=19.5, cy=14.5, frames_per_scene=20, max_rooms=1)
+    scene = make_scene(cfg, seed=11)
+    poses = make_trajectory(scene, cfg, np.random.default_rng(11))
+    K = intrinsics_matrix(cfg)
+    renders = [scene.render(T, K, 40, 30) for T in poses]
+    return SceneFrames(
+        name="tiny", rgb=np.stack([r[0] for r in renders]),
+        depth=np.stack([np.round(r[1] * 1000).astype(np.uint16) for r in renders]), poses=poses, K=K,
+        frame_ids=np.arange(len(poses)), map_frames=map_frame_indices(len(poses), 0.5), T_align=np.eye(4))
+
+
+def _encoder(cfg, method):
+    variant, _ = method_variant(cfg, method)
+    torch.manual_seed(1)
+    return MapEncoder(cfg.model.encoder, weight=variant.weight, pe=variant.pe)
+
+
+def test_killed_run_resumes_to_the_same_result_and_learns(tiny_scene, tmp_path):
+    cfg = from_dict(TINY)
+    enc = _encoder(cfg, "proposed")
+    full = train_localizer(cfg, "proposed", [tiny_scene], enc, tmp_path / "a.pt", tmp_path / "a.ckpt")
+    train_localizer(cfg, "proposed", [tiny_scene], enc, tmp_path / "b.pt", tmp_path / "b.ckpt", stop_after=6)
+    assert not (tmp_path / "b.pt").exists()
+    resumed = train_localizer(cfg, "proposed", [tiny_scene], enc, tmp_path / "b.pt", tmp_path / "b.ckpt")
+    assert [h["loss"] for h in resumed["history"]] == [h["loss"] for h in full["history"]]
+    a = torch.load(tmp_path / "a.pt", weights_only=True)["state"]
+    b = torch.load(tmp_path / "b.pt", weights_only=True)["state"]
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert full["final_loss"] < full["first_loss"]
+    assert full["rotation"] == "weighted" and full["variant"] == "true_true" and full["heldout_queries"] == 3
+    net, header = load_localization_net(tmp_path / "a.pt", cfg.localization)
+    assert header["method"] == "proposed" and net.rotation == "weighted"
+
+
+def test_rnr_map_uses_the_plain_variant_and_refuses_another_encoder(tiny_scene, tmp_path):
+    cfg = from_dict(TINY)
+    assert method_variant(cfg, "rnr_map")[0].tag == "false_false" and method_variant(cfg, "rnr_map")[1] == "plain"
+    with pytest.raises(ValueError, match="false_false"):
+        train_localizer(cfg, "rnr_map", [tiny_scene], _encoder(cfg, "proposed"), tmp_path / "m.pt", tmp_path / "c")
+    with pytest.raises(ValueError, match="method"):
+        method_variant(cfg, "loc_nerf")
+    short = dataclasses.replace(cfg, localization=dataclasses.replace(cfg.localization, steps=2))
+    out = train_localizer(short, "rnr_map", [tiny_scene], _encoder(cfg, "rnr_map"), tmp_path / "m.pt",
+                          tmp_path / "m.ckpt")
+    assert out["rotation"] == "plain" and (tmp_path / "m.pt").exists()
+    other = dataclasses.replace(short.localization, feature_dim=3)
+    with pytest.raises(DataError, match="feature_dim"):
+        load_localization_net(tmp_path / "m.pt", other)
+
+
+def test_target_is_a_gaussian_over_cells_and_linear_between_yaw_bins():
+    R, U, V = 8, 10, 12
+    xya = np.array([[1.3, 0.6, 2 * math.pi / R * 2.25]])
+    t = pose_target(xya, (0.0, 0.0), 0.25, (R, U, V), 0.0)[0]
+    assert float(t.sum()) == pytest.approx(1.0)
+    assert float(t[2, 5, 2]) == pytest.approx(0.75) and float(t[3, 5, 2]) == pytest.approx(0.25)
+    g = pose_target(xya, (0.0, 0.0), 0.25, (R, U, V), 1.0)[0].sum(0)
+    u, v = np.unravel_index(int(g.argmax()), g.shape)
+    assert (u, v) == (5, 2)
+
+
+def test_shifting_the_map_equals_moving_the_grid_origin():
+    M = torch.arange(2 * 6 * 6, dtype=torch.float32).view(2, 6, 6)
+    N = torch.ones(6, 6)
+    M2, N2 = shift_map(M, N, 2, -1)  # origin moved +2 cells in x, -1 in y: cell (u, v) is old (u + 2, v - 1)
+    assert torch.equal(M2[:, 0, 1], M[:, 2, 0]) and torch.equal(M2[:, 3, 5], M[:, 5, 4])
+    assert float(N2[4:].sum()) == 0 and float(N2[:, 0].sum()) == 0 and float(N2.sum()) == 20
