@@ -41,7 +41,10 @@ class ComponentResult:
 
 
 def _device(cfg: Config, device: torch.device | str | None) -> torch.device:
-    return resolve_device(cfg.device) if device is None else torch.device(device)
+    """``device`` as given, a name (auto / cpu / cuda) resolved, or ``cfg.device`` resolved."""
+    if isinstance(device, torch.device):
+        return device
+    return resolve_device(cfg.device if device is None else device)
 
 
 def time_call(cfg: Config, fn: Callable[[], Any], memory: bool = True, warmup: int | None = None,
@@ -132,9 +135,9 @@ def mapping(cfg: Config, n_frames: int, device: torch.device | str | None = None
     inputs = bench_inputs(cfg, max(n_frames, 10, *cfg.bench.frames))
     encoder = fresh_encoder(cfg, dev)
     idx = np.arange(n_frames)
-    # F_reg is warm from the first frames on; slow whole-map runs are timed at least once, not three times
-    timing = time_call(cfg, lambda: build_map(encoder, inputs, idx, dev), warmup=min(cfg.bench.warmup, 1),
-                       min_repeats=1)
+    # no warm-up: the per-frame F_reg is warm after a frame; slow whole-map runs are timed at least once;
+    # no memory run (a map's peak is F_reg's plus the fixed-size sums)
+    timing = time_call(cfg, lambda: build_map(encoder, inputs, idx, dev), warmup=0, min_repeats=1, memory=False)
     return ComponentResult(f"mapping_{n_frames}", timing, str(dev), _map_sizes(cfg, inputs) | {"frames": n_frames},
                            f"whole map, frames one at a time (host-to-device copies included); {UNTRAINED_NOTE}")
 

@@ -11,7 +11,6 @@ smallest map): ratios that do not grow mean the cost grows no faster than A log 
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from typing import Any
 
@@ -124,11 +123,3 @@ def scaling_curves(cfg: Config, device: torch.device | str | None = None,
                      "fit": fit_power_law(b.frames, map_ms) if len(b.frames) > 1 else {}}
     return out
 
-
-def quick_bench_config(cfg: Config) -> Config:
-    """``--quick``: one warm-up, three repeats within 1 s, one timed run of slow calls, two points per curve."""
-    b = cfg.bench
-    quick = dataclasses.replace(b, warmup=1, repeats=3, max_seconds=1.0, min_repeats=1,
-                                map_sizes=b.map_sizes[:2], rotations=b.rotations[:2], particles=b.particles[:2],
-                                frames=b.frames[:2])
-    return dataclasses.replace(cfg, bench=quick)

@@ -1,0 +1,150 @@
+"""The whole benchmark: every component, the three localizers on one frame, the scaling curves, and the
+machine they ran on, as one JSON-ready report (``reports/bench.json``)."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+import platform
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import torch
+
+from rnr.bench import components as comp
+from rnr.bench import tracking
+from rnr.bench.components import ComponentResult
+from rnr.bench.inputs import UNTRAINED_NOTE
+from rnr.bench.localization import localization_case, localization_parts, particle_filter_update
+from rnr.bench.scaling import scaling_curves
+from rnr.bench.timing import process_max_rss_mb
+from rnr.bench.tracking import CPU, loc_nerf_step, navigation_decision, optim_step
+from rnr.config import Config
+from rnr.device import describe_device
+
+HEADLINE = {"f_reg_ms": "f_reg", "localization_pf_ms": "localization_pf_step", "loc_nerf_ms": "loc_nerf_step",
+            "optim_ms": "optim_step"}
+"""bench.json's headline keys and the component each is the median of."""
+
+OPTIONAL_MODULES = ("rnr.localization.localizer",)
+
+
+def quick_config(cfg: Config) -> Config:
+    """``--quick``: one warm-up, three repeats within 1 s (slow calls timed once), two points per curve."""
+    b = cfg.bench
+    quick = dataclasses.replace(b, warmup=1, repeats=3, max_seconds=1.0, min_repeats=1,
+                                map_sizes=b.map_sizes[:2], rotations=b.rotations[:2], particles=b.particles[:2],
+                                frames=b.frames[:2])
+    return dataclasses.replace(cfg, bench=quick)
+
+
+def cpu_model() -> str:
+    """The CPU's model name (``/proc/cpuinfo``), else ``platform.processor()``."""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def environment(device: torch.device) -> dict[str, Any]:
+    """Where the numbers come from: CPU, thread count, device, library versions."""
+    return {"cpu_model": cpu_model(), "threads": torch.get_num_threads(), "device": describe_device(device),
+            "torch": torch.__version__, "numpy": np.__version__, "python": platform.python_version()}
+
+
+def run_bench(cfg: Config, device: torch.device | str | None = None,
+              log: Callable[[str], None] = lambda msg: None) -> dict[str, Any]:
+    """Run every benchmark at ``cfg``'s sizes on ``device`` (a name for ``resolve_device``, default ``cfg.device``).
+
+    A component whose module does not exist in this checkout is left out and named under ``missing``;
+    its headline number (and any ratio built on it) is null.
+    """
+    t0 = time.perf_counter()
+    dev = comp._device(cfg, device)
+    results: dict[str, ComponentResult] = {}
+    missing: list[str] = []
+
+    def add(items: ComponentResult | list[ComponentResult]) -> None:
+        for r in items if isinstance(items, list) else [items]:
+            results[r.name] = r
+            log(f"{r.name:<26} {r.timing.median_ms:12.3f} ms  (n={r.timing.n}, {r.device})")
+
+    for fn in (comp.synthetic_render, comp.resize_frame, comp.f_reg, comp.render_image):
+        add(fn(cfg, dev))
+    case = localization_case(cfg, dev)
+    add(localization_parts(cfg, dev, case))
+    add(particle_filter_update(cfg, None, dev, case))
+    cpu_case = case if dev.type == "cpu" else localization_case(cfg, CPU)
+    pf_step = getattr(tracking, "localization_pf_step", None)
+    if pf_step is None or importlib.util.find_spec(OPTIONAL_MODULES[0]) is None:
+        missing.append(f"localization_pf_step ({OPTIONAL_MODULES[0]} not benchmarked: absent when this was written)")
+    else:
+        add(pf_step(cfg, cpu_case))
+    add(loc_nerf_step(cfg, cpu_case))
+    add(optim_step(cfg, cpu_case))
+    add(navigation_decision(cfg, cpu_case))
+    scaling = scaling_curves(cfg, dev, case)
+    for name, point in scaling["points"].items():
+        log(f"{name:<26} {point['median_ms']:12.3f} ms  (n={point['n']})")
+
+    def median(key: str) -> float | None:
+        r = results.get(HEADLINE[key])
+        return r.timing.median_ms if r is not None else None
+
+    head: dict[str, Any] = {k: median(k) for k in HEADLINE}
+    ours = head["localization_pf_ms"]
+    for key, other in (("loc_nerf_ratio", "loc_nerf_ms"), ("optim_ratio", "optim_ms")):
+        head[key] = head[other] / ours if ours and head[other] is not None else None
+    env = environment(dev)
+    head = {k: (round(v, 4) if isinstance(v, float) else v) for k, v in head.items()}
+    head.update(device=env["device"], threads=env["threads"], cpu_model=env["cpu_model"])
+    env["process_max_rss_mb"] = round(process_max_rss_mb(), 1)
+    return {"bench": head, "components": {k: r.to_dict() for k, r in results.items()}, "scaling": scaling,
+            "environment": env, "missing": missing,
+            "notes": [f"models: {UNTRAINED_NOTE}",
+                      "localization_pf_step, loc_nerf_step and optim_step run on the CPU on the same frame, map and "
+                      "start pose (ratios measured in this run)",
+                      "navigation: Navigator.decide, the localizer excluded"],
+            "profile": {"warmup": cfg.bench.warmup, "repeats": cfg.bench.repeats,
+                        "max_seconds": cfg.bench.max_seconds, "min_repeats": cfg.bench.min_repeats},
+            "seconds": round(time.perf_counter() - t0, 2)}
+
+
+def markdown_table(report: dict[str, Any]) -> str:
+    """The components' medians, percentiles, repeats and peak memory as a Markdown table."""
+    def cell(v: Any, nd: int = 2) -> str:
+        return "–" if v is None else f"{v:.{nd}f}"
+
+    env = report["environment"]
+    rows = [f"Benchmark on {env['cpu_model']}, {env['threads']} torch thread(s), device {env['device']}; "
+            f"{report['notes'][0]}.", "",
+            "| component | median (ms) | p10 (ms) | p90 (ms) | n | peak (MB) | device |",
+            "|:--|--:|--:|--:|--:|--:|:--|"]
+    for name, c in report["components"].items():
+        rows.append(f"| {name} | {cell(c['median_ms'], 3)} | {cell(c['p10_ms'], 3)} | {cell(c['p90_ms'], 3)} | "
+                    f"{c['n']} | {cell(c['peak_mb'], 1)} | {c['device']} |")
+    b = report["bench"]
+    rows += ["", "| headline | value |", "|:--|--:|"]
+    for key in ("f_reg_ms", "localization_pf_ms", "loc_nerf_ms", "optim_ms", "loc_nerf_ratio", "optim_ratio"):
+        rows.append(f"| {key} | {cell(b.get(key), 3)} |")
+    s = report["scaling"]
+    rows += ["", "| scaling | fit |", "|:--|:--|"]
+    ms = s["map_size"]
+    if ms.get("heatmap"):
+        h = ms["heatmap"]
+        rows.append(f"| heatmap vs map area U^2 (U = {ms['sides']}) | exponent {h['fit_vs_area']['exponent']:.2f}; "
+                    f"t / (A log A) = {h['ratio_to_area_log_area']}; within A log A: {h['within_area_log_area']} |")
+    for key, label in (("rotations", "heatmap vs rotations R"), ("particles", "filter update vs particles"),
+                       ("frames", "mapping vs frames")):
+        fit = s[key].get("fit")
+        if fit:
+            rows.append(f"| {label} ({s[key][key]}) | exponent {fit['exponent']:.2f} (r² {fit['r2']:.3f}) |")
+    if report["missing"]:
+        rows += ["", "Not measured (module missing): " + "; ".join(report["missing"])]
+    return "\n".join(rows) + "\n"
