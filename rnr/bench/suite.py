@@ -4,7 +4,6 @@ machine they ran on, as one JSON-ready report (``reports/bench.json``)."""
 from __future__ import annotations
 
 import dataclasses
-import importlib.util
 import platform
 import time
 from collections.abc import Callable
@@ -14,22 +13,18 @@ import numpy as np
 import torch
 
 from rnr.bench import components as comp
-from rnr.bench import tracking
 from rnr.bench.components import ComponentResult
 from rnr.bench.inputs import UNTRAINED_NOTE
 from rnr.bench.localization import localization_case, localization_parts, particle_filter_update
 from rnr.bench.scaling import scaling_curves
 from rnr.bench.timing import process_max_rss_mb
-from rnr.bench.tracking import CPU, loc_nerf_step, navigation_decision, optim_step
+from rnr.bench.tracking import CPU, loc_nerf_step, localization_step, navigation_decision, optim_step
 from rnr.config import Config
 from rnr.device import describe_device
 
 HEADLINE = {"f_reg_ms": "f_reg", "localization_pf_ms": "localization_pf_step", "loc_nerf_ms": "loc_nerf_step",
             "optim_ms": "optim_step"}
 """bench.json's headline keys and the component each is the median of."""
-
-OPTIONAL_MODULES = ("rnr.localization.localizer",)
-
 
 def quick_config(cfg: Config) -> Config:
     """``--quick``: one warm-up, three repeats within 1 s (slow calls timed once), two points per curve."""
@@ -60,15 +55,11 @@ def environment(device: torch.device) -> dict[str, Any]:
 
 def run_bench(cfg: Config, device: torch.device | str | None = None,
               log: Callable[[str], None] = lambda msg: None) -> dict[str, Any]:
-    """Run every benchmark at ``cfg``'s sizes on ``device`` (a name for ``resolve_device``, default ``cfg.device``).
-
-    A component whose module does not exist in this checkout is left out and named under ``missing``;
-    its headline number (and any ratio built on it) is null.
-    """
+    """Run every benchmark at ``cfg``'s sizes on ``device`` (a name for ``resolve_device``, default ``cfg.device``);
+    ``log`` gets one line per measurement as it finishes."""
     t0 = time.perf_counter()
     dev = comp._device(cfg, device)
     results: dict[str, ComponentResult] = {}
-    missing: list[str] = []
 
     def add(items: ComponentResult | list[ComponentResult]) -> None:
         for r in items if isinstance(items, list) else [items]:
@@ -81,11 +72,8 @@ def run_bench(cfg: Config, device: torch.device | str | None = None,
     add(localization_parts(cfg, dev, case))
     add(particle_filter_update(cfg, None, dev, case))
     cpu_case = case if dev.type == "cpu" else localization_case(cfg, CPU)
-    pf_step = getattr(tracking, "localization_pf_step", None)
-    if pf_step is None or importlib.util.find_spec(OPTIONAL_MODULES[0]) is None:
-        missing.append(f"localization_pf_step ({OPTIONAL_MODULES[0]} not benchmarked: absent when this was written)")
-    else:
-        add(pf_step(cfg, cpu_case))
+    add(localization_step(cfg, cpu_case, particle_filter=True))
+    add(localization_step(cfg, cpu_case, particle_filter=False))
     add(loc_nerf_step(cfg, cpu_case))
     add(optim_step(cfg, cpu_case))
     add(navigation_decision(cfg, cpu_case))
@@ -106,7 +94,7 @@ def run_bench(cfg: Config, device: torch.device | str | None = None,
     head.update(device=env["device"], threads=env["threads"], cpu_model=env["cpu_model"])
     env["process_max_rss_mb"] = round(process_max_rss_mb(), 1)
     return {"bench": head, "components": {k: r.to_dict() for k, r in results.items()}, "scaling": scaling,
-            "environment": env, "missing": missing,
+            "environment": env,
             "notes": [f"models: {UNTRAINED_NOTE}",
                       "localization_pf_step, loc_nerf_step and optim_step run on the CPU on the same frame, map and "
                       "start pose (ratios measured in this run)",
@@ -145,6 +133,4 @@ def markdown_table(report: dict[str, Any]) -> str:
         fit = s[key].get("fit")
         if fit:
             rows.append(f"| {label} ({s[key][key]}) | exponent {fit['exponent']:.2f} (r² {fit['r2']:.3f}) |")
-    if report["missing"]:
-        rows += ["", "Not measured (module missing): " + "; ".join(report["missing"])]
     return "\n".join(rows) + "\n"

@@ -139,3 +139,29 @@ def navigation_decision(cfg: Config, case: LocalizationCase | None = None) -> li
     note = "Navigator.decide: the localizer excluded (act() adds one localizer step)"
     return [ComponentResult("nav_decide_plan", plan, "cpu", sizes, f"{note}; with a fresh A* plan"),
             ComponentResult("nav_decide", follow, "cpu", sizes, f"{note}; following the kept path")]
+
+
+def localization_step(cfg: Config, case: LocalizationCase | None = None, particle_filter: bool = True
+                      ) -> ComponentResult:
+    """``CorrelationLocalizer.step`` (query map, heatmap, and with ``particle_filter`` the filter's predict +
+    update + estimate, ``particle_filter.particles`` particles) on the query frame."""
+    from rnr.localization.localizer import CorrelationLocalizer
+
+    case = case or localization_case(cfg, CPU)
+    step = tracking_step(case)
+    pf_cfg = cfg.particle_filter if particle_filter else None
+    loc = CorrelationLocalizer(case.encoder, case.net, case.gmap, step.K, cfg.localization, pf_cfg, seed=cfg.seed,
+                               tilt=step.tilt)
+    u0, v0, h, w = loc.key.box
+    sizes = {"map_size": case.gmap.grid.size, "key_box": [h, w], "rotations": cfg.localization.rotations,
+             "particles": cfg.particle_filter.particles if particle_filter else 0}
+    if particle_filter:
+        return time_localizer(cfg, "localization_pf_step", loc, step, sizes,
+                              "RNR-Nav: query map + heatmap + particle filter predict / update / estimate")
+    return time_localizer(cfg, "localization_corr_step", loc, step, sizes,
+                          "correlation only: query map + heatmap + argmax + heatmap covariance")
+
+
+def localization_pf_step(cfg: Config, case: LocalizationCase | None = None) -> ComponentResult:
+    """The proposed localizer's step with the particle filter (``localization_step``)."""
+    return localization_step(cfg, case, particle_filter=True)

@@ -1,0 +1,37 @@
+"""DVC stage ``bench``: per-component timings, the localizers' speed ratios and the scaling curves.
+
+Writes ``reports/bench.json`` (headline under ``bench``, read by the report stage), the component table
+``reports/tables/bench_components.md`` (the report stage owns ``tables/bench.md``) and two figures.
+Models are freshly initialised (run times do not depend on trained weights), so the stage reads no
+pipeline outputs.
+"""
+
+from pathlib import Path
+
+from rnr.bench.figures import plot_components, plot_scaling
+from rnr.bench.suite import markdown_table, run_bench
+from rnr.config import Config
+from rnr.io.atomic import atomic_write_json, atomic_write_text
+from stages._common import run_stage
+
+OUT = Path("reports/bench.json")
+TABLE = Path("reports/tables/bench_components.md")
+FIG_COMPONENTS = Path("reports/figures/bench_components.png")
+FIG_SCALING = Path("reports/figures/bench_scaling.png")
+
+
+def main(cfg: Config) -> str:
+    report = run_bench(cfg, log=lambda msg: print(f"bench: {msg}", flush=True))
+    env = report["environment"]
+    where = f"{env['cpu_model']}, {env['threads']} thread(s), {env['device']}"
+    atomic_write_json(OUT, report)
+    atomic_write_text(TABLE, markdown_table(report))
+    plot_components(report["components"], FIG_COMPONENTS, f"Component run times ({where})")
+    plot_scaling(report["scaling"], FIG_SCALING, f"Scaling ({where})")
+    b = report["bench"]
+    return (f"F_reg {b['f_reg_ms']:.1f} ms, ours w/ PF {b['localization_pf_ms']:.1f} ms, "
+            f"Loc-NeRF x{b['loc_nerf_ratio']:.1f}, optim x{b['optim_ratio']:.1f} ({where}; {report['seconds']:.0f} s)")
+
+
+if __name__ == "__main__":
+    run_stage("bench", main)
