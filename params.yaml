@@ -204,3 +204,4 @@ bench:
   frames: [10, 50, 200]
   max_seconds: 4.0
   min_repeats: 3
+  memory: true

@@ -319,6 +319,7 @@ class BenchConfig:
     frames: list[int] = param([10, 50, 200], "frame counts of the mapping scaling curve")
     max_seconds: float = param(4.0, "time budget of one measurement: slow calls get fewer repeats (at least min_repeats) and warm-ups (at least 1)", gt=0)
     min_repeats: int = param(3, "timed runs of a measurement even when they overrun max_seconds", ge=1)
+    memory: bool = param(True, "measure each component's peak memory on one more, untimed call")
 
 
 @dataclass
