@@ -49,10 +49,11 @@ def _device(cfg: Config, device: torch.device | str | None) -> torch.device:
 
 def time_call(cfg: Config, fn: Callable[[], Any], memory: bool = True, warmup: int | None = None,
               min_repeats: int | None = None, setup: Callable[[], Any] | None = None) -> Timing:
-    """``measure(fn)`` with ``cfg.bench``'s warm-up, repeats, time budget and minimum repeats."""
+    """``measure(fn)`` with ``cfg.bench``'s warm-up, repeats, time budget, minimum repeats and memory switch."""
     b = cfg.bench
-    return measure(fn, b.warmup if warmup is None else warmup, b.repeats, memory=memory, max_seconds=b.max_seconds,
-                   min_repeats=b.min_repeats if min_repeats is None else min_repeats, setup=setup)
+    return measure(fn, b.warmup if warmup is None else warmup, b.repeats, memory=memory and b.memory,
+                   max_seconds=b.max_seconds, min_repeats=b.min_repeats if min_repeats is None else min_repeats,
+                   setup=setup)
 
 
 # --------------------------------------------------------------------------- data

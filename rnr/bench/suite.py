@@ -27,9 +27,10 @@ HEADLINE = {"f_reg_ms": "f_reg", "localization_pf_ms": "localization_pf_step", "
 """bench.json's headline keys and the component each is the median of."""
 
 def quick_config(cfg: Config) -> Config:
-    """``--quick``: one warm-up, three repeats within 1 s (slow calls timed once), two points per curve."""
+    """``--quick``: one warm-up, three repeats within 1 s (slow calls timed once), no memory runs, two points
+    per curve."""
     b = cfg.bench
-    quick = dataclasses.replace(b, warmup=1, repeats=3, max_seconds=1.0, min_repeats=1,
+    quick = dataclasses.replace(b, warmup=1, repeats=3, max_seconds=1.0, min_repeats=1, memory=False,
                                 map_sizes=b.map_sizes[:2], rotations=b.rotations[:2], particles=b.particles[:2],
                                 frames=b.frames[:2])
     return dataclasses.replace(cfg, bench=quick)

@@ -4,7 +4,7 @@
 count in force is recorded in the result.  On CUDA every timed call ends with
 ``torch.cuda.synchronize`` (or the ``sync`` given), so asynchronous kernels are inside the timing.
 
-Peak memory is taken on an untimed call (the first warm-up call):
+Peak memory is taken on one more, untimed call after the timed ones:
 
 * CUDA: ``torch.cuda.max_memory_allocated`` above what was allocated before the call;
 * CPU: the larger of the ``tracemalloc`` peak (NumPy and Python allocations) and the growth of the
@@ -76,14 +76,14 @@ def measure(fn: Callable[[], Any], warmup: int, repeats: int, sync: Callable[[],
             setup: Callable[[], Any] | None = None, clock: Callable[[], float] = time.perf_counter) -> Timing:
     """Call ``fn()`` ``warmup`` times untimed, then ``repeats`` times each timed with ``clock`` (seconds).
 
-    ``memory``: the peak memory is taken on the first warm-up call (or, with ``warmup = 0``, on one
-    extra call after the timed ones).  ``sync`` runs after each call, inside its timing; by default
-    ``torch.cuda.synchronize`` when CUDA is in use.  ``max_seconds``: once the warm-up calls have
-    taken that long the rest of the warm-up is skipped (at least one runs), and once the timed calls
-    have, the rest of the repeats (at least ``min(min_repeats, repeats)`` run); ``Timing.n`` says how
-    many were timed.  ``setup()``, if given, runs untimed before every call (e.g. to reset a filter's
-    state, so that every call does the same work).  ValueError if ``warmup < 0``, ``repeats < 1``,
-    ``min_repeats < 1`` or ``max_seconds <= 0``.
+    ``memory``: the peak memory is taken on one more, untimed call after the timed ones (not on the
+    first call, whose lazy imports and initialisation would count; ``tracemalloc`` slows imports).
+    ``sync`` runs after each call, inside its timing; by default ``torch.cuda.synchronize`` when CUDA is
+    in use.  ``max_seconds``: once the warm-up calls have taken that long the rest of the warm-up is
+    skipped (at least one runs), and once the timed calls have, the rest of the repeats (at least
+    ``min(min_repeats, repeats)`` run); ``Timing.n`` says how many were timed.  ``setup()``, if given,
+    runs untimed before every call (e.g. to reset a filter's state, so that every call does the same
+    work).  ValueError if ``warmup < 0``, ``repeats < 1``, ``min_repeats < 1`` or ``max_seconds <= 0``.
     """
     if warmup < 0 or repeats < 1 or min_repeats < 1:
         raise ValueError(f"measure: need warmup >= 0, repeats >= 1 and min_repeats >= 1, got warmup={warmup}, "
@@ -100,11 +100,8 @@ def measure(fn: Callable[[], Any], warmup: int, repeats: int, sync: Callable[[],
         if i >= 1 and clock() - start > budget:
             break
         prepare()
-        if i == 0 and memory:
-            peak = peak_memory(fn, done)
-        else:
-            fn()
-            done()
+        fn()
+        done()
     times: list[float] = []
     for i in range(repeats):
         if i >= min(min_repeats, repeats) and sum(times) / 1000.0 > budget:
@@ -114,7 +111,7 @@ def measure(fn: Callable[[], Any], warmup: int, repeats: int, sync: Callable[[],
         fn()
         done()
         times.append((clock() - t0) * 1000.0)
-    if memory and warmup == 0:
+    if memory:
         prepare()
         peak = peak_memory(fn, done)
     return dataclasses.replace(summarise(times), peak_mb=peak[0], peak_method=peak[1])

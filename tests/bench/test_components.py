@@ -1,0 +1,143 @@
+"""Every benchmark component at tiny sizes: it runs and returns finite positive timings; the suite's
+report, table and figures; the scaling fits on synthetic data."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from rnr.bench import components as comp
+from rnr.bench.figures import plot_components, plot_scaling
+from rnr.bench.localization import localization_case, localization_parts, particle_filter_update
+from rnr.bench.scaling import area_log_area_ratio, fit_power_law, map_size_summary, scaling_curves
+from rnr.bench.suite import HEADLINE, markdown_table, quick_config, run_bench
+from rnr.bench.tracking import loc_nerf_step, localization_step, navigation_decision, optim_step
+from rnr.config import Config, deep_merge, from_dict, to_dict
+
+TINY = {
+    "synthetic": {"width": 64, "height": 48, "fx": 57.76, "fy": 57.76, "cx": 31.9, "cy": 24.3, "max_rooms": 1},
+    "resize": {"focal": 32.0},
+    "model": {"map": {"size": 24}, "encoder": {"latent_dim": 8, "width": 8, "pe_bands": 2},
+              "renderer": {"layers": 2, "width": 16, "pe_bands": 2, "samples": 4}},
+    "localization": {"window": 8, "rotations": 4, "feature_dim": 4, "unet_width": 4, "unet_levels": 1,
+                     "head_width": 2},
+    "particle_filter": {"particles": 50},
+    "loc_nerf": {"max_particles": 20, "batch_pixels": 8, "downsample": 2},
+    "optim": {"iterations": 2, "rays": 16},
+    "bench": {"warmup": 1, "repeats": 2, "max_seconds": 1.0, "min_repeats": 1, "map_sizes": [16, 24],
+              "rotations": [4, 8], "particles": [10, 20], "frames": [2, 3]},
+}
+CPU = torch.device("cpu")
+
+
+@pytest.fixture(scope="module")
+def cfg() -> Config:
+    torch.set_num_threads(1)
+    return from_dict(deep_merge(to_dict(Config()), TINY))
+
+
+@pytest.fixture(scope="module")
+def case(cfg):
+    return localization_case(cfg, CPU)
+
+
+def check(result, name=None):
+    t = result.timing
+    assert name is None or result.name == name
+    assert t.n >= 1
+    for v in (t.median_ms, t.p10_ms, t.p90_ms):
+        assert math.isfinite(v) and v > 0
+    assert t.p10_ms <= t.median_ms <= t.p90_ms
+    d = result.to_dict()
+    assert {"name", "median_ms", "p10_ms", "p90_ms", "n", "threads", "peak_mb", "device", "sizes", "note"} <= set(d)
+    json.dumps(d)
+
+
+def test_data_mapping_and_rendering_components(cfg):
+    for fn, name in ((comp.synthetic_render, "synthetic_render"), (comp.resize_frame, "resize_frame"),
+                     (comp.f_reg, "f_reg"), (comp.render_image, "render_image")):
+        r = fn(cfg, CPU)
+        check(r, name)
+    r = comp.mapping(cfg, 3, CPU)
+    check(r, "mapping_3")
+    assert r.sizes["frames"] == 3
+    assert "untrained" in comp.f_reg(cfg, CPU).note
+
+
+def test_localization_parts_and_filter(cfg, case):
+    parts = localization_parts(cfg, CPU, case)
+    names = [p.name for p in parts]
+    assert names == ["loc_encoder", "loc_query_map", "loc_f_q", "loc_rotations", "loc_correlation", "loc_f_e",
+                     "loc_heatmap", "loc_key_map"]
+    for p in parts:
+        check(p)
+        assert p.sizes["rotations"] == 4
+    r = particle_filter_update(cfg, 30, CPU, case)
+    check(r, "pf_update_30")
+    assert r.sizes["particles"] == 30
+
+
+def test_localizers_and_navigation_on_one_frame(cfg, case):
+    check(localization_step(cfg, case, particle_filter=True), "localization_pf_step")
+    check(localization_step(cfg, case, particle_filter=False), "localization_corr_step")
+    r = loc_nerf_step(cfg, case)
+    check(r, "loc_nerf_step")
+    assert r.sizes["particles"] == 20
+    check(optim_step(cfg, case), "optim_step")
+    plan, follow = navigation_decision(cfg, case)
+    check(plan, "nav_decide_plan")
+    check(follow, "nav_decide")
+
+
+def test_scaling_curves_at_tiny_sizes(cfg, case):
+    s = scaling_curves(cfg, CPU, case)
+    assert s["map_size"]["sides"] == [16, 24] and len(s["map_size"]["heatmap_ms"]) == 2
+    assert len(s["rotations"]["heatmap_ms"]) == 2 and len(s["particles"]["update_ms"]) == 2
+    assert len(s["frames"]["mapping_ms"]) == 2
+    assert all(np.isfinite(s["map_size"]["heatmap"]["fit_vs_area"]["exponent"]) for _ in [0])
+    json.dumps(s)
+
+
+def test_power_law_fit_recovers_exponents():
+    x = np.array([64, 128, 256, 512], np.float64)
+    fit = fit_power_law(x ** 2, 3.0 * (x ** 2) ** 1.5)
+    assert fit["exponent"] == pytest.approx(1.5) and fit["coefficient"] == pytest.approx(3.0)
+    assert fit["r2"] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="two distinct"):
+        fit_power_law([5, 5], [1, 2])
+
+
+def test_area_log_area_ratio_tells_fft_like_growth_from_faster_growth():
+    sides = np.array([64, 128, 256, 512], np.float64)
+    area = sides ** 2
+    fft_like = 0.01 * area * np.log(area) + 50.0  # A log A plus a constant overhead
+    assert area_log_area_ratio(sides, fft_like)[0] == 1.0
+    assert map_size_summary(list(sides), list(fft_like))["within_area_log_area"]
+    quadratic = 1e-6 * area ** 2  # grows like A^2: faster than A log A
+    summary = map_size_summary(list(sides), list(quadratic))
+    assert not summary["within_area_log_area"]
+    assert summary["fit_vs_area"]["exponent"] == pytest.approx(2.0)
+
+
+def test_suite_report_table_and_figures(cfg, tmp_path):
+    report = run_bench(cfg, CPU)
+    b = report["bench"]
+    for key in HEADLINE:
+        assert b[key] > 0
+    assert b["loc_nerf_ratio"] == pytest.approx(b["loc_nerf_ms"] / b["localization_pf_ms"], rel=1e-3)
+    assert b["optim_ratio"] == pytest.approx(b["optim_ms"] / b["localization_pf_ms"], rel=1e-3)
+    assert b["device"] == "cpu" and b["threads"] == torch.get_num_threads() and b["cpu_model"]
+    text = json.dumps(report, allow_nan=False)
+    assert "localization_pf_step" in text
+    table = markdown_table(report)
+    assert "| f_reg |" in table and "loc_nerf_ratio" in table
+    plot_components(report["components"], tmp_path / "c.png", "components")
+    plot_scaling(report["scaling"], tmp_path / "s.png", "scaling")
+    assert (tmp_path / "c.png").stat().st_size > 0 and (tmp_path / "s.png").stat().st_size > 0
+
+
+def test_quick_config_keeps_two_points_per_curve():
+    q = quick_config(Config()).bench
+    assert q.map_sizes == [64, 128] and q.frames == [10, 50] and q.min_repeats == 1 and q.repeats == 3
