@@ -205,3 +205,4 @@ bench:
   max_seconds: 4.0
   min_repeats: 3
   memory: true
+  threads: 0

@@ -320,6 +320,7 @@ class BenchConfig:
     max_seconds: float = param(4.0, "time budget of one measurement: slow calls get fewer repeats (at least min_repeats) and warm-ups (at least 1)", gt=0)
     min_repeats: int = param(3, "timed runs of a measurement even when they overrun max_seconds", ge=1)
     memory: bool = param(True, "measure each component's peak memory on one more, untimed call")
+    threads: int = param(0, "torch threads while timing (0 = torch's default, one per core); recorded in bench.json", ge=0)
 
 
 @dataclass
