@@ -3,10 +3,12 @@
 Writes ``reports/bench.json`` (headline under ``bench``, read by the report stage), the component table
 ``reports/tables/bench_components.md`` (the report stage owns ``tables/bench.md``) and two figures.
 Models are freshly initialised (run times do not depend on trained weights), so the stage reads no
-pipeline outputs.
+pipeline outputs.  ``bench.threads`` > 0 sets torch's thread count first (0: torch's default).
 """
 
 from pathlib import Path
+
+import torch
 
 from rnr.bench.figures import plot_components, plot_scaling
 from rnr.bench.suite import markdown_table, run_bench
@@ -21,6 +23,8 @@ FIG_SCALING = Path("reports/figures/bench_scaling.png")
 
 
 def main(cfg: Config) -> str:
+    if cfg.bench.threads:
+        torch.set_num_threads(cfg.bench.threads)
     report = run_bench(cfg, log=lambda msg: print(f"bench: {msg}", flush=True))
     env = report["environment"]
     where = f"{env['cpu_model']}, {env['threads']} thread(s), {env['device']}"

@@ -22,7 +22,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="two points per curve, slow calls timed once")
     parser.add_argument("--params", default="params.yaml", help="params file (default: params.yaml)")
     parser.add_argument("--device", choices=("auto", "cpu", "cuda"), help="override the params' device")
-    parser.add_argument("--threads", type=int, help="torch.set_num_threads before timing (default: torch's)")
+    parser.add_argument("--threads", type=int,
+                        help="torch.set_num_threads before timing (default: bench.threads; 0 = torch's)")
     parser.add_argument("--json", help="also write the whole report as JSON here")
     args = parser.parse_args(argv)
     try:
@@ -32,8 +33,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if args.quick:
         cfg = quick_config(cfg)
-    if args.threads:
-        torch.set_num_threads(args.threads)
+    threads = args.threads or cfg.bench.threads
+    if threads:
+        torch.set_num_threads(threads)
     try:
         report = run_bench(cfg, args.device or cfg.device, log=lambda msg: print(msg, flush=True))
     except ValueError as err:
