@@ -141,3 +141,21 @@ def test_suite_report_table_and_figures(cfg, tmp_path):
 def test_quick_config_keeps_two_points_per_curve():
     q = quick_config(Config()).bench
     assert q.map_sizes == [64, 128] and q.frames == [10, 50] and q.min_repeats == 1 and q.repeats == 3
+
+
+def test_bench_stage_writes_what_the_report_stage_reads(cfg, tmp_path, monkeypatch):
+    from rnr.reporting.bench_table import bench_metrics
+    from stages import bench as stage
+
+    monkeypatch.chdir(tmp_path)
+    summary = stage.main(cfg)
+    assert "F_reg" in summary
+    for path in (stage.OUT, stage.TABLE, stage.FIG_COMPONENTS, stage.FIG_SCALING):
+        assert (tmp_path / path).stat().st_size > 0
+    data = json.loads((tmp_path / stage.OUT).read_text())
+    metrics, device = bench_metrics(data, stage.OUT)
+    assert device == "cpu"
+    assert metrics["loc_nerf_ratio"] == pytest.approx(metrics["loc_nerf_ms"] / metrics["localization_pf_ms"], rel=1e-3)
+    for name in ("f_reg", "localization_pf_step", "loc_nerf_step", "optim_step", "render_image", "pf_update_50"):
+        assert {"median_ms", "p10_ms", "p90_ms"} <= set(data["components"][name])
+    assert data["environment"]["threads"] == torch.get_num_threads()
