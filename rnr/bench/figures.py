@@ -13,7 +13,7 @@ from rnr.reporting.figures import VARIANT_COLOURS, plt, save_figure
 GROUPS = (("data", ("synthetic_render", "resize_frame"), "#7f7f7f"),
           ("mapping", ("f_reg", "mapping_"), "#1f77b4"),
           ("rendering", ("render_image",), "#ff7f0e"),
-          ("localization", ("loc_", "pf_update", "localization_pf"), VARIANT_COLOURS["true_true"]),
+          ("localization", ("loc_", "pf_update", "localization_"), VARIANT_COLOURS["true_true"]),
           ("baselines", ("loc_nerf_step", "optim_step"), "#9467bd"),
           ("navigation", ("nav_",), "#2ca02c"))
 
@@ -46,10 +46,17 @@ def plot_components(components: dict[str, Any], path: Path, title: str) -> None:
         label, colour = group_of(n)
         seen.setdefault(label, colour)
     ax.legend(handles=[plt.Rectangle((0, 0), 1, 1, color=c) for c in seen.values()], labels=list(seen),
-              fontsize=7, loc="lower right")
+              fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
     ax.grid(axis="x", alpha=0.3, which="both")
     ax.set_title(title, fontsize=9)
     save_figure(fig, path)
+
+
+def _ticks(ax: Any, x: np.ndarray) -> None:
+    """Log x axis with the measured points as its (plain-number) ticks."""
+    ax.set_xscale("log")
+    ax.set_xticks(x, [f"{v:g}" for v in x])
+    ax.minorticks_off()
 
 
 def _reference(ax: Any, x: np.ndarray, ref: np.ndarray, t: np.ndarray, label: str | None) -> None:
@@ -60,7 +67,7 @@ def _reference(ax: Any, x: np.ndarray, ref: np.ndarray, t: np.ndarray, label: st
 def plot_scaling(scaling: dict[str, Any], path: Path, title: str) -> None:
     """Four log-log panels: heatmap and key map vs map side (with U^2 log U^2), heatmap vs rotations,
     filter update vs particles, mapping vs frames (with the fitted exponents)."""
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5))
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.5), layout="constrained")
     red = VARIANT_COLOURS["true_true"]
     ms = scaling["map_size"]
     sides = np.asarray(ms["sides"], np.float64)
@@ -70,6 +77,7 @@ def plot_scaling(scaling: dict[str, Any], path: Path, title: str) -> None:
         summary = ms.get(key.replace("_ms", ""), {})
         fit = f" (t ~ A^{summary['fit_vs_area']['exponent']:.2f})" if summary else ""
         ax.plot(sides, t, "o-", color=colour, label=label + fit)
+        _ticks(ax, sides)
         if len(sides) > 1:
             _reference(ax, sides, area_log_area(sides), t, "A log A through the last point" if key == "heatmap_ms"
                        else None)
@@ -84,12 +92,12 @@ def plot_scaling(scaling: dict[str, Any], path: Path, title: str) -> None:
         t = np.asarray(scaling[key][ykey], np.float64)
         fit = scaling[key].get("fit") or {}
         ax.plot(x, t, "o-", color=red, label=label + (f" (t ~ x^{fit['exponent']:.2f})" if fit else ""))
+        _ticks(ax, x)
         if len(x) > 1:
             _reference(ax, x, x, t, "linear through the last point")
         ax.set_xlabel(xlabel)
         ax.set_ylabel("ms")
     for ax in axes.flat:
-        ax.set_xscale("log")
         ax.set_yscale("log")
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7, loc="upper left")
