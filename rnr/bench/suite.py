@@ -99,7 +99,8 @@ def run_bench(cfg: Config, device: torch.device | str | None = None,
             "notes": [f"models: {UNTRAINED_NOTE}",
                       "localization_pf_step, loc_nerf_step and optim_step run on the CPU on the same frame, map and "
                       "start pose (ratios measured in this run)",
-                      "navigation: Navigator.decide, the localizer excluded"],
+                      "navigation: nav_decide* time Navigator.decide (the localizer excluded), nav_act_plan "
+                      "Navigator.act (RNR-Nav's localizer step with the particle filter included)"],
             "profile": {"warmup": cfg.bench.warmup, "repeats": cfg.bench.repeats,
                         "max_seconds": cfg.bench.max_seconds, "min_repeats": cfg.bench.min_repeats},
             "seconds": round(time.perf_counter() - t0, 2)}

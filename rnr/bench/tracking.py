@@ -99,10 +99,12 @@ def optim_step(cfg: Config, case: LocalizationCase | None = None) -> ComponentRe
 
 
 def navigation_decision(cfg: Config, case: LocalizationCase | None = None) -> list[ComponentResult]:
-    """``Navigator.decide`` (the navigation module alone, the localizer excluded) on the benchmark scene's
-    true occupancy grid: with a fresh plan (A*, shortcuts, local goal) and on a kept path."""
-    from rnr.baselines.optim_tracking import OptimTracking
+    """Navigation decisions on the benchmark scene's true occupancy grid: ``Navigator.decide`` (the
+    navigation module alone, the localizer excluded) with a fresh plan (A*, shortcuts, local goal) and on a
+    kept path, and ``Navigator.act`` (RNR-Nav's localizer step with the particle filter, then decide) with a
+    fresh plan."""
     from rnr.localization.api import Estimate
+    from rnr.localization.localizer import CorrelationLocalizer
     from rnr.localization.pose import planar_pose
     from rnr.navigation.navigator import GoalNotFound, Navigator
     from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap
@@ -114,8 +116,8 @@ def navigation_decision(cfg: Config, case: LocalizationCase | None = None) -> li
     occupied, origin = inputs.scene.occupancy_grid(cfg.navigation.occupancy_resolution)
     occupancy = OccupancyMap(np.where(occupied, OCCUPIED, FREE).astype(np.uint8), origin,
                              cfg.navigation.occupancy_resolution)
-    # a real Localizer for the constructor; decide() never calls it (act() = localizer.step + decide)
-    localizer = OptimTracking(cfg.optim, render_map(cfg, case), step.K, step.tilt, seed=cfg.seed)
+    localizer = CorrelationLocalizer(case.encoder, case.net, case.gmap, step.K, cfg.localization, cfg.particle_filter,
+                                     seed=cfg.seed, tilt=step.tilt)
     goals = planar_pose(inputs.poses[::-1])
     target: list[np.ndarray] = []
     nav = Navigator(localizer, occupancy, cfg.navigation, lambda rgb, depth, tilt: (target[0], 1.0))
@@ -136,9 +138,13 @@ def navigation_decision(cfg: Config, case: LocalizationCase | None = None) -> li
     nav.reset(step.start)
     nav.decide(estimate)
     follow = time_call(cfg, lambda: nav.decide(estimate))
-    note = "Navigator.decide: the localizer excluded (act() adds one localizer step)"
+    act = time_call(cfg, lambda: nav.act(step.rgb, step.depth, step.delta, step.tilt),
+                    setup=lambda: nav.reset(step.start))
+    note = "Navigator.decide: the localizer excluded"
     return [ComponentResult("nav_decide_plan", plan, "cpu", sizes, f"{note}; with a fresh A* plan"),
-            ComponentResult("nav_decide", follow, "cpu", sizes, f"{note}; following the kept path")]
+            ComponentResult("nav_decide", follow, "cpu", sizes, f"{note}; following the kept path"),
+            ComponentResult("nav_act_plan", act, "cpu", sizes, "Navigator.act: the localizer included (RNR-Nav's "
+                            f"step with the particle filter, then decide with a fresh A* plan); {UNTRAINED_NOTE}")]
 
 
 def localization_step(cfg: Config, case: LocalizationCase | None = None, particle_filter: bool = True

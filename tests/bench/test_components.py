@@ -86,9 +86,10 @@ def test_localizers_and_navigation_on_one_frame(cfg, case):
     check(r, "loc_nerf_step")
     assert r.sizes["particles"] == 20
     check(optim_step(cfg, case), "optim_step")
-    plan, follow = navigation_decision(cfg, case)
+    plan, follow, act = navigation_decision(cfg, case)
     check(plan, "nav_decide_plan")
     check(follow, "nav_decide")
+    check(act, "nav_act_plan")
 
 
 def test_scaling_curves_at_tiny_sizes(cfg, case):
