@@ -55,7 +55,9 @@ stages:
       - data/resized
       - stages/train_autoencoder.py
       - stages/_variant.py
-      - rnr/training
+      - rnr/training/autoencoder.py
+      - rnr/training/checkpoint.py
+      - rnr/training/distributed.py
       - rnr/mapping
       - rnr/rendering
       - rnr/reporting/figures.py
@@ -131,7 +133,8 @@ stages:
       - models/autoencoder/true_true.pt
       - data/resized
       - stages/recon_report.py
-      - rnr/reporting
+      - rnr/reporting/recon_table.py
+      - rnr/reporting/figures.py
     params:
       - model
     outs:
@@ -146,4 +149,244 @@ stages:
       - reports/figures/recon_samples.png:
           cache: false
       - reports/figures/weight_maps.png:
+          cache: false
+  train_localizer:
+    desc: Correlation localizer (F_k, F_q, F_E) on a frozen encoder; rnr_map = false_false + plain rotation, proposed = weight/pe + weighted rotation (eq. 8)
+    matrix:
+      method: [rnr_map, proposed]
+    cmd: python -m stages.train_localizer ${item.method}
+    deps:
+      - data/resized
+      - models/autoencoder/false_false.pt
+      - models/autoencoder/true_false.pt
+      - models/autoencoder/false_true.pt
+      - models/autoencoder/true_true.pt
+      - stages/train_localizer.py
+      - stages/_common.py
+      - rnr/training/localizer.py
+      - rnr/training/autoencoder.py
+      - rnr/training/checkpoint.py
+      - rnr/localization/query.py
+      - rnr/localization/rotation.py
+      - rnr/localization/unet.py
+      - rnr/localization/correlation.py
+      - rnr/localization/net.py
+      - rnr/localization/heatmap.py
+      - rnr/localization/pose.py
+      - rnr/mapping
+      - rnr/data/store.py
+      - rnr/reporting/figures.py
+    params: [seed, weight, pe, model, localization]
+    outs:
+      - models/localizer/${item.method}.pt
+      - checkpoints/localizer/${item.method}.ckpt:
+          cache: false
+          persist: true
+    metrics:
+      - reports/stages/train_localizer_${item.method}.json:
+          cache: false
+    plots:
+      - reports/figures/loss_localizer_${item.method}.png:
+          cache: false
+  eval_localization:
+    desc: Table II on the test scenes - RNR-Map and RNR-Map++ with and without the particle filter, Loc-NeRF; kidnapping; times side by side
+    cmd: python -m stages.eval_localization
+    deps:
+      - data/resized
+      - data/maps/false_false
+      - data/maps/true_false
+      - data/maps/false_true
+      - data/maps/true_true
+      - models/autoencoder/false_false.pt
+      - models/autoencoder/true_false.pt
+      - models/autoencoder/false_true.pt
+      - models/autoencoder/true_true.pt
+      - models/localizer/rnr_map.pt
+      - models/localizer/proposed.pt
+      - stages/eval_localization.py
+      - stages/_common.py
+      - rnr/evaluation/localization.py
+      - rnr/localization
+      - rnr/baselines
+      - rnr/rendering
+      - rnr/reporting/localization_figures.py
+      - rnr/reporting/figures.py
+    params: [seed, weight, pe, model, localization, particle_filter, loc_nerf, optim]
+    outs:
+      - data/localization
+    metrics:
+      - reports/localization.json:
+          cache: false
+    plots:
+      - reports/figures/loc_error_cdf.png:
+          cache: false
+      - reports/figures/loc_trajectories.png:
+          cache: false
+      - reports/figures/loc_heatmaps.png:
+          cache: false
+  record_jackal:
+    desc: Simulated Jackal mapping drives of the Laboratory and the Corridor (and a drive the other way) as ROS 2 bags (MCAP)
+    cmd: python -m stages.record_jackal
+    deps:
+      - stages/record_jackal.py
+      - stages/_common.py
+      - rnr/navigation/record.py
+      - rnr/navigation/sim.py
+      - rnr/navigation/actions.py
+      - rnr/io/bags.py
+      - rnr/io/atomic.py
+      - rnr/data/synthetic.py
+      - rnr/data/synthetic_geometry.py
+      - rnr/data/raycast.py
+      - rnr/data/textures.py
+      - rnr/data/resize.py
+      - rnr/localization/pose.py
+    params: [seed, synthetic, navigation, bags]
+    outs:
+      - data/bags
+    metrics:
+      - reports/stages/record_jackal.json:
+          cache: false
+  replay_jackal:
+    desc: From the mapping bags - RNR-Map++ / RNR-Map and the occupancy map; replay of the recorded drives through the localizer
+    cmd: python -m stages.replay_jackal
+    deps:
+      - data/bags
+      - models/autoencoder/false_false.pt
+      - models/autoencoder/true_false.pt
+      - models/autoencoder/false_true.pt
+      - models/autoencoder/true_true.pt
+      - models/localizer/proposed.pt
+      - stages/replay_jackal.py
+      - stages/_common.py
+      - rnr/navigation/replay.py
+      - rnr/navigation/replay_figures.py
+      - rnr/navigation/record.py
+      - rnr/navigation/occupancy.py
+      - rnr/io/bags.py
+      - rnr/localization
+      - rnr/evaluation/recon.py
+      - rnr/evaluation/localization.py
+      - rnr/mapping
+      - rnr/data/resize.py
+      - rnr/data/gravity.py
+    params: [seed, weight, pe, model, resize, localization, particle_filter, navigation, bags]
+    outs:
+      - data/jackal
+    metrics:
+      - reports/replay.json:
+          cache: false
+    plots:
+      - reports/figures/replay_jackal.png:
+          cache: false
+  navigate:
+    desc: Table III - image-goal episodes between every ordered landmark pair, RNR-Nav and RNR-Map w/ Optim.; each episode as a bag
+    cmd: python -m stages.navigate
+    deps:
+      - data/jackal
+      - models/autoencoder/false_false.pt
+      - models/autoencoder/true_false.pt
+      - models/autoencoder/false_true.pt
+      - models/autoencoder/true_true.pt
+      - models/localizer/rnr_map.pt
+      - models/localizer/proposed.pt
+      - stages/navigate.py
+      - stages/_common.py
+      - rnr/navigation
+      - rnr/localization
+      - rnr/baselines
+      - rnr/rendering
+      - rnr/io/bags.py
+      - rnr/data/synthetic.py
+      - rnr/data/synthetic_geometry.py
+      - rnr/data/raycast.py
+      - rnr/data/textures.py
+    params: [seed, weight, pe, model, synthetic, localization, particle_filter, optim, navigation, bags]
+    outs:
+      - data/episodes
+    metrics:
+      - reports/navigation.json:
+          cache: false
+    plots:
+      - reports/figures/navigation_trajectories.png:
+          cache: false
+      - reports/figures/navigation_goal_views.png:
+          cache: false
+  bench:
+    desc: Per-component run times, the localizers' speed ratios (same run, same frame) and scaling curves
+    cmd: python -m stages.bench
+    deps:
+      - stages/bench.py
+      - stages/_common.py
+      - rnr/bench
+      - rnr/device.py
+      - rnr/data/synthetic.py
+      - rnr/data/synthetic_geometry.py
+      - rnr/data/raycast.py
+      - rnr/data/textures.py
+      - rnr/data/resize.py
+      - rnr/data/scannet_layout.py
+      - rnr/geometry.py
+      - rnr/mapping
+      - rnr/rendering
+      - rnr/localization
+      - rnr/baselines
+      - rnr/navigation/navigator.py
+      - rnr/navigation/occupancy.py
+      - rnr/navigation/planner.py
+      - rnr/navigation/actions.py
+      - rnr/reporting/figures.py
+      - rnr/io/atomic.py
+    params: [seed, weight, pe, device, synthetic, resize, model, localization, particle_filter, loc_nerf, optim, navigation, bench]
+    metrics:
+      - reports/bench.json:
+          cache: false
+    outs:
+      - reports/tables/bench_components.md:
+          cache: false
+    plots:
+      - reports/figures/bench_components.png:
+          cache: false
+      - reports/figures/bench_scaling.png:
+          cache: false
+  report:
+    desc: reports/metrics.json, Tables II-III and timings (md + tex), reports/README.md with Tables I-III beside the paper
+    cmd: python -m stages.report
+    deps:
+      - reports/recon.json
+      - reports/localization.json
+      - reports/navigation.json
+      - reports/bench.json
+      - reports/replay.json
+      - data/prepared/manifest.json
+      - reports/stages/prepare_data.json
+      - reports/stages/resize.json
+      - reports/stages/train_localizer_rnr_map.json
+      - reports/stages/train_localizer_proposed.json
+      - reports/stages/record_jackal.json
+      - configs/smoke.yaml
+      - configs/paper.yaml
+      - rnr/config.py
+      - rnr/reporting
+      - stages/report.py
+      - stages/_common.py
+    params:
+      - params.yaml:
+    outs:
+      - reports/README.md:
+          cache: false
+      - reports/tables/localization.md:
+          cache: false
+      - reports/tables/localization.tex:
+          cache: false
+      - reports/tables/navigation.md:
+          cache: false
+      - reports/tables/navigation.tex:
+          cache: false
+      - reports/tables/bench.md:
+          cache: false
+      - reports/tables/bench.tex:
+          cache: false
+    metrics:
+      - reports/metrics.json:
           cache: false

@@ -98,7 +98,7 @@ localization:
   unet_levels: 2
   head_width: 16
   rotate_features: true   # F_q once, then rotate its features (one U-Net pass instead of R)
-  steps: 800
+  steps: 400
   lr: 0.001
   batch: 8
   target_sigma_cells: 1.0
@@ -109,6 +109,8 @@ localization:
   odometry_noise_xy: 0.02      # evaluation: noise on relative ground-truth poses, m per frame
   odometry_noise_yaw_deg: 1.0
   max_frames: 0
+  frame_stride: 5              # evaluation sequences: every 5th frame of a test scene
+  baseline_max_frames: 20      # Loc-NeRF / optimisation: first 20 of those per scene (rendering is slow)
   success_m: 0.5               # RR threshold
 
 particle_filter:

@@ -32,3 +32,38 @@ train_autoencoder:
 eval_recon:
   full_stride: 6
   lpips: false
+localization:
+  window: 16
+  rotations: 12
+  feature_dim: 4
+  unet_width: 8
+  head_width: 4
+  steps: 4
+  batch: 2
+  checkpoint_every: 2
+  query_pool: 4
+  eval_queries: 1
+  frame_stride: 6
+  baseline_max_frames: 2
+particle_filter:
+  particles: 200
+loc_nerf:
+  max_particles: 40
+  min_particles: 20
+  batch_pixels: 16
+optim:
+  iterations: 2
+  rays: 32
+navigation:
+  mapping_frames: 40
+  max_steps: 8
+bench:
+  warmup: 0
+  repeats: 1
+  max_seconds: 1.0
+  min_repeats: 1
+  memory: false
+  map_sizes: [32, 64]
+  rotations: [12]
+  particles: [100, 1000]
+  frames: [2, 4]

@@ -189,7 +189,7 @@ class LocalizationConfig:
     unet_levels: int = param(2, "down-sampling levels of the F_k / F_q U-Nets", ge=1, le=4)
     head_width: int = param(16, "channels of the F_E head over the R x U x V correlation volume", ge=1)
     rotate_features: bool = param(True, "run F_q once and rotate its features (same plain / weighted rule) instead of running F_q on R rotated query maps")
-    steps: int = param(800, "training steps of each localizer", ge=1)
+    steps: int = param(400, "training steps of each localizer", ge=1)
     lr: float = param(1e-3, "Adam learning rate", gt=0)
     batch: int = param(8, "queries per training step", ge=1)
     target_sigma_cells: float = param(1.0, "std of the Gaussian target around the true (u, v) cell, in cells (0 = one-hot)", ge=0)
@@ -200,6 +200,8 @@ class LocalizationConfig:
     odometry_noise_xy: float = param(0.02, "std of the noise added to relative ground-truth translations in evaluation, metres per frame", ge=0)
     odometry_noise_yaw_deg: float = param(1.0, "std of the noise added to relative ground-truth yaw in evaluation, degrees per frame", ge=0)
     max_frames: int = param(0, "evaluate at most this many Full frames per test scene (0 = all)", ge=0)
+    frame_stride: int = param(5, "every n-th frame of a test scene is one step of its evaluation sequence (1 = every frame)", ge=1)
+    baseline_max_frames: int = param(20, "the rendering baselines (Loc-NeRF, optimisation) run on at most this many frames per scene (0 = all)", ge=0)
     success_m: float = param(0.5, "a frame counts towards RR when its distance error is below this (paper: 0.5 m)", gt=0)
 
 

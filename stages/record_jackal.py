@@ -1,7 +1,7 @@
 """DVC stage ``record_jackal``: the simulated Jackal's mapping drives of the laboratory and the corridor,
 as ROS 2 bags (data/bags/<kind>_mapping/bag) with each environment's landmarks and occupancy
-ground truth (data/bags/<kind>_mapping/environment.json), and a shorter drive the other way round
-(data/bags/<kind>_drive/bag, its own noise) that ``replay_jackal`` localizes along."""
+ground truth (data/bags/<kind>_mapping/environment.json), and the drive the other way round
+(data/bags/<kind>_drive/bag, as many frames, its own noise) that ``replay_jackal`` localizes along."""
 
 from pathlib import Path
 
@@ -20,8 +20,8 @@ def main(cfg: Config) -> str:
     for kind in KINDS:
         runs.append(record_mapping_run(kind, cfg, cfg.seed, OUT / f"{kind}_mapping"))
         runs.append(record_mapping_run(kind, cfg, cfg.seed, OUT / f"{kind}_drive", reverse=True,
-                                       frames=max(10, cfg.navigation.mapping_frames // 3),
-                                       robot_seed=cfg.seed + 1000) | {"kind": f"{kind} drive"})
+                                       frames=cfg.navigation.mapping_frames, robot_seed=cfg.seed + 1000)
+                    | {"kind": f"{kind} drive"})
     atomic_write_json(METRICS, {"runs": runs})
     return "; ".join(f"{r['kind']}: {r['frames']} frames, {r['travel_m']} m, {r['bag_bytes'] / 1e6:.1f} MB bag "
                      f"in {r['seconds']} s" for r in runs)

@@ -232,6 +232,16 @@ def resize_all(cfg: Config, manifest: dict[str, Any], out_dir: Path) -> dict[str
     for split_name, result in zip(where, results, strict=True):
         index["splits"][split_name]["scenes"].append(result)
     frames = sum(r["frames"] for r in results)
-    index["summary"] = {"scenes": len(results), "frames": frames, "seconds": round(time.perf_counter() - t0, 2)}
-    atomic_write_json(out_dir / "index.json", index)
+    index["summary"] = {"scenes": len(results), "frames": frames}
+    atomic_write_json(out_dir / "index.json", _without_times(index))  # a DVC output: same frames, same hash
+    index["summary"]["seconds"] = round(time.perf_counter() - t0, 2)
     return index
+
+
+def _without_times(index: dict[str, Any]) -> dict[str, Any]:
+    """``index`` without its wall times (they go to the stage's metrics, not into the cached output)."""
+    out = dict(index, splits={})
+    for name, split in index["splits"].items():
+        out["splits"][name] = dict(split, scenes=[{k: v for k, v in s.items() if k != "seconds"}
+                                                  for s in split["scenes"]])
+    return out

@@ -90,3 +90,29 @@ def records_to_arrays(records: list[FrameRecord]) -> dict[str, np.ndarray]:
             "e_dist": np.array([r.e_dist for r in records]), "e_ori": np.array([r.e_ori for r in records]),
             "ms": np.array([r.ms for r in records]),
             "predict_only": np.array([r.predict_only for r in records])}
+
+
+# --------------------------------------------------------------------------- the methods of Table II
+
+METHODS = ("rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf", "loc_nerf")
+"""Table II rows in the paper's order; ``rnr_map_pp`` is the model the top-level weight / pe choose."""
+
+LABELS = {"rnr_map": "RNR-Map", "rnr_map_pf": "RNR-Map w/ PF", "rnr_map_pp": "RNR-Map++",
+          "rnr_map_pp_pf": "RNR-Map++ w/ PF", "loc_nerf": "Loc-NeRF"}
+
+
+def kidnapped_sequence(frames: np.ndarray) -> tuple[np.ndarray, int]:
+    """A kidnapping test sequence: the first half of ``frames``, then (teleport) the second half reversed,
+    so the camera jumps from the middle of the trajectory to its end.  Returns (frames, jump index)."""
+    half = len(frames) // 2
+    return np.concatenate([frames[:half], frames[half:][::-1]]), half
+
+
+def recovery_frames(records: list[FrameRecord], jump: int, success_m: float) -> int | None:
+    """Frames after the teleport at index ``jump`` until the error is below ``success_m`` and stays
+    there for the rest of the sequence (None if it never does)."""
+    d = np.array([r.e_dist for r in records[jump:]])
+    bad = np.flatnonzero(d >= success_m)
+    if not len(bad):
+        return 0
+    return None if bad[-1] == len(d) - 1 else int(bad[-1] + 1)

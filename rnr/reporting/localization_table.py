@@ -2,7 +2,7 @@
 
 Metrics per method: ``e_dist`` mean distance error [m], ``e_ori`` mean absolute yaw error [deg],
 ``rr`` fraction of frames with e_dist below ``localization.success_m`` (the paper's RR, 0.5 m),
-``ms`` mean localization time per frame [ms].
+``ms`` median localization time per frame [ms] (eval_localization reports the median).
 """
 
 from __future__ import annotations

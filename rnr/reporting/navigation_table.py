@@ -1,7 +1,7 @@
 """Table III (image-goal navigation): checked metrics, Markdown and LaTeX in the paper's layout.
 
 Per method and environment the successes ``k`` of ``n`` episodes and ``success = k / n``; the
-``total`` pools both environments; ``loc_ms`` is the mean localization time per step [ms].
+``total`` pools both environments; ``loc_ms`` is the median localization time per step [ms].
 """
 
 from __future__ import annotations

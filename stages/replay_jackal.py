@@ -1,0 +1,67 @@
+"""DVC stage ``replay_jackal``: from each environment's mapping bag build RNR-Map++ (and the original
+RNR-Map for the baseline) and the occupancy map; then replay the recorded drive through the online
+localizer (RNR-Map++ with the particle filter) with its wheel odometry.  A real Jackal's bags take the
+same path: put them under data/bags/<env>_mapping/bag and <env>_drive/bag and name their topics in ``bags``."""
+
+import io
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from rnr.config import Config
+from rnr.data.store import save_scene
+from rnr.evaluation.localization import run_sequence, summarise
+from rnr.io.atomic import atomic_write_bytes, atomic_write_json
+from rnr.localization.localizer import load_localizer
+from rnr.navigation.replay import build_maps, occupancy_agreement, occupancy_from_scene, odometry_deltas, scene_from_bag
+from rnr.navigation.replay_figures import plot_replay
+from rnr.training.autoencoder import Variant, load_model
+from stages._common import run_stage
+
+KINDS = ("laboratory", "corridor")
+BAGS = Path("data/bags")
+OUT = Path("data/jackal")
+METRICS = Path("reports/replay.json")
+
+
+def main(cfg: Config) -> str:
+    t0 = time.perf_counter()
+    variants = {"proposed": Variant(cfg.weight, cfg.pe), "rnr_map": Variant(False, False)}
+    models = {k: load_model(Path(f"models/autoencoder/{v.tag}.pt"), cfg.model, v) for k, v in variants.items()}
+    out, panels = {}, []
+    for kind in KINDS:
+        scene, _ = scene_from_bag(BAGS / f"{kind}_mapping" / "bag", cfg, kind)
+        save_scene(OUT / kind / "mapping.npz", scene)
+        maps, stats = build_maps(scene, models, cfg)
+        for key, gmap in maps.items():
+            buf = io.BytesIO()
+            torch.save(gmap.to_dict(), buf)
+            atomic_write_bytes(OUT / kind / f"map_{key}.pt", buf.getvalue())
+        occ = occupancy_from_scene(scene, cfg)
+        occ.save(OUT / kind / "occupancy.npz")
+        env = json.loads((BAGS / f"{kind}_mapping" / "environment.json").read_text())
+        truth = np.array([[c == "1" for c in row] for row in env["occupancy"]["rows"]])
+        agreement = occupancy_agreement(occ, truth, tuple(env["occupancy"]["origin"]), env["occupancy"]["resolution"])
+        drive, odometry = scene_from_bag(BAGS / f"{kind}_drive" / "bag", cfg, f"{kind}_drive", T_align=scene.T_align)
+        localizer = load_localizer(Path("models/localizer/proposed.pt"), models["proposed"].encoder, maps["proposed"],
+                                   drive.K, cfg.localization, cfg.particle_filter, seed=cfg.seed)
+        frames = np.arange(len(drive))
+        records = run_sequence(localizer, drive, frames, odometry_deltas(odometry))
+        summary = summarise(records, cfg.localization.success_m)
+        out[kind] = {"mapping_frames": len(scene), "drive_frames": len(drive), "floor": scene.info.get("gravity"),
+                     "freg_ms": {k: s["freg_ms_median"] for k, s in stats.items()},
+                     "observed_cells": {k: s["observed_cells"] for k, s in stats.items()},
+                     "occupancy": agreement | {"shape": list(occ.shape)}, "localization_pf": summary}
+        panels.append((kind, occ, records))
+    plot_replay(panels, cfg, Path("reports/figures/replay_jackal.png"))
+    atomic_write_json(METRICS, {"replay": out, "seconds": round(time.perf_counter() - t0, 1)})
+    return "; ".join(f"{k}: {v['drive_frames']} frames, e_dist {v['localization_pf']['e_dist']:.3f} m, "
+                     f"RR {100 * v['localization_pf']['rr']:.1f} %, {v['localization_pf']['ms']:.1f} ms/frame, "
+                     f"obstacle recall {v['occupancy']['obstacle_recall']:.2f}" for k, v in out.items())
+
+
+if __name__ == "__main__":
+    run_stage("replay_jackal", main)
