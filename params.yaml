@@ -185,7 +185,7 @@ navigation:
   inflate_unknown: true         # conservative safe region
   snap_m: 0.5
   clearance_cost_m: 0.25
-  goal_min_confidence: 0.3
+  goal_min_confidence: 0.05
 
 bags:                          # name a real Jackal's topics here to replay its bags unchanged
   rgb_topic: /camera/rgb/image_color

@@ -292,7 +292,7 @@ class NavigationConfig:
     inflate_unknown: bool = param(True, "safe region: unknown cells are inflated like obstacles (conservative); false: only unknown cells themselves are unsafe")
     snap_m: float = param(0.5, "planner: start and goal snap to the nearest safe cell within this; farther means no path, metres", ge=0)
     clearance_cost_m: float = param(0.25, "planner: cells closer than this beyond the safe radius cost up to 3x, keeping paths off the margin's edge, metres", ge=0)
-    goal_min_confidence: float = param(0.3, "set_goal raises GoalNotFound when locate_goal's confidence is below this", ge=0)
+    goal_min_confidence: float = param(0.05, "set_goal raises GoalNotFound when locate_goal's confidence (heatmap mass within 0.5 m and one yaw bin of its peak; uniform over 400 cells gives ~0.002) is below this", ge=0)
 
 
 @dataclass

@@ -70,8 +70,8 @@ def main(cfg: Config) -> str:
         for key in (*KINDS, "total"):
             row[key]["success"] = row[key]["k"] / row[key]["n"] if row[key]["n"] else float("nan")
         ms = [m for r in res for m in r.loc_ms]
-        row["loc_ms"] = float(np.median(ms)) if ms else float("nan")
-        row["loc_ms_mean"] = float(np.mean(ms)) if ms else float("nan")
+        row["loc_ms"] = float(np.median(ms)) if ms else None  # None: no episode got as far as localizing
+        row["loc_ms_mean"] = float(np.mean(ms)) if ms else None
         table[method] = row
     failures = {m: {r.reason: sum(x.reason == r.reason for x in res) for r in res} for m, res in results.items()}
     episodes = [{k: v for k, v in r.summary().items() if k not in ("truth", "estimates", "actions", "events")}
@@ -83,7 +83,11 @@ def main(cfg: Config) -> str:
                                 "seconds": round(time.perf_counter() - t0, 1)})
     return "; ".join(f"{LABELS[m]}: {t['total']['k']}/{t['total']['n']} (lab {t['laboratory']['k']}/"
                      f"{t['laboratory']['n']}, corridor {t['corridor']['k']}/{t['corridor']['n']}), "
-                     f"loc {t['loc_ms']:.1f} ms" for m, t in table.items())
+                     f"loc {_ms(t['loc_ms'])} ms" for m, t in table.items())
+
+
+def _ms(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.1f}"
 
 
 def load_scene_T_align(env_dir: Path) -> np.ndarray:
