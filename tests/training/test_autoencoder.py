@@ -6,12 +6,11 @@ import numpy as np
 import pytest
 import torch
 
-from rnr.config import SyntheticConfig, from_dict
-from rnr.data.resize import map_frame_indices
+from rnr.config import from_dict
 from rnr.data.store import SceneFrames
-from rnr.data.synthetic import intrinsics_matrix, make_scene, make_trajectory
 from rnr.errors import DataError
 from rnr.training.autoencoder import Variant, load_model, sample_clip, train_autoencoder
+from tests.conftest import tiny_room
 
 TINY = {
     "model": {"map": {"size": 48}, "encoder": {"width": 8, "latent_dim": 8, "pe_bands": 2},
@@ -23,15 +22,7 @@ TINY = {
 @pytest.fixture(scope="module")
 def tiny_scene() -> SceneFrames:
     """Twelve noise-free frames of a generated room at 40 x 30 pixels, f = 32."""
-    cfg = SyntheticConfig(width=40, height=30, fx=32.0, fy=32.0, cx=19.5, cy=14.5, frames_per_scene=12, max_rooms=1)
-    scene = make_scene(cfg, seed=11)
-    poses = make_trajectory(scene, cfg, np.random.default_rng(11))
-    K = intrinsics_matrix(cfg)
-    renders = [scene.render(T, K, 40, 30) for T in poses]
-    return SceneFrames(
-        name="tiny", rgb=np.stack([r[0] for r in renders]),
-        depth=np.stack([np.round(r[1] * 1000).astype(np.uint16) for r in renders]), poses=poses, K=K,
-        frame_ids=np.arange(len(poses)), map_frames=map_frame_indices(len(poses), 0.25), T_align=np.eye(4))
+    return tiny_room(12, 0.25)
 
 
 def test_clips_have_context_and_unseen_frames():

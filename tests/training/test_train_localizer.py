@@ -7,13 +7,12 @@ import numpy as np
 import pytest
 import torch
 
-from rnr.config import SyntheticConfig, from_dict
-from rnr.data.resize import map_frame_indices
+from rnr.config import from_dict
 from rnr.data.store import SceneFrames
-from rnr.data.synthetic import intrinsics_matrix, make_scene, make_trajectory
 from rnr.errors import DataError
 from rnr.mapping import MapEncoder
 from rnr.training.localizer import load_localization_net, method_variant, pose_target, shift_map, train_localizer
+from tests.conftest import tiny_room
 
 TINY = {
     "model": {"map": {"size": 48}, "encoder": {"width": 8, "latent_dim": 4, "pe_bands": 2}},
@@ -26,15 +25,7 @@ TINY = {
 @pytest.fixture(scope="module")
 def tiny_scene() -> SceneFrames:
     """Twenty noise-free frames of a generated room at 40 x 30 pixels, f = 32."""
-    cfg = SyntheticConfig(width=40, height=30, fx=32.0, fy=32.0, cx=19.5, cy=14.5, frames_per_scene=20, max_rooms=1)
-    scene = make_scene(cfg, seed=11)
-    poses = make_trajectory(scene, cfg, np.random.default_rng(11))
-    K = intrinsics_matrix(cfg)
-    renders = [scene.render(T, K, 40, 30) for T in poses]
-    return SceneFrames(
-        name="tiny", rgb=np.stack([r[0] for r in renders]),
-        depth=np.stack([np.round(r[1] * 1000).astype(np.uint16) for r in renders]), poses=poses, K=K,
-        frame_ids=np.arange(len(poses)), map_frames=map_frame_indices(len(poses), 0.5), T_align=np.eye(4))
+    return tiny_room(20, 0.5)
 
 
 def _encoder(cfg, method):
