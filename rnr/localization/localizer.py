@@ -87,8 +87,8 @@ class CorrelationLocalizer:
         if rgb.ndim != 3 or rgb.shape[2] != 3 or depth.shape != rgb.shape[:2]:
             raise ValueError(f"rgb must be [H, W, 3] and depth [H, W] of the same frame, got {rgb.shape} and "
                              f"{depth.shape}")
-        rgb_t = torch.from_numpy(np.ascontiguousarray(rgb)).permute(2, 0, 1)[None].float() / 255.0
-        q = query_map(self.encoder, rgb_t, torch.from_numpy(depth)[None], self.K, [tilt], self.cfg.window,
+        rgb_t = torch.tensor(rgb).permute(2, 0, 1)[None].float() / 255.0  # a copy: inputs may be read-only views
+        q = query_map(self.encoder, rgb_t, torch.tensor(depth)[None], self.K, [tilt], self.cfg.window,
                       self.map_cfg)
         log_prob = self.net(self.key, q.M, q.N)[0]
         return Heatmap(log_prob.float(), self.key.origin_xy, self.key.cell_size)

@@ -1,0 +1,126 @@
+"""Closed-loop episodes on the simulated Jackal: verdicts, episode bags, and replay of a bag through
+the real localizer (tiny untrained nets, seeded) reproducing the estimates logged online."""
+
+import numpy as np
+import pytest
+import torch
+
+from rnr.config import (
+    BagsConfig,
+    EncoderConfig,
+    LocalizationConfig,
+    MapConfig,
+    NavigationConfig,
+    ParticleFilterConfig,
+    SyntheticConfig,
+)
+from rnr.data.synthetic import make_scene
+from rnr.localization.api import Estimate
+from rnr.localization.localizer import CorrelationLocalizer
+from rnr.localization.net import LocalizationNet
+from rnr.mapping import GlobalMap, MapEncoder, grid_for_scene, register_frames
+from rnr.navigation.episodes import EpisodeRecorder, landmark_pairs, replay_estimates, run_episode
+from rnr.navigation.methods import heatmap_confidence
+from rnr.navigation.navigator import Navigator
+from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap
+from rnr.navigation.sim import SimRobot
+
+NAV = NavigationConfig(max_steps=120)
+
+
+@pytest.fixture(scope="module")
+def lab():
+    scene = make_scene(SyntheticConfig(), seed=0, kind="laboratory")
+    occ_grid, origin = scene.occupancy_grid(NAV.occupancy_resolution)
+    occ = OccupancyMap(np.where(occ_grid, OCCUPIED, FREE).astype(np.uint8), origin, NAV.occupancy_resolution)
+    return scene, occ
+
+
+class TruePose:
+    """Reads the simulator's true pose: isolates the episode logic from localization errors."""
+
+    def __init__(self, robot):
+        self.robot = robot
+
+    def reset(self, initial=None):
+        pass
+
+    def step(self, rgb, depth, odometry_delta, tilt=None):
+        return Estimate(*self.robot.pose, ms=0.1)
+
+
+def test_ordered_landmark_pairs():
+    pairs = landmark_pairs(["a", "b", "c", "d", "e"])
+    assert len(pairs) == 20 and ("a", "b") in pairs and ("b", "a") in pairs and ("a", "a") not in pairs
+
+
+def test_an_episode_with_the_true_pose_reaches_the_goal_and_is_recorded(lab, tmp_path):
+    scene, occ = lab
+    start, goal = scene.landmarks[0], scene.landmarks[1]
+    robot = SimRobot(scene, NAV, seed=1)
+    nav = Navigator(TruePose(robot), occ, NAV, lambda rgb, depth, tilt: (goal.pose, 1.0))
+    recorder = EpisodeRecorder()
+    result = run_episode(robot, nav, "laboratory", "oracle", start.name, goal.name, NAV, on_frame=recorder)
+    assert result.success and result.reason == "success", result.reason
+    assert result.final_error_m < NAV.success_m and result.actions[-1] == "STOP"
+    assert len(recorder.frames) == result.steps == len(result.truth)
+    info = recorder.write(tmp_path / "bag", BagsConfig(), robot.tilt)
+    assert info["frames"] == result.steps
+
+
+def test_a_goal_that_matches_nothing_ends_the_episode_without_driving(lab):
+    scene, occ = lab
+    robot = SimRobot(scene, NAV, seed=2)
+    nav = Navigator(TruePose(robot), occ, NAV, lambda rgb, depth, tilt: (scene.landmarks[1].pose, 0.001))
+    result = run_episode(robot, nav, "laboratory", "oracle", scene.landmarks[0].name, scene.landmarks[1].name, NAV)
+    assert not result.success and result.reason == "goal_not_found:low_confidence" and result.steps == 0
+
+
+def test_replaying_an_episode_bag_reproduces_the_online_estimates(lab, tmp_path):
+    scene, occ = lab
+    robot = SimRobot(scene, NAV, seed=3)
+    start, goal = scene.landmarks[0], scene.landmarks[2]
+    # a small map from views around the start, tiny untrained nets: the replay must match bit for bit-ish
+    torch.manual_seed(0)
+    map_cfg = MapConfig(size=64)
+    encoder = MapEncoder(EncoderConfig(latent_dim=4, width=8, pe_bands=2), weight=True, pe=True).eval()
+    views = [start.pose + np.array([0.0, 0.0, a]) for a in np.linspace(0, 2 * np.pi, 6, endpoint=False)]
+    frames = [robot.render(v) for v in views]
+    from rnr.navigation.sim import camera_pose
+
+    poses = np.stack([camera_pose(v, robot.tilt) for v in views])
+    grid = grid_for_scene(poses, map_cfg)
+    gmap = GlobalMap.empty(grid, map_cfg, 4, weight=True, pe=True)
+    rgb = torch.from_numpy(np.stack([f[0] for f in frames])).permute(0, 3, 1, 2).float() / 255
+    depth = torch.from_numpy(np.stack([f[1] for f in frames]))
+    with torch.no_grad():
+        local = register_frames(encoder, rgb, depth, torch.from_numpy(robot.K).float(),
+                                torch.from_numpy(poses).float(), grid, map_cfg)
+    gmap.add(local.S, local.N)
+    loc_cfg = LocalizationConfig(window=12, rotations=8, feature_dim=4, unet_width=4, unet_levels=2, head_width=2)
+    net = LocalizationNet(loc_cfg, 4, "weighted").eval()
+
+    def localizer():
+        return CorrelationLocalizer(encoder, net, gmap, robot.K, loc_cfg, ParticleFilterConfig(particles=200),
+                                    seed=5, tilt=robot.tilt)
+
+    nav = Navigator(localizer(), occ, NavigationConfig(max_steps=6), lambda rgb, depth, tilt: (goal.pose, 1.0))
+    recorder = EpisodeRecorder()
+    result = run_episode(robot, nav, "laboratory", "pf", start.name, goal.name, NavigationConfig(max_steps=6),
+                         on_frame=recorder)
+    assert result.steps >= 2
+    recorder.write(tmp_path / "bag", BagsConfig(), robot.tilt)
+    replayed = replay_estimates(tmp_path / "bag", BagsConfig(), localizer(), robot.tilt)
+    np.testing.assert_allclose(replayed, np.stack(recorder.estimates), atol=1e-6)
+
+
+def test_heatmap_confidence_is_high_for_a_peak_and_low_for_a_flat_heatmap():
+    from rnr.localization.heatmap import Heatmap
+
+    peak = torch.full((8, 20, 20), -30.0)
+    peak[2, 10, 10] = 0.0
+    best, mass = heatmap_confidence(Heatmap(torch.log_softmax(peak.flatten(), 0).view(8, 20, 20), (0.0, 0.0), 0.25))
+    assert mass > 0.99 and np.allclose(best[:2], [2.625, 2.625])
+    flat = torch.log_softmax(torch.zeros(8 * 20 * 20), 0).view(8, 20, 20)
+    _, mass = heatmap_confidence(Heatmap(flat, (0.0, 0.0), 0.25))
+    assert mass < 0.05
