@@ -110,3 +110,19 @@ def test_load_localizer_reads_a_saved_net_and_refuses_another_architecture(world
     with pytest.raises(ValueError, match="encoder"):
         CorrelationLocalizer(MapEncoder(EncoderConfig(latent_dim=4, width=8, pe_bands=2), weight=False, pe=False),
                              net, gmap, K, LOC)
+
+
+def test_an_odometry_dropout_is_an_update_without_prediction(world):
+    encoder, net, gmap, K, frames, poses = world
+    loc = CorrelationLocalizer(encoder, net, gmap, K, LOC, ParticleFilterConfig(particles=100, motion_noise_xy=0.05),
+                               seed=2, tilt=camera_tilt(poses[0]))
+    xya = planar_pose(poses)
+    loc.step(frames[0][0], frames[0][1], None)
+    loc.step(frames[1][0], frames[1][1], body_delta(xya[0], xya[1]))
+    before = loc.filter.particles.clone()
+    loc.filter.predict(None)  # a missing odometry message moves no particle
+    assert torch.equal(loc.filter.particles, before)
+    est = loc.step(frames[2][0], frames[2][1], None)  # the frame still updates the filter
+    assert np.isfinite(est.xya).all() and not est.predict_only
+    est = loc.step(frames[3][0], frames[3][1], body_delta(xya[2], xya[3]))  # odometry back: tracking goes on
+    assert np.isfinite(est.xya).all()
