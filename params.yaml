@@ -160,7 +160,7 @@ navigation:
   replan_jump_m: 0.5
   stop_m: 0.3
   success_m: 0.5
-  max_steps: 300
+  max_steps: 150
   camera_height: 0.45
   camera_pitch_deg: 0.0
   mapping_frames: 300
@@ -185,7 +185,7 @@ navigation:
   inflate_unknown: true         # conservative safe region
   snap_m: 0.5
   clearance_cost_m: 0.25
-  goal_min_confidence: 0.05
+  goal_min_confidence: 0.005
 
 bags:                          # name a real Jackal's topics here to replay its bags unchanged
   rgb_topic: /camera/rgb/image_color

@@ -267,7 +267,7 @@ class NavigationConfig:
     replan_jump_m: float = param(0.5, "replan when the pose estimate jumps by more than this, metres", gt=0)
     stop_m: float = param(0.30, "stop when the estimated distance to the target is below this, metres", gt=0)
     success_m: float = param(0.5, "an episode succeeds when the robot stops within this of the goal, metres", gt=0)
-    max_steps: int = param(300, "actions per episode before it counts as a failure", ge=1)
+    max_steps: int = param(150, "actions per episode before it counts as a failure", ge=1)
     camera_height: float = param(0.45, "Kinect mount height above the floor, metres", gt=0)
     camera_pitch_deg: float = param(0.0, "Kinect mount pitch, degrees (up positive)")
     mapping_frames: int = param(300, "frames of the recorded mapping drive of each environment", ge=10)
@@ -292,7 +292,7 @@ class NavigationConfig:
     inflate_unknown: bool = param(True, "safe region: unknown cells are inflated like obstacles (conservative); false: only unknown cells themselves are unsafe")
     snap_m: float = param(0.5, "planner: start and goal snap to the nearest safe cell within this; farther means no path, metres", ge=0)
     clearance_cost_m: float = param(0.25, "planner: cells closer than this beyond the safe radius cost up to 3x, keeping paths off the margin's edge, metres", ge=0)
-    goal_min_confidence: float = param(0.05, "set_goal raises GoalNotFound when locate_goal's confidence (heatmap mass within 0.5 m and one yaw bin of its peak; uniform over 400 cells gives ~0.002) is below this", ge=0)
+    goal_min_confidence: float = param(0.005, "set_goal raises GoalNotFound when locate_goal's confidence (heatmap mass within 0.5 m and one yaw bin of its peak) is below this; a flat heatmap over ~400 cells gives ~0.002, the default run's goal images 0.007-0.08", ge=0)
 
 
 @dataclass
