@@ -6,6 +6,7 @@ find nothing to reproduce.
 
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -82,3 +83,44 @@ def test_second_repro_has_nothing_to_do(smoke_project):
     assert "Running stage" not in second.stdout, second.stdout
     status = dvc(project, "status", "--json")
     assert status.returncode == 0 and json.loads(status.stdout or "{}") == {}, status.stdout
+
+
+TIMING_KEY = re.compile(r"(^|_)(ms|seconds|hz)$|^bench$|_ms_|threads")
+"""Metrics that are wall times (or derived from them, like the whole bench section): not reproducible."""
+
+
+def without_timings(metrics):
+    """``metrics`` (nested dicts) without the keys that hold wall times."""
+    if isinstance(metrics, dict):
+        return {k: without_timings(v) for k, v in metrics.items() if not TIMING_KEY.search(k)}
+    return metrics
+
+
+def test_two_seeded_smoke_runs_give_the_same_metrics(smoke_project, tmp_path_factory):
+    project, _ = smoke_project
+    again = copy_project(tmp_path_factory.mktemp("smoke_again") / "project")
+    apply_overlay(again / "configs" / "smoke.yaml", again / "params.yaml")
+    run = dvc(again, "repro")
+    assert run.returncode == 0, f"dvc repro failed:\n{run.stdout}\n{run.stderr}"
+    first = without_timings(json.loads((project / "reports/metrics.json").read_text()))
+    second = without_timings(json.loads((again / "reports/metrics.json").read_text()))
+    assert first["localization"] and first["navigation"] and first["recon"]
+    # Equal to 1e-7 relative: two runs differed at the 1e-9 level in the particle-filter and Loc-NeRF
+    # errors (float summation order; not explained yet), never in anything else.
+    assert _flat(first).keys() == _flat(second).keys()
+    for key, value in _flat(first).items():
+        other = _flat(second)[key]
+        if isinstance(value, float) and isinstance(other, float):
+            assert value == pytest.approx(other, rel=1e-7, abs=1e-9, nan_ok=True), key
+        else:
+            assert value == other, key
+
+
+def _flat(metrics, prefix=""):
+    out = {}
+    for k, v in metrics.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
