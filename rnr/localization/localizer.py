@@ -27,7 +27,31 @@ from rnr.mapping import GlobalMap, MapEncoder
 
 
 def heatmap_covariance(hm: Heatmap) -> tuple[np.ndarray, np.ndarray]:
-    """Mean (x, y, alpha) [3] and covariance [3, 3] of the pose distribution of a heatmap (circular yaw)."""
+    """Mean (x, y, alpha) [3] and covariance [3, 3] of the pose distribution of a heatmap (circular yaw).
+
+    From three marginals of the [R, U, V] volume (p(u, v), p(r, u), p(r, v)), one pass each; equal to
+    :func:`heatmap_covariance_reference`, which forms every product over the whole volume."""
+    p = torch.exp(hm.log_prob.double())
+    p = p / p.sum()
+    x0, y0 = hm.origin_xy
+    xs = x0 + (torch.arange(hm.U, dtype=torch.float64) + 0.5) * hm.cell_size
+    ys = y0 + (torch.arange(hm.V, dtype=torch.float64) + 0.5) * hm.cell_size
+    p_uv, p_ru, p_rv = p.sum(0), p.sum(2), p.sum(1)
+    pu, pv, pr = p_uv.sum(1), p_uv.sum(0), p_ru.sum(1)
+    mx, my = float((pu * xs).sum()), float((pv * ys).sum())
+    a = hm.angles
+    ma = math.atan2(float((pr * torch.sin(a)).sum()), float((pr * torch.cos(a)).sum()))
+    dx, dy, da = xs - mx, ys - my, wrap_angle(a - ma)
+    cxx, cyy, caa = float((pu * dx * dx).sum()), float((pv * dy * dy).sum()), float((pr * da * da).sum())
+    cxy = float((p_uv * dx[:, None] * dy[None, :]).sum())
+    cxa = float((p_ru * da[:, None] * dx[None, :]).sum())
+    cya = float((p_rv * da[:, None] * dy[None, :]).sum())
+    cov = np.array([[cxx, cxy, cxa], [cxy, cyy, cya], [cxa, cya, caa]])
+    return np.array([mx, my, ma]), cov
+
+
+def heatmap_covariance_reference(hm: Heatmap) -> tuple[np.ndarray, np.ndarray]:
+    """Plain version of :func:`heatmap_covariance`: every moment as a sum over the whole volume."""
     p = torch.exp(hm.log_prob.double())
     p = p / p.sum()
     x0, y0 = hm.origin_xy
@@ -38,9 +62,7 @@ def heatmap_covariance(hm: Heatmap) -> tuple[np.ndarray, np.ndarray]:
     a = hm.angles
     ma = math.atan2(float((pr * torch.sin(a)).sum()), float((pr * torch.cos(a)).sum()))
     da = wrap_angle(a - ma)
-    dx, dy = (xs - mx)[None, :, None], (ys - my)[None, None, :]
-    dd = da[:, None, None]
-    terms = [dx, dy, dd]
+    terms = [(xs - mx)[None, :, None], (ys - my)[None, None, :], da[:, None, None]]
     cov = np.array([[float((p * (terms[i] * terms[j])).sum()) for j in range(3)] for i in range(3)])
     return np.array([mx, my, ma]), cov
 

@@ -126,3 +126,17 @@ def test_an_odometry_dropout_is_an_update_without_prediction(world):
     assert np.isfinite(est.xya).all() and not est.predict_only
     est = loc.step(frames[3][0], frames[3][1], body_delta(xya[2], xya[3]))  # odometry back: tracking goes on
     assert np.isfinite(est.xya).all()
+
+
+def test_heatmap_covariance_from_marginals_equals_the_reference():
+    from rnr.localization.localizer import heatmap_covariance, heatmap_covariance_reference
+
+    g = torch.Generator().manual_seed(0)
+    logits = torch.randn(8, 20, 16, generator=g) * 3
+    logits[:, :3] = -math.inf  # masked cells
+    hm = Heatmap(torch.log_softmax(logits.flatten(), 0).view(8, 20, 16), (-1.0, 2.0), 0.25)
+    mean, cov = heatmap_covariance(hm)
+    mean_ref, cov_ref = heatmap_covariance_reference(hm)
+    np.testing.assert_allclose(mean, mean_ref, atol=1e-12)
+    np.testing.assert_allclose(cov, cov_ref, atol=1e-12)
+    assert np.allclose(cov, cov.T) and np.linalg.eigvalsh(cov).min() > 0
