@@ -357,7 +357,6 @@ stages:
       - reports/localization.json
       - reports/navigation.json
       - reports/bench.json
-      - reports/replay.json
       - data/prepared/manifest.json
       - reports/stages/prepare_data.json
       - reports/stages/resize.json

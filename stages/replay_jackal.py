@@ -13,6 +13,7 @@ import torch
 
 from rnr.config import Config
 from rnr.data.store import save_scene
+from rnr.errors import DataError
 from rnr.evaluation.localization import run_sequence, summarise
 from rnr.io.atomic import atomic_write_bytes, atomic_write_json
 from rnr.localization.localizer import load_localizer
@@ -42,7 +43,7 @@ def main(cfg: Config) -> str:
             atomic_write_bytes(OUT / kind / f"map_{key}.pt", buf.getvalue())
         occ = occupancy_from_scene(scene, cfg)
         occ.save(OUT / kind / "occupancy.npz")
-        env = json.loads((BAGS / f"{kind}_mapping" / "environment.json").read_text())
+        env = read_environment(BAGS / f"{kind}_mapping" / "environment.json")
         truth = np.array([[c == "1" for c in row] for row in env["occupancy"]["rows"]])
         agreement = occupancy_agreement(occ, truth, tuple(env["occupancy"]["origin"]), env["occupancy"]["resolution"])
         drive, odometry = scene_from_bag(BAGS / f"{kind}_drive" / "bag", cfg, f"{kind}_drive", T_align=scene.T_align)
@@ -61,6 +62,22 @@ def main(cfg: Config) -> str:
     return "; ".join(f"{k}: {v['drive_frames']} frames, e_dist {v['localization_pf']['e_dist']:.3f} m, "
                      f"RR {100 * v['localization_pf']['rr']:.1f} %, {v['localization_pf']['ms']:.1f} ms/frame, "
                      f"obstacle recall {v['occupancy']['obstacle_recall']:.2f}" for k, v in out.items())
+
+
+def read_environment(path: Path) -> dict:
+    """The simulator's ground truth beside a mapping bag; a missing or damaged file is a DataError naming it."""
+    try:
+        env = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise DataError(f"{path}: no such file (record_jackal writes it beside the mapping bag)") from None
+    except ValueError as err:
+        raise DataError(f"{path}: not JSON ({err})") from None
+    occupancy = env.get("occupancy") if isinstance(env, dict) else None
+    missing = [k for k in ("rows", "origin", "resolution") if not isinstance(occupancy, dict) or k not in occupancy]
+    if missing:
+        keys = ", ".join(f"occupancy.{k}" for k in missing)
+        raise DataError(f"{path}: not an environment file of record_jackal (no {keys})")
+    return env
 
 
 if __name__ == "__main__":

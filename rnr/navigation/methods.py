@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -20,13 +21,16 @@ from rnr.baselines.render_map import RenderMap
 from rnr.config import Config
 from rnr.localization.api import Localizer
 from rnr.localization.heatmap import Heatmap
-from rnr.localization.localizer import CorrelationLocalizer, load_localizer
+from rnr.localization.localizer import CorrelationLocalizer
 from rnr.localization.pose import CameraTilt, wrap_angle
 from rnr.mapping import GlobalMap
 from rnr.training.autoencoder import RNRMapModel
+from rnr.training.localizer import load_localization_net
 
 NAV_METHODS = ("rnr_nav", "rnr_map_optim")
 LABELS = {"rnr_nav": "RNR-Nav", "rnr_map_optim": "RNR-Map w/ Optim."}
+NETS = Path("models/localizer")
+"""Where ``train_localizer`` writes the nets (``<key>.pt``)."""
 
 
 def heatmap_confidence(hm: Heatmap, radius_m: float = 0.5, yaw_bins: int = 1) -> tuple[np.ndarray, float]:
@@ -60,19 +64,16 @@ def build_method(method: str, cfg: Config, models: dict[str, RNRMapModel], maps:
     ``proposed``, the localizer nets at ``models/localizer/<key>.pt``."""
     lc = cfg.localization
     if method == "rnr_nav":
-        track = load_localizer(_net("proposed"), models["proposed"].encoder, maps["proposed"], K, lc,
-                               cfg.particle_filter, seed=seed, tilt=tilt)
-        goal = load_localizer(_net("proposed"), models["proposed"].encoder, maps["proposed"], K, lc, None, tilt=tilt)
+        net, _ = load_localization_net(NETS / "proposed.pt", lc)  # one read serves the tracker and the goal
+        track = CorrelationLocalizer(models["proposed"].encoder, net, maps["proposed"], K, lc, cfg.particle_filter,
+                                     seed, tilt)
+        goal = CorrelationLocalizer(models["proposed"].encoder, net, maps["proposed"], K, lc, None, tilt=tilt)
         return track, goal_locator(goal)
     if method == "rnr_map_optim":
-        corr = load_localizer(_net("rnr_map"), models["rnr_map"].encoder, maps["rnr_map"], K, lc, None, tilt=tilt)
+        net, _ = load_localization_net(NETS / "rnr_map.pt", lc)
+        corr = CorrelationLocalizer(models["rnr_map"].encoder, net, maps["rnr_map"], K, lc, None, tilt=tilt)
         optim = OptimTracking(cfg.optim, RenderMap.from_global_map(models["rnr_map"].renderer, maps["rnr_map"]), K,
                               tilt, seed=seed, max_depth_m=cfg.model.map.max_depth_m)
         return CorrelationThenOptim(corr, optim, cfg.model.map.max_depth_m), goal_locator(corr)
     raise ValueError(f"unknown navigation method {method!r}; expected one of {NAV_METHODS}")
 
-
-def _net(key: str):
-    from pathlib import Path
-
-    return Path(f"models/localizer/{key}.pt")
