@@ -164,8 +164,10 @@ stages:
       - stages/train_localizer.py
       - stages/_common.py
       - rnr/training/localizer.py
+      - rnr/training/schedule.py
       - rnr/training/autoencoder.py
       - rnr/training/checkpoint.py
+      - rnr/device.py
       - rnr/localization/query.py
       - rnr/localization/rotation.py
       - rnr/localization/unet.py
@@ -206,6 +208,7 @@ stages:
       - stages/eval_localization.py
       - stages/_common.py
       - rnr/evaluation/localization.py
+      - rnr/evaluation/localization_suite.py
       - rnr/localization
       - rnr/baselines
       - rnr/rendering
@@ -262,6 +265,7 @@ stages:
       - rnr/navigation/replay.py
       - rnr/navigation/replay_figures.py
       - rnr/navigation/record.py
+      - rnr/training/localizer.py
       - rnr/navigation/occupancy.py
       - rnr/io/bags.py
       - rnr/localization
@@ -293,6 +297,7 @@ stages:
       - stages/navigate.py
       - stages/_common.py
       - rnr/navigation
+      - rnr/training/localizer.py
       - rnr/localization
       - rnr/baselines
       - rnr/rendering

@@ -98,13 +98,17 @@ localization:
   unet_levels: 2
   head_width: 16
   rotate_features: true   # F_q once, then rotate its features (one U-Net pass instead of R)
-  steps: 400
+  steps: 1500
   lr: 0.001
+  warmup_steps: 50       # then a half cosine down to lr_final_ratio * lr
+  lr_final_ratio: 0.05
+  grad_clip: 1.0         # global gradient-norm clip (0 = none)
   batch: 8
   target_sigma_cells: 1.0
   origin_shift_cells: 8
   checkpoint_every: 100
-  query_pool: 48         # training frames per scene with precomputed query maps
+  validate_every: 250    # held-out top-1 into the training history
+  query_pool: 96         # training frames per scene with precomputed query maps
   eval_queries: 4        # held-out frames per training scene (train top-1 accuracy)
   odometry_noise_xy: 0.02      # evaluation: noise on relative ground-truth poses, m per frame
   odometry_noise_yaw_deg: 1.0

@@ -16,10 +16,11 @@ from rnr.data.store import save_scene
 from rnr.errors import DataError
 from rnr.evaluation.localization import run_sequence, summarise
 from rnr.io.atomic import atomic_write_bytes, atomic_write_json
-from rnr.localization.localizer import load_localizer
+from rnr.localization.localizer import CorrelationLocalizer
 from rnr.navigation.replay import build_maps, occupancy_agreement, occupancy_from_scene, odometry_deltas, scene_from_bag
 from rnr.navigation.replay_figures import plot_replay
 from rnr.training.autoencoder import Variant, load_model
+from rnr.training.localizer import load_localization_net
 from stages._common import run_stage
 
 KINDS = ("laboratory", "corridor")
@@ -47,20 +48,26 @@ def main(cfg: Config) -> str:
         truth = np.array([[c == "1" for c in row] for row in env["occupancy"]["rows"]])
         agreement = occupancy_agreement(occ, truth, tuple(env["occupancy"]["origin"]), env["occupancy"]["resolution"])
         drive, odometry = scene_from_bag(BAGS / f"{kind}_drive" / "bag", cfg, f"{kind}_drive", T_align=scene.T_align)
-        localizer = load_localizer(Path("models/localizer/proposed.pt"), models["proposed"].encoder, maps["proposed"],
-                                   drive.K, cfg.localization, cfg.particle_filter, seed=cfg.seed)
-        frames = np.arange(len(drive))
-        records = run_sequence(localizer, drive, frames, odometry_deltas(odometry))
+        net = load_localization_net(Path("models/localizer/proposed.pt"), cfg.localization)[0]
+        frames, deltas = np.arange(len(drive)), odometry_deltas(odometry)
+        tracker = CorrelationLocalizer(models["proposed"].encoder, net, maps["proposed"], drive.K, cfg.localization,
+                                       cfg.particle_filter, seed=cfg.seed)
+        records = run_sequence(tracker, drive, frames, deltas)
         summary = summarise(records, cfg.localization.success_m)
+        # the correlation localizer alone on the same frames: how much of the track is the filter's doing
+        single = CorrelationLocalizer(models["proposed"].encoder, net, maps["proposed"], drive.K, cfg.localization)
+        single_summary = summarise(run_sequence(single, drive, frames, deltas), cfg.localization.success_m)
         out[kind] = {"mapping_frames": len(scene), "drive_frames": len(drive), "floor": scene.info.get("gravity"),
                      "freg_ms": {k: s["freg_ms_median"] for k, s in stats.items()},
                      "observed_cells": {k: s["observed_cells"] for k, s in stats.items()},
-                     "occupancy": agreement | {"shape": list(occ.shape)}, "localization_pf": summary}
+                     "occupancy": agreement | {"shape": list(occ.shape)}, "localization_pf": summary,
+                     "localization_correlation": single_summary}
         panels.append((kind, occ, records))
     plot_replay(panels, cfg, Path("reports/figures/replay_jackal.png"))
     atomic_write_json(METRICS, {"replay": out, "seconds": round(time.perf_counter() - t0, 1)})
     return "; ".join(f"{k}: {v['drive_frames']} frames, e_dist {v['localization_pf']['e_dist']:.3f} m, "
-                     f"RR {100 * v['localization_pf']['rr']:.1f} %, {v['localization_pf']['ms']:.1f} ms/frame, "
+                     f"RR {100 * v['localization_pf']['rr']:.1f} % (correlation alone "
+                     f"{100 * v['localization_correlation']['rr']:.1f} %), {v['localization_pf']['ms']:.1f} ms/frame, "
                      f"obstacle recall {v['occupancy']['obstacle_recall']:.2f}" for k, v in out.items())
 
 

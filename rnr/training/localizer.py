@@ -15,8 +15,11 @@ Data, computed once before the loop with the frozen encoder:
 A step draws one scene, a shift and ``batch`` pool queries; the target is a Gaussian (std
 ``target_sigma_cells``) over the cells around the camera position, linear between the two yaw bins
 nearest to its yaw, restricted to the key's search area and renormalised; the loss is the
-cross-entropy with the log heatmap; Adam.  Randomness comes from ``(seed, step)`` only, so a run
-resumed from a checkpoint equals an uninterrupted one.
+cross-entropy with the log heatmap; Adam with a linear warm-up and a cosine decay of the learning rate
+(:func:`rnr.training.schedule.warmup_cosine`) and a clipped gradient norm.  Every ``validate_every`` steps
+the held-out queries' top-1 accuracy goes into the history (the validation curve of the loss figure).
+Randomness comes from ``(seed, step)`` only, so a run resumed from a checkpoint equals an uninterrupted
+one.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from tqdm import tqdm
 
 from rnr.config import Config, LocalizationConfig, MapConfig, to_dict
 from rnr.data.store import SceneFrames
+from rnr.device import resolve_device
 from rnr.errors import DataError
 from rnr.io.atomic import atomic_write_bytes
 from rnr.localization.heatmap import Heatmap
@@ -44,6 +48,7 @@ from rnr.localization.query import query_map
 from rnr.mapping import GlobalMap, MapEncoder, grid_for_scene, register_frames
 from rnr.training.autoencoder import Variant, frames_to_tensors, load_model
 from rnr.training.checkpoint import load_checkpoint, restore, save_checkpoint, step_rng
+from rnr.training.schedule import warmup_cosine
 
 METHODS = ("rnr_map", "proposed")
 ARCHITECTURE = ("window", "rotations", "feature_dim", "unet_width", "unet_levels", "head_width", "rotate_features")
@@ -92,33 +97,38 @@ def usable_frames(scene: SceneFrames, max_depth_m: float) -> np.ndarray:
 
 def _query_maps(encoder: MapEncoder, scene: SceneFrames, idx: np.ndarray, window: int, map_cfg: MapConfig,
                 chunk: int = 16) -> tuple[Tensor, Tensor]:
-    D = encoder.latent_dim
+    D, device = encoder.latent_dim, _device_of(encoder)
     if len(idx) == 0:
-        return torch.zeros(0, D, window, window), torch.zeros(0, window, window)
-    K = torch.from_numpy(scene.K.astype(np.float32))
+        return torch.zeros(0, D, window, window, device=device), torch.zeros(0, window, window, device=device)
+    K = torch.from_numpy(scene.K.astype(np.float32)).to(device)
     Ms, Ns = [], []
     for start in range(0, len(idx), chunk):
         part = idx[start:start + chunk]
-        rgb, depth, _ = frames_to_tensors(scene, part)
+        rgb, depth, _ = (t.to(device) for t in frames_to_tensors(scene, part))
         q = query_map(encoder, rgb, depth, K, [camera_tilt(scene.poses[i]) for i in part], window, map_cfg)
         Ms.append(q.M)
         Ns.append(q.N)
     return torch.cat(Ms), torch.cat(Ns)
 
 
+def _device_of(module: torch.nn.Module) -> torch.device:
+    return next(module.parameters()).device
+
+
 @torch.no_grad()
 def prepare_scene(encoder: MapEncoder, scene: SceneFrames, cfg: Config, rng: np.random.Generator) -> SceneData:
-    """Key map, query pool and held-out queries of one scene (frozen encoder)."""
+    """Key map, query pool and held-out queries of one scene (frozen encoder; tensors on its device)."""
     lc, map_cfg = cfg.localization, cfg.model.map
+    device = _device_of(encoder)
     grid = grid_for_scene(scene.poses, map_cfg)
     gmap = GlobalMap.empty(grid, map_cfg, encoder.latent_dim, weight=encoder.weight, pe=encoder.pe)
-    K = torch.from_numpy(scene.K.astype(np.float32))
+    K = torch.from_numpy(scene.K.astype(np.float32)).to(device)
     map_frames = np.asarray(scene.map_frames)
     map_frames = map_frames[np.isfinite(scene.poses[map_frames]).all(axis=(1, 2))]
     for start in range(0, len(map_frames), 16):
-        rgb, depth, poses = frames_to_tensors(scene, map_frames[start:start + 16])
+        rgb, depth, poses = (t.to(device) for t in frames_to_tensors(scene, map_frames[start:start + 16]))
         local = register_frames(encoder, rgb, depth, K, poses, grid, map_cfg)
-        gmap.add(local.S, local.N)
+        gmap.add(local.S.cpu(), local.N.cpu())
     if not (gmap.N > 0).any():
         raise DataError(f"scene {scene.name}: its map frames register nothing (no key map to localize against)")
     candidates = np.setdiff1d(usable_frames(scene, map_cfg.max_depth_m), map_frames)
@@ -130,7 +140,7 @@ def prepare_scene(encoder: MapEncoder, scene: SceneFrames, cfg: Config, rng: np.
         raise DataError(f"scene {scene.name}: no frame with a pose and depth left for training queries")
     qM, qN = _query_maps(encoder, scene, pool, lc.window, map_cfg)
     eM, eN = _query_maps(encoder, scene, np.sort(held_out), lc.window, map_cfg)
-    return SceneData(gmap.latents(), gmap.N.clone(), grid.origin_xy, grid.cell_size, qM, qN,
+    return SceneData(gmap.latents().to(device), gmap.N.clone().to(device), grid.origin_xy, grid.cell_size, qM, qN,
                      planar_pose(scene.poses[pool]), eM, eN, planar_pose(scene.poses[np.sort(held_out)]))
 
 
@@ -195,7 +205,7 @@ def top1_within(log_prob: Tensor, xya: np.ndarray, origin_xy: tuple[float, float
     """[B] bool: the heatmap's most probable cell lies within ``radius_m`` of the true position."""
     hits = []
     for lp, pose in zip(log_prob.detach(), xya, strict=True):
-        best = Heatmap(lp.float(), origin_xy, cell_size).argmax()
+        best = Heatmap(lp.float().cpu(), origin_xy, cell_size).argmax()
         hits.append(float(np.hypot(best[0] - pose[0], best[1] - pose[1])) < radius_m)
     return np.array(hits, dtype=bool)
 
@@ -216,7 +226,7 @@ def training_step(net: LocalizationNet, data: list[SceneData], lc: LocalizationC
     log_prob = net.log_heatmap_box(key, sd.query_M[pick], sd.query_N[pick])  # outside the box: -inf, no loss
     box_origin = (origin[0] + key.box[0] * sd.cell_size, origin[1] + key.box[1] * sd.cell_size)
     target = pose_target(sd.query_xya[pick], box_origin, sd.cell_size, tuple(log_prob.shape[1:]),
-                         lc.target_sigma_cells)
+                         lc.target_sigma_cells).to(log_prob.device)
     loss, used = heatmap_loss(log_prob, target)
     top1 = top1_within(log_prob, sd.query_xya[pick], box_origin, sd.cell_size)
     return loss, {"loss": float(loss.detach()), "top1_1m": float(top1.mean()), "used": used}
@@ -252,20 +262,23 @@ def train_localizer(cfg: Config, method: str, scenes: list[SceneFrames], encoder
     """Train one localizer on ``scenes`` with the frozen ``encoder``; resume from a compatible checkpoint.
 
     Writes ``model_path`` when all ``localization.steps`` are done; returns a summary with the history.
-    ``stop_after`` ends the run after that many steps (tests use it to simulate a kill).
+    ``stop_after`` ends the run after that many steps (tests use it to simulate a kill).  Runs on
+    ``cfg.device`` (``auto``: a GPU when present); the saved weights are the same either way up to float
+    tolerance, and load on any device.
     """
     lc = cfg.localization
+    device = resolve_device(cfg.device)
     variant, rotation = method_variant(cfg, method)
     if (encoder.weight, encoder.pe) != (variant.weight, variant.pe):
         raise ValueError(f"method {method} needs the {variant.tag} encoder, got weight={encoder.weight}, "
                          f"pe={encoder.pe}")
-    encoder.eval().requires_grad_(False)
+    encoder = encoder.to(device).eval().requires_grad_(False)
     t_prep = time.perf_counter()
     prep_rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 4, 0]))
     data = [prepare_scene(encoder, s, cfg, prep_rng) for s in tqdm(scenes, desc=f"prepare {method}", unit="scene")]
     prep_seconds = time.perf_counter() - t_prep
     torch.manual_seed(cfg.seed)
-    net = LocalizationNet(lc, encoder.latent_dim, rotation)
+    net = LocalizationNet(lc, encoder.latent_dim, rotation).to(device)
     optimizer = torch.optim.Adam(net.parameters(), lr=lc.lr)
     modules = {"net": net}
     ck_cfg = checkpoint_config(cfg, method)
@@ -277,20 +290,31 @@ def train_localizer(cfg: Config, method: str, scenes: list[SceneFrames], encoder
         except DataError as err:
             print(f"train_localizer[{method}]: starting afresh: {err}")
         else:
-            restore(blob, modules, optimizer)
+            restore(blob, modules, optimizer)  # load_state_dict copies the CPU-read state onto the net's device
             start, history = blob["step"], blob["history"]
             print(f"train_localizer[{method}]: resuming from step {start} ({checkpoint_path})")
     end = lc.steps if stop_after is None else min(lc.steps, start + stop_after)
+    warmup = min(lc.warmup_steps, lc.steps // 4)
     t0 = time.perf_counter()
     bar = tqdm(range(start, end), desc=f"train localizer {method}", unit="step", initial=start, total=lc.steps)
     for step in bar:
+        net.train()
         loss, stats = training_step(net, data, lc, cfg.seed, step)
         if not torch.isfinite(loss):
             raise FloatingPointError(f"train_localizer[{method}]: loss is {float(loss)} at step {step}")
+        lr = lc.lr * warmup_cosine(step, lc.steps, warmup, lc.lr_final_ratio)
+        for group in optimizer.param_groups:
+            group["lr"] = lr
         optimizer.zero_grad(set_to_none=True)
         if stats["used"] > 0:
             loss.backward()
+            if lc.grad_clip > 0:
+                stats["grad_norm"] = float(torch.nn.utils.clip_grad_norm_(net.parameters(), lc.grad_clip))
             optimizer.step()
+        stats["lr"] = lr
+        if lc.validate_every and (step + 1) % lc.validate_every == 0 and step + 1 < lc.steps:
+            net.eval()
+            stats.update({k: v for k, v in evaluate(net, data).items() if k != "heldout_queries"})
         history.append({"step": step, **stats})
         if step % 10 == 0:
             bar.set_postfix(loss=f"{stats['loss']:.3f}", top1=f"{stats['top1_1m']:.2f}")
@@ -305,6 +329,7 @@ def train_localizer(cfg: Config, method: str, scenes: list[SceneFrames], encoder
     tail = history[-max(1, len(history) // 10):]
     summary = {
         "method": method, "variant": variant.tag, "rotation": rotation, "rotate_features": lc.rotate_features,
+        "device": str(device), "threads": torch.get_num_threads(),
         "steps": len(history), "seconds": round(seconds, 1), "seconds_per_step": round(seconds / done, 4),
         "prepare_seconds": round(prep_seconds, 1),
         "first_loss": round(float(np.mean([h["loss"] for h in head])), 5) if history else float("nan"),
@@ -325,7 +350,8 @@ def train_localizer(cfg: Config, method: str, scenes: list[SceneFrames], encoder
 def save_localizer(path: Path, net: LocalizationNet, method: str, variant: Variant, lc: LocalizationConfig) -> None:
     """Final weights and what they need (loads with ``weights_only=True``), written atomically."""
     buf = io.BytesIO()
-    torch.save({"state": net.state_dict(), "method": method, "variant": variant.tag, "rotation": net.rotation,
+    state = {k: v.detach().cpu() for k, v in net.state_dict().items()}
+    torch.save({"state": state, "method": method, "variant": variant.tag, "rotation": net.rotation,
                 "latent_dim": net.latent_dim, "architecture": {k: getattr(lc, k) for k in ARCHITECTURE}}, buf)
     atomic_write_bytes(path, buf.getvalue())
 
@@ -359,7 +385,7 @@ def load_encoder(cfg: Config, method: str, models_dir: Path = Path("models/autoe
 
 
 def plot_localizer_curves(history: list[dict[str, float]], path: Path, title: str) -> None:
-    """Loss and batch top-1 accuracy (within 1 m) against the step."""
+    """Loss and top-1 accuracy within 1 m (per batch, and on the held-out queries where validated) against the step."""
     from rnr.reporting.figures import plt, save_figure
 
     steps = np.array([h["step"] for h in history])
@@ -371,6 +397,10 @@ def plot_localizer_curves(history: list[dict[str, float]], path: Path, title: st
         if len(values) >= window > 1:
             smooth = np.convolve(values, np.ones(window) / window, mode="valid")
             ax.plot(steps[window - 1:], smooth, color="#d62728", lw=1.8, label=f"mean of {window}")
+        if key == "top1_1m":
+            val = [(h["step"], h["heldout_top1_1m"]) for h in history if "heldout_top1_1m" in h]
+            if val:
+                ax.plot(*zip(*val, strict=True), "o-", color="#1f77b4", lw=1.4, ms=4, label="held-out queries")
         ax.set_xlabel("step")
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)

@@ -18,7 +18,8 @@ TINY = {
     "model": {"map": {"size": 48}, "encoder": {"width": 8, "latent_dim": 4, "pe_bands": 2}},
     "localization": {"window": 12, "rotations": 8, "feature_dim": 4, "unet_width": 4, "unet_levels": 1,
                      "head_width": 2, "steps": 12, "batch": 4, "lr": 0.01, "checkpoint_every": 4,
-                     "origin_shift_cells": 3, "query_pool": 0, "eval_queries": 3},
+                     "origin_shift_cells": 3, "query_pool": 0, "eval_queries": 3, "warmup_steps": 2,
+                     "validate_every": 4},
 }
 
 
@@ -42,6 +43,11 @@ def test_killed_run_resumes_to_the_same_result_and_learns(tiny_scene, tmp_path):
     assert not (tmp_path / "b.pt").exists()
     resumed = train_localizer(cfg, "proposed", [tiny_scene], enc, tmp_path / "b.pt", tmp_path / "b.ckpt")
     assert [h["loss"] for h in resumed["history"]] == [h["loss"] for h in full["history"]]
+    assert resumed["history"] == full["history"]  # learning rates, clipped norms and validations too
+    lrs = [h["lr"] for h in full["history"]]
+    assert lrs[0] == pytest.approx(0.005) and lrs[1] == pytest.approx(0.01) and lrs[-1] == pytest.approx(0.0005)
+    validated = [h["step"] for h in full["history"] if "heldout_top1_1m" in h]
+    assert validated == [3, 7]  # every 4 steps, the last one left to the final evaluation
     a = torch.load(tmp_path / "a.pt", weights_only=True)["state"]
     b = torch.load(tmp_path / "b.pt", weights_only=True)["state"]
     assert all(torch.equal(a[k], b[k]) for k in a)

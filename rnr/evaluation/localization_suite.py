@@ -1,0 +1,156 @@
+"""Table II over a set of test scenes: every method on the same frames and the same noisy odometry.
+
+Methods (:data:`rnr.evaluation.localization.METHODS`): ``rnr_map`` / ``rnr_map_pf`` the original RNR-Map
+(unweighted, PE-less maps, plain rotation) without / with the particle filter; ``rnr_map_pp`` /
+``rnr_map_pp_pf`` the proposed model chosen by the top-level ``weight`` / ``pe``; ``loc_nerf`` the
+Loc-NeRF reimplementation rendering the proposed model's maps.  ``rnr_map_optim`` (RNR-Map's
+optimisation-based tracking started from its correlation estimate of the first frame) is run beside
+them.  The rendering baselines run on the first ``localization.baseline_max_frames`` frames of a
+scene only, so :func:`assemble` also summarises every method on exactly those frames.  Per scene there
+is a kidnapping run of the proposed filter (teleport half way, odometry does not see the jump).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rnr.baselines import LocNerf, OptimTracking, RenderMap
+from rnr.config import Config
+from rnr.data.store import SceneFrames
+from rnr.evaluation.localization import (
+    METHODS,
+    FrameRecord,
+    evaluation_frames,
+    kidnapped_sequence,
+    noisy_odometry,
+    records_to_arrays,
+    recovery_frames,
+    run_sequence,
+    summarise,
+)
+from rnr.localization.heatmap import Heatmap
+from rnr.localization.localizer import CorrelationLocalizer
+from rnr.localization.net import LocalizationNet
+from rnr.localization.pose import camera_tilt, planar_pose
+from rnr.mapping.fusion import GlobalMap
+from rnr.training.autoencoder import RNRMapModel
+
+ALL_METHODS = (*METHODS, "rnr_map_optim")
+CORRELATION_METHODS = {"rnr_map": ("rnr_map", False), "rnr_map_pf": ("rnr_map", True),
+                       "rnr_map_pp": ("proposed", False), "rnr_map_pp_pf": ("proposed", True)}
+"""Table II row -> (localizer / autoencoder key, with the particle filter)."""
+
+
+@dataclass
+class SceneResult:
+    """One scene's evaluation: per-method frame records (all frames, and those the baselines also ran on),
+    the kidnapping outcome, the per-frame tracks, the map's observed mask and one example heatmap."""
+
+    name: str
+    records: dict[str, list[FrameRecord]]
+    baseline_frames: int
+    kidnap: dict[str, Any]
+    tracks: dict[str, dict[str, np.ndarray]]
+    observed: tuple[np.ndarray, tuple[float, float], float]
+    example: dict[str, Any] | None = field(default=None)
+
+
+def evaluate_scene(cfg: Config, scene: SceneFrames, index: int, models: dict[str, RNRMapModel],
+                   maps: dict[str, GlobalMap], nets: dict[str, LocalizationNet], *,
+                   with_example: bool = False) -> SceneResult:
+    """Every method of Table II on test scene number ``index`` (its noise and filter seeds derive from it).
+
+    ``models``, ``maps`` and ``nets`` are keyed ``rnr_map`` (the false_false autoencoder, its map of this
+    scene, the plain-rotation localizer) and ``proposed``.
+    """
+    lc = cfg.localization
+    frames = evaluation_frames(scene, lc.frame_stride, lc.max_frames)
+    truth = planar_pose(scene.poses[frames])
+    odo = noisy_odometry(truth, lc.odometry_noise_xy, lc.odometry_noise_yaw_deg,
+                         np.random.default_rng([cfg.seed, index]))
+    n_base = len(frames) if lc.baseline_max_frames == 0 else min(len(frames), lc.baseline_max_frames)
+    seed = cfg.seed + index
+    localizers = {method: CorrelationLocalizer(models[key].encoder, nets[key], maps[key], scene.K, lc,
+                                               cfg.particle_filter if pf else None, seed=seed)
+                  for method, (key, pf) in CORRELATION_METHODS.items()}
+    records: dict[str, list[FrameRecord]] = {}
+    for method, localizer in localizers.items():
+        records[method] = run_sequence(localizer, scene, frames, odo)
+    render_map = RenderMap.from_global_map(models["proposed"].renderer, maps["proposed"])
+    records["loc_nerf"] = run_sequence(LocNerf(cfg.loc_nerf, render_map, scene.K, None, seed=seed), scene,
+                                       frames[:n_base], odo[:n_base])
+    rnr_map_render = RenderMap.from_global_map(models["rnr_map"].renderer, maps["rnr_map"])
+    records["rnr_map_optim"] = run_sequence(OptimTracking(cfg.optim, rnr_map_render, scene.K, None, seed=seed),
+                                            scene, frames[:n_base], odo[:n_base],
+                                            initial=records["rnr_map"][0].estimate)
+    kidnap = kidnapping(cfg, scene, index, frames, odo, localizers["rnr_map_pp_pf"])
+    g = maps["proposed"].grid
+    example = None
+    if with_example:
+        i = int(frames[len(frames) // 2])
+        depth = scene.depth[i].astype(np.float32) / 1000.0
+        hm: Heatmap = localizers["rnr_map_pp"].heatmap(scene.rgb[i], depth, camera_tilt(scene.poses[i]))
+        example = {"scene": scene.name, "rgb": scene.rgb[i], "heatmap": hm, "truth": planar_pose(scene.poses[i])}
+    tracks = {m: records_to_arrays(records[m]) for m in METHODS}
+    return SceneResult(scene.name, records, n_base, kidnap, tracks,
+                       ((maps["proposed"].N > 0).numpy(), g.origin_xy, g.cell_size), example)
+
+
+def kidnapping(cfg: Config, scene: SceneFrames, index: int, frames: np.ndarray, odometry: np.ndarray,
+               localizer: CorrelationLocalizer) -> dict[str, Any]:
+    """The filter's recovery after a teleport half way through ``frames`` (odometry sees an ordinary step)."""
+    lc = cfg.localization
+    k_frames, jump = kidnapped_sequence(frames)
+    k_truth = planar_pose(scene.poses[k_frames])
+    k_odo = noisy_odometry(k_truth, lc.odometry_noise_xy, lc.odometry_noise_yaw_deg,
+                           np.random.default_rng([cfg.seed, index, 1]))
+    k_odo[jump] = odometry[min(jump, len(odometry) - 1)]
+    k_recs = run_sequence(localizer, scene, k_frames, k_odo)
+    return {"jump_m": float(np.hypot(*(k_truth[jump, :2] - k_truth[jump - 1, :2]))),
+            "recovery_frames": recovery_frames(k_recs, jump, lc.success_m),
+            "frames_after_jump": len(k_frames) - jump}
+
+
+def assemble(cfg: Config, results: list[SceneResult]) -> dict[str, Any]:
+    """``reports/localization.json`` of a run: Table II (``localization.<method>``), the same numbers on the
+    baselines' frames, per scene, kidnapping, and what was run (timings excepted)."""
+    lc = cfg.localization
+    pooled = {m: [r for res in results for r in res.records[m]] for m in ALL_METHODS}
+    on_baseline_frames = {m: [r for res in results for r in res.records[m][:res.baseline_frames]]
+                          for m in ALL_METHODS}
+    table = {m: summarise(pooled[m], lc.success_m) for m in ALL_METHODS}
+    same = {m: summarise(on_baseline_frames[m], lc.success_m) for m in ALL_METHODS}
+    per_scene = {res.name: {m: summarise(res.records[m], lc.success_m) for m in ALL_METHODS} for res in results}
+    kidnap = {res.name: res.kidnap for res in results}
+    recov = [v["recovery_frames"] for v in kidnap.values()]
+    out = {"localization": {m: {k: table[m][k] for k in ("e_dist", "e_ori", "rr", "ms")} for m in METHODS},
+           "extra": {"rnr_map_optim": table["rnr_map_optim"]},
+           "details": table, "same_frames_as_baselines": same, "per_scene": per_scene,
+           "kidnapping": {"scenes": kidnap, "recovered": sum(r is not None for r in recov),
+                          "max_recovery_frames": max((r for r in recov if r is not None), default=None)},
+           "frames": {"stride": lc.frame_stride, "per_method": {m: table[m]["frames"] for m in table},
+                      "baseline_max_frames": lc.baseline_max_frames},
+           "rotations": lc.rotations, "particles": cfg.particle_filter.particles,
+           "loc_nerf_note": "Loc-NeRF weights particles by rendering this project's renderer conditioned on the "
+                            "scene's RNR-Map++ (the paper's Loc-NeRF trains one NeRF per scene)"}
+    pf, corr = table["rnr_map_pp_pf"], table["rnr_map_pp"]
+    out["pf_reduction_e_dist"] = (corr["e_dist"] - pf["e_dist"]) / corr["e_dist"] if corr["e_dist"] > 0 else math.nan
+    return out
+
+
+def pooled_errors(results: list[SceneResult], method: str) -> list[float]:
+    """Distance errors of ``method`` over every scene's frames (for the CDF figure)."""
+    return [r.e_dist for res in results for r in res.records[method]]
+
+
+def load_nets(cfg: Config, localizer_dir: Path) -> dict[str, LocalizationNet]:
+    """The two trained localization nets, ``rnr_map`` and ``proposed``, read once."""
+    from rnr.training.localizer import load_localization_net
+
+    return {key: load_localization_net(localizer_dir / f"{key}.pt", cfg.localization)[0]
+            for key in ("rnr_map", "proposed")}

@@ -1,0 +1,88 @@
+"""Table II over scenes: every method runs on the same frames, the baselines on their share, and the
+pooled numbers are the frame-weighted means of the scenes (untrained tiny models: the harness, not accuracy)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from rnr.config import from_dict
+from rnr.evaluation.localization import METHODS, summarise
+from rnr.evaluation.localization_suite import ALL_METHODS, assemble, evaluate_scene
+from rnr.localization.net import LocalizationNet
+from rnr.mapping import GlobalMap, grid_for_scene, register_frames
+from rnr.training.autoencoder import RNRMapModel, Variant, frames_to_tensors
+from tests.conftest import tiny_room
+
+TINY = {
+    "model": {"map": {"size": 48}, "encoder": {"width": 8, "latent_dim": 4, "pe_bands": 2},
+              "renderer": {"layers": 2, "width": 16, "pe_bands": 2, "samples": 8}},
+    "localization": {"window": 12, "rotations": 8, "feature_dim": 4, "unet_width": 4, "unet_levels": 1,
+                     "head_width": 2, "frame_stride": 2, "baseline_max_frames": 3},
+    "particle_filter": {"particles": 64},
+    "loc_nerf": {"max_particles": 16, "min_particles": 8, "batch_pixels": 8},
+    "optim": {"iterations": 2},
+}
+
+
+@pytest.fixture(scope="module")
+def setup():
+    cfg = from_dict(TINY)
+    scenes = [dataclasses.replace(tiny_room(12, 0.5, seed=s), name=f"tiny_{s}") for s in (11, 12)]
+    torch.manual_seed(0)
+    models, nets = {}, {}
+    for key, variant, rotation in (("rnr_map", Variant(False, False), "plain"),
+                                   ("proposed", Variant(True, True), "weighted")):
+        models[key] = RNRMapModel(cfg.model, variant).eval()
+        nets[key] = LocalizationNet(cfg.localization, 4, rotation).eval()
+    maps = []
+    for scene in scenes:
+        grid = grid_for_scene(scene.poses, cfg.model.map)
+        rgb, depth, poses = frames_to_tensors(scene, np.asarray(scene.map_frames))
+        K = torch.from_numpy(scene.K.astype(np.float32))
+        per = {}
+        for key, model in models.items():
+            per[key] = GlobalMap.empty(grid, cfg.model.map, 4, weight=model.variant.weight, pe=model.variant.pe)
+            with torch.no_grad():
+                local = register_frames(model.encoder, rgb, depth, K, poses, grid, cfg.model.map)
+            per[key].add(local.S, local.N)
+        maps.append(per)
+    return cfg, scenes, models, nets, maps
+
+
+def test_every_method_runs_on_the_scene_frames_and_the_baselines_on_their_share(setup):
+    cfg, scenes, models, nets, maps = setup
+    res = evaluate_scene(cfg, scenes[0], 0, models, maps[0], nets, with_example=True)
+    assert set(res.records) == set(ALL_METHODS)
+    n = len(range(0, len(scenes[0]), cfg.localization.frame_stride))
+    for m in ("rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf"):
+        assert [r.frame for r in res.records[m]] == list(range(0, len(scenes[0]), 2))
+    assert len(res.records["loc_nerf"]) == len(res.records["rnr_map_optim"]) == res.baseline_frames == min(n, 3)
+    assert res.example is not None and res.example["heatmap"].log_prob.ndim == 3
+    assert set(res.tracks) == set(METHODS)
+    assert res.kidnap["frames_after_jump"] == n - n // 2
+
+
+def test_assembled_table_pools_frames_and_repeats_on_the_baselines_frames(setup):
+    cfg, scenes, models, nets, maps = setup
+    results = [evaluate_scene(cfg, s, i, models, maps[i], nets) for i, s in enumerate(scenes)]
+    out = assemble(cfg, results)
+    for m in METHODS:
+        pooled = [r for res in results for r in res.records[m]]
+        assert out["localization"][m]["e_dist"] == pytest.approx(np.mean([r.e_dist for r in pooled]))
+        assert out["details"][m]["frames"] == len(pooled)
+    base = [r for res in results for r in res.records["rnr_map_pp_pf"][:res.baseline_frames]]
+    assert out["same_frames_as_baselines"]["rnr_map_pp_pf"] == summarise(base, cfg.localization.success_m)
+    assert out["same_frames_as_baselines"]["loc_nerf"]["frames"] == out["details"]["loc_nerf"]["frames"]
+    assert set(out["per_scene"]) == {s.name for s in scenes} and len(out["kidnapping"]["scenes"]) == 2
+    pp, pf = out["details"]["rnr_map_pp"]["e_dist"], out["details"]["rnr_map_pp_pf"]["e_dist"]
+    assert out["pf_reduction_e_dist"] == pytest.approx((pp - pf) / pp)
+
+
+def test_the_same_seeded_scene_evaluates_identically_twice(setup):
+    cfg, scenes, models, nets, maps = setup
+    a = evaluate_scene(cfg, scenes[1], 1, models, maps[1], nets)
+    b = evaluate_scene(cfg, scenes[1], 1, models, maps[1], nets)
+    for m in ALL_METHODS:
+        assert [r.estimate.tolist() for r in a.records[m]] == [r.estimate.tolist() for r in b.records[m]]
