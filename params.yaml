@@ -164,7 +164,8 @@ navigation:
   replan_jump_m: 0.5
   stop_m: 0.3
   success_m: 0.5
-  max_steps: 150
+  max_steps: 186           # the look-around included
+  look_around_steps: 36     # a full turn in place before planning, so the filter sees all round
   camera_height: 0.45
   camera_pitch_deg: 0.0
   mapping_frames: 300

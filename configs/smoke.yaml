@@ -57,6 +57,7 @@ optim:
 navigation:
   mapping_frames: 40
   max_steps: 8
+  look_around_steps: 2
 bench:
   warmup: 0
   repeats: 1

@@ -271,7 +271,8 @@ class NavigationConfig:
     replan_jump_m: float = param(0.5, "replan when the pose estimate jumps by more than this, metres", gt=0)
     stop_m: float = param(0.30, "stop when the estimated distance to the target is below this, metres", gt=0)
     success_m: float = param(0.5, "an episode succeeds when the robot stops within this of the goal, metres", gt=0)
-    max_steps: int = param(150, "actions per episode before it counts as a failure", ge=1)
+    max_steps: int = param(186, "actions per episode before it counts as a failure (the look-around included)", ge=1)
+    look_around_steps: int = param(36, "global localization: the robot first turns in place (LEFT) this many steps, a full turn at 10 degrees, so the filter sees all round before it plans (0 = drive at once)", ge=0)
     camera_height: float = param(0.45, "Kinect mount height above the floor, metres", gt=0)
     camera_pitch_deg: float = param(0.0, "Kinect mount pitch, degrees (up positive)")
     mapping_frames: int = param(300, "frames of the recorded mapping drive of each environment", ge=10)
@@ -517,11 +518,16 @@ def _read_yaml(path: Path) -> Any:
 
 
 def _plain(node: Any) -> Any:
-    """ruamel's commented containers as plain dicts and lists."""
+    """ruamel's commented containers and scalar subclasses as plain dicts, lists, bools, ints, floats and
+    strings.  ruamel's ``ScalarInt`` / ``ScalarString`` would otherwise reach checkpoint headers, where
+    ``torch.load(weights_only=True)`` refuses them, and a killed run could not resume."""
     if isinstance(node, dict):
         return {str(k): _plain(v) for k, v in node.items()}
     if isinstance(node, list):
         return [_plain(v) for v in node]
+    for plain in (bool, int, float, str):  # bool before int: it is an int subclass
+        if isinstance(node, plain):
+            return plain(node)
     return node
 
 

@@ -95,3 +95,30 @@ def test_shipped_overlays_are_valid(tmp_path, overlay):
     params = tmp_path / "params.yaml"
     shutil.copy(REPO / "params.yaml", params)
     apply_overlay(REPO / "configs" / overlay, params)
+
+
+def test_loaded_params_are_plain_python_values_that_weights_only_checkpoints_accept(tmp_path):
+    """ruamel reads ``seed: 0`` as a ScalarInt and strings as ScalarStrings; in a checkpoint header they made
+    ``torch.load(weights_only=True)`` fail, so a killed training run started afresh instead of resuming."""
+    import torch
+
+    from rnr.training.checkpoint import load_checkpoint, save_checkpoint
+    from rnr.training.localizer import checkpoint_config
+
+    cfg = load_params(REPO / "params.yaml")
+
+    def leaves(node):
+        if isinstance(node, dict):
+            for v in node.values():
+                yield from leaves(v)
+        elif isinstance(node, (list, tuple)):
+            for v in node:
+                yield from leaves(v)
+        else:
+            yield node
+
+    assert {type(v).__module__ for v in leaves(to_dict(cfg))} == {"builtins"}
+    header = checkpoint_config(cfg, "proposed")
+    net = torch.nn.Linear(2, 2)
+    save_checkpoint(tmp_path / "c.ckpt", 3, {"net": net}, torch.optim.Adam(net.parameters()), [], header)
+    assert load_checkpoint(tmp_path / "c.ckpt", header)["step"] == 3

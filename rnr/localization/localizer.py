@@ -100,9 +100,15 @@ class CorrelationLocalizer:
         self.filter = ParticleFilter(pf_cfg, seed) if pf_cfg is not None else None
         self.last: np.ndarray | None = None
 
-    @torch.no_grad()
     def heatmap(self, rgb: np.ndarray, depth: np.ndarray, tilt: CameraTilt | None = None) -> Heatmap:
         """The pose heatmap of one frame: ``rgb`` [H, W, 3] uint8, ``depth`` [H, W] float32 metres."""
+        return self.match(rgb, depth, tilt)[0]
+
+    @torch.no_grad()
+    def match(self, rgb: np.ndarray, depth: np.ndarray, tilt: CameraTilt | None = None) -> tuple[Heatmap, float]:
+        """(heatmap, match score) of one frame.  The score is the log-sum-exp of F_E's logits over the search
+        area minus the log of its size: how strongly the frame matches the map anywhere, which the
+        heatmap's softmax divides out (a frame from elsewhere scores low everywhere)."""
         tilt = self._tilt(tilt)
         rgb = np.asarray(rgb)
         depth = np.asarray(depth, dtype=np.float32)
@@ -112,8 +118,14 @@ class CorrelationLocalizer:
         rgb_t = torch.tensor(rgb).permute(2, 0, 1)[None].float() / 255.0  # a copy: inputs may be read-only views
         q = query_map(self.encoder, rgb_t, torch.tensor(depth)[None], self.K, [tilt], self.cfg.window,
                       self.map_cfg)
-        log_prob = self.net(self.key, q.M, q.N)[0]
-        return Heatmap(log_prob.float(), self.key.origin_xy, self.key.cell_size)
+        logits = self.net.logits_box(self.key, q.M, q.N)  # [1, R, h, w]
+        log_z = torch.logsumexp(logits.flatten(1), dim=1)
+        log_prob = logits - log_z[:, None, None, None]
+        u0, v0, h, w = self.key.box
+        full = log_prob.new_full((1, log_prob.shape[1], *self.key.shape), -torch.inf)
+        full[:, :, u0:u0 + h, v0:v0 + w] = log_prob
+        score = float(log_z[0]) - math.log(logits.shape[1] * int(self.key.area_box.sum()))
+        return Heatmap(full[0].float(), self.key.origin_xy, self.key.cell_size), score
 
     def reset(self, initial: np.ndarray | None = None) -> None:
         """Forget the track; with ``initial`` (x, y, alpha) the filter starts around it (a cell, a yaw bin)."""

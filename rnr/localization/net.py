@@ -168,6 +168,12 @@ class LocalizationNet(nn.Module):
 
     def log_heatmap_box(self, key: KeyMap, M_q: Tensor, N_q: Tensor, *, direct: bool = False) -> Tensor:
         """``forward`` inside ``key.box`` only: [B, R, h, w] (everything outside the box is -inf)."""
+        logits = self.logits_box(key, M_q, N_q, direct=direct)
+        return logits - torch.logsumexp(logits.flatten(1), dim=1)[:, None, None, None]
+
+    def logits_box(self, key: KeyMap, M_q: Tensor, N_q: Tensor, *, direct: bool = False) -> Tensor:
+        """F_E's logits inside ``key.box`` before the softmax: [B, R, h, w], -inf outside the search area.
+        Their log-sum-exp says how well a query matches the map at all, which the softmax divides out."""
         T, valid = self.templates(M_q, N_q)
         u0, v0, h, w = key.box
         if direct:
@@ -176,8 +182,7 @@ class LocalizationNet(nn.Module):
             raw = correlate_fft(key.spectrum, T, (h, w))
         scores = normalise_scores(raw, valid)
         logits = self.head_reference(scores) if direct else self.head(scores)
-        logits = logits.masked_fill(~key.area_box, -torch.inf)
-        return logits - torch.logsumexp(logits.flatten(1), dim=1)[:, None, None, None]
+        return logits.masked_fill(~key.area_box, -torch.inf)
 
 
 def count_parameters(module: nn.Module) -> int:

@@ -5,6 +5,9 @@
 matches nothing or that no safe path reaches (:class:`GoalNotFound`).  ``Navigator.act`` then, per
 frame, asks the localizer for the current pose and returns one of the four actions:
 
+* LEFT for the first ``cfg.look_around_steps`` frames of an episode (a full turn in place by default): the
+  start pose is unknown, and the particle filter settles far more often when it has seen all round
+  before the robot commits to a path;
 * STOP when the estimated distance to the target (or to the safe cell the goal snapped to) is below
   ``cfg.stop_m``;
 * the path from the estimated pose (A* on the safe region, cells near its edge dearer by
@@ -87,6 +90,7 @@ class Navigator:
         self.decision_ms = math.nan
         self._heading: float | None = None  # a committed heading while getting round a blocked step
         self._no_path_steps = 0
+        self._looked = 0  # look-around steps taken
 
     def reset(self, initial: np.ndarray | None = None) -> None:
         """Start a new episode: reset the localizer (``initial`` (x, y, alpha) [3] if known) and forget the
@@ -169,6 +173,11 @@ class Navigator:
                 reason = "jump"
         if self.status == "stopped":
             action = Action.STOP
+        elif self._looked < self.cfg.look_around_steps:
+            self._looked += 1
+            if self._looked == 1:
+                self.events.append({"step": self.steps, "kind": "look_around", "steps": self.cfg.look_around_steps})
+            action = Action.LEFT
         elif min(np.hypot(*(pose[:2] - self.target[:2])), np.hypot(*(pose[:2] - self.goal_xy))) < self.cfg.stop_m:
             self.status = "stopped"
             self.events.append({"step": self.steps, "kind": "stop", "x": float(pose[0]), "y": float(pose[1]),

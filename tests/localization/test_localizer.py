@@ -140,3 +140,23 @@ def test_heatmap_covariance_from_marginals_equals_the_reference():
     np.testing.assert_allclose(mean, mean_ref, atol=1e-12)
     np.testing.assert_allclose(cov, cov_ref, atol=1e-12)
     assert np.allclose(cov, cov.T) and np.linalg.eigvalsh(cov).min() > 0
+
+
+def test_match_returns_the_heatmap_and_the_log_partition_per_search_entry(world):
+    encoder, net, gmap, K, frames, poses = world
+    loc = CorrelationLocalizer(encoder, net, gmap, K, LOC, None, seed=0, tilt=camera_tilt(poses[0]))
+    rgb, depth = frames[3]
+    hm, score = loc.match(rgb, depth)
+    assert torch.equal(hm.log_prob, loc.heatmap(rgb, depth).log_prob)
+    from rnr.localization.query import query_map
+
+    with torch.no_grad():
+        rgb_t = torch.tensor(rgb).permute(2, 0, 1)[None].float() / 255.0
+        q = query_map(encoder, rgb_t, torch.tensor(depth)[None], torch.as_tensor(K).float(), [camera_tilt(poses[3])],
+                      LOC.window, gmap.cfg)
+        logits = net.logits_box(loc.key, q.M, q.N)
+        full = net(loc.key, q.M, q.N)[0]
+    finite = torch.isfinite(logits)
+    expected = float(torch.logsumexp(logits[finite], 0)) - math.log(int(finite.sum()))
+    assert score == pytest.approx(expected, abs=1e-5)
+    assert torch.equal(hm.log_prob, full.float())

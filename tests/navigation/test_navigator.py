@@ -20,7 +20,7 @@ from rnr.navigation.actions import Action
 from rnr.navigation.navigator import GoalNotFound, Navigator
 from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap
 
-CFG = NavigationConfig()
+CFG = NavigationConfig(look_around_steps=0)  # the look-around has its own test
 RGB, DEPTH = np.zeros((4, 4, 3), np.uint8), np.ones((4, 4), np.float32)
 
 
@@ -185,3 +185,22 @@ def test_a_start_inside_the_margin_drives_out_without_nearing_the_wall():
     cells = occ.world_to_cell(poses[:, :2])
     clearance = nav.clearance[cells[:, 0], cells[:, 1]]
     assert clearance.min() >= clearance[0] - 1e-9
+
+
+def test_an_episode_starts_with_a_full_turn_in_place_then_drives_to_the_goal():
+    cfg = NavigationConfig(look_around_steps=36)
+    loc = TruePose((1.0, 1.0, -math.pi / 2))
+    goal = np.array([2.0, 1.0, 0.0])
+    nav = Navigator(loc, room_with_wall(), cfg, lambda rgb, depth, tilt: (goal, 0.9))
+    nav.set_goal(RGB, DEPTH)
+    actions = []
+    for _ in range(36):
+        actions.append(nav.act(RGB, DEPTH, None))
+        loc.pose = apply_delta(loc.pose, np.array([0.0, 0.0, math.radians(cfg.turn_deg)]))
+    assert actions == [Action.LEFT] * 36 and nav.path_world is None
+    assert [e["kind"] for e in nav.events].count("look_around") == 1
+    np.testing.assert_allclose(loc.pose[2] % (2 * math.pi), 1.5 * math.pi, atol=1e-9)  # back where it started
+    assert nav.act(RGB, DEPTH, np.zeros(3)) in (Action.LEFT, Action.RIGHT, Action.FORWARD)
+    assert nav.path_world is not None  # it plans only after the turn
+    nav.reset()
+    assert nav.act(RGB, DEPTH, None) == Action.LEFT  # a new episode looks around again
