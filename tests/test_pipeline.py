@@ -105,16 +105,10 @@ def test_two_seeded_smoke_runs_give_the_same_metrics(smoke_project, tmp_path_fac
     first = without_timings(json.loads((project / "reports/metrics.json").read_text()))
     second = without_timings(json.loads((again / "reports/metrics.json").read_text()))
     assert first["localization"] and first["navigation"] and first["recon"]
-    # Not bit-exact: the particle filters (ours, Loc-NeRF) amplify float differences of ~1e-9 between runs
-    # (cause not found yet) to ~1e-7 relative; they get 1e-3, everything else 1e-7.
-    assert _flat(first).keys() == _flat(second).keys()
-    for key, value in _flat(first).items():
-        other = _flat(second)[key]
-        if isinstance(value, float) and isinstance(other, float):
-            rel = 1e-3 if ("_pf." in key or "loc_nerf" in key or key.startswith("headline.loc")) else 1e-7
-            assert value == pytest.approx(other, rel=rel, abs=1e-9, nan_ok=True), key
-        else:
-            assert value == other, key
+    # Bit-exact: with MKL's default dispatch the encoder's float results changed when the CPU was loaded, and
+    # the particle filters amplified that to ~1e-7 relative; rnr sets MKL_CBWR=COMPATIBLE (rnr/__init__.py).
+    assert _flat(first) == _flat(second), {k: (v, _flat(second).get(k)) for k, v in _flat(first).items()
+                                           if _flat(second).get(k) != v}
 
 
 def _flat(metrics, prefix=""):
