@@ -106,7 +106,7 @@ def test_two_seeded_smoke_runs_give_the_same_metrics(smoke_project, tmp_path_fac
     second = without_timings(json.loads((again / "reports/metrics.json").read_text()))
     assert first["localization"] and first["navigation"] and first["recon"]
     # Bit-exact: with MKL's default dispatch the encoder's float results changed when the CPU was loaded, and
-    # the particle filters amplified that to ~1e-7 relative; rnr sets MKL_CBWR=COMPATIBLE (rnr/__init__.py).
+    # the particle filters amplified that to ~1e-7 relative; rnr sets MKL_CBWR=AUTO (rnr/__init__.py).
     assert _flat(first) == _flat(second), {k: (v, _flat(second).get(k)) for k, v in _flat(first).items()
                                            if _flat(second).get(k) != v}
 
