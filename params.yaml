@@ -191,6 +191,16 @@ navigation:
   snap_m: 0.5
   clearance_cost_m: 0.25
   goal_min_confidence: 0.005
+  goal_candidates: 64           # rnr_nav_check: heatmap modes checked against the occupancy map
+  goal_scan_points: 400
+  goal_scan_sigma_m: 0.1
+  goal_scan_kappa: 20.0
+  goal_refine_m: 0.25
+  goal_refine_deg: 10.0
+  goal_min_inliers: 0.5
+  track_scan: true              # rnr_nav_check: the filter also weighs the depth on the occupancy map
+  track_scan_points: 100
+  track_scan_kappa: 20.0
 
 bags:                          # name a real Jackal's topics here to replay its bags unchanged
   rgb_topic: /camera/rgb/image_color

@@ -298,6 +298,16 @@ class NavigationConfig:
     snap_m: float = param(0.5, "planner: start and goal snap to the nearest safe cell within this; farther means no path, metres", ge=0)
     clearance_cost_m: float = param(0.25, "planner: cells closer than this beyond the safe radius cost up to 3x, keeping paths off the margin's edge, metres", ge=0)
     goal_min_confidence: float = param(0.005, "set_goal raises GoalNotFound when locate_goal's confidence (heatmap mass within 0.5 m and one yaw bin of its peak) is below this; a flat heatmap over ~400 cells gives ~0.002, the default run's goal images 0.007-0.08", ge=0)
+    goal_candidates: int = param(64, "rnr_nav_check: heatmap modes (non-maximum suppressed) checked against the occupancy map for the goal pose", ge=1)
+    goal_scan_points: int = param(400, "rnr_nav_check: at most this many obstacle-band and this many floor points of the goal depth", ge=1)
+    goal_scan_sigma_m: float = param(0.1, "rnr_nav_check: likelihood field std of an obstacle point's distance to the nearest occupied cell, metres", gt=0)
+    goal_scan_kappa: float = param(20.0, "rnr_nav_check: the scan log-likelihood is divided by this (neighbouring pixels are not independent)", gt=0)
+    goal_refine_m: float = param(0.25, "rnr_nav_check: each candidate is refined on a grid within this, then 0.4 x this, metres", ge=0)
+    goal_refine_deg: float = param(10.0, "rnr_nav_check: ... and within this yaw, degrees", ge=0)
+    goal_min_inliers: float = param(0.5, "rnr_nav_check: GoalNotFound when fewer than this share of the goal depth's points fit the occupancy map at the chosen pose", ge=0, le=1)
+    track_scan: bool = param(True, "rnr_nav_check: the particle filter also weighs each frame's depth on the occupancy map's likelihood field (false: the goal check alone)")
+    track_scan_points: int = param(100, "rnr_nav_check tracking: at most this many obstacle-band and this many floor points per frame", ge=1)
+    track_scan_kappa: float = param(20.0, "rnr_nav_check tracking: the frame's scan log-likelihood is divided by this", gt=0)
 
 
 @dataclass

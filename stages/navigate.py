@@ -51,7 +51,7 @@ def main(cfg: Config) -> str:
                 # the map's world is the simulator's shifted by the floor estimate of the mapping bag
                 tilt = CameraTilt(robot.tilt.height + floor, robot.tilt.pitch, robot.tilt.roll)
                 robot.tilt = tilt
-                localizer, locate_goal = build_method(method, cfg, models, maps, robot.K, tilt, seed)
+                localizer, locate_goal = build_method(method, cfg, models, maps, robot.K, tilt, seed, occ)
                 navigator = Navigator(localizer, occ, cfg.navigation, locate_goal)
                 recorder = EpisodeRecorder()
                 result = run_episode(robot, navigator, kind, method, start, goal, cfg.navigation, on_frame=recorder)
@@ -78,7 +78,7 @@ def main(cfg: Config) -> str:
                 for res in results.values() for r in res]
     plot_episodes(results, occupancies, cfg, Path("reports/figures/navigation_trajectories.png"))
     plot_goal_views(results, {k: make_scene(cfg.synthetic, cfg.seed, k) for k in KINDS}, cfg,
-                    Path("reports/figures/navigation_goal_views.png"))
+                    Path("reports/figures/navigation_goal_views.png"), method="rnr_nav_check")
     atomic_write_json(METRICS, {"navigation": table, "outcomes": failures, "episodes": episodes,
                                 "seconds": round(time.perf_counter() - t0, 1)})
     return "; ".join(f"{LABELS[m]}: {t['total']['k']}/{t['total']['n']} (lab {t['laboratory']['k']}/"

@@ -11,10 +11,12 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import torch
+from torch import Tensor
 
 from rnr.config import LocalizationConfig, ParticleFilterConfig
 from rnr.localization.api import Estimate, check_odometry, has_valid_depth
@@ -73,12 +75,15 @@ class CorrelationLocalizer:
     ``encoder``: the frozen map encoder of the map's variant; ``net``: a trained ``LocalizationNet``;
     ``global_map``: the key map (its ``cfg`` gives the registration filter and cell size); ``K`` [3, 3]
     the intrinsics of the frames; ``pf_cfg`` None = correlation only; ``tilt`` the default known
-    camera height / pitch / roll (a robot's mount).
+    camera height / pitch / roll (a robot's mount); ``extra_likelihood(depth, tilt)`` (optional, with the
+    filter) returns a further per-particle log-likelihood ``f(particles [N, 3]) -> [N]`` of the frame that
+    the filter adds to the heatmap's (e.g. the depth against an occupancy map), or None for none.
     """
 
     def __init__(self, encoder: MapEncoder, net: LocalizationNet, global_map: GlobalMap, K: np.ndarray,
                  cfg: LocalizationConfig, pf_cfg: ParticleFilterConfig | None = None, seed: int = 0,
-                 tilt: CameraTilt | None = None):
+                 tilt: CameraTilt | None = None,
+                 extra_likelihood: Callable[[np.ndarray, CameraTilt], Callable[[Tensor], Tensor] | None] | None = None):
         if (encoder.weight, encoder.pe) != (global_map.weight, global_map.pe):
             raise ValueError(f"the encoder (weight={encoder.weight}, pe={encoder.pe}) is not the one the map was "
                              f"built with (weight={global_map.weight}, pe={global_map.pe})")
@@ -98,6 +103,7 @@ class CorrelationLocalizer:
             self.key: KeyMap = net.key_map(global_map.latents(), global_map.N, global_map.grid.origin_xy,
                                            global_map.grid.cell_size)
         self.filter = ParticleFilter(pf_cfg, seed) if pf_cfg is not None else None
+        self.extra_likelihood = extra_likelihood
         self.last: np.ndarray | None = None
 
     def heatmap(self, rgb: np.ndarray, depth: np.ndarray, tilt: CameraTilt | None = None) -> Heatmap:
@@ -185,7 +191,8 @@ class CorrelationLocalizer:
         hm = self.heatmap(rgb, depth, tilt)
         if pf.initialised:
             pf.predict(delta)
-            pf.update(hm)
+            extra = None if self.extra_likelihood is None else self.extra_likelihood(depth, self._tilt(tilt))
+            pf.update(hm, extra)
         else:
             pf.initialise(hm)
         return pf.estimate()

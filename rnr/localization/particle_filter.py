@@ -20,6 +20,7 @@ seed and fed the same inputs gives the same particles.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import torch
@@ -154,14 +155,20 @@ class ParticleFilter:
         noisy = torch.from_numpy(d) + torch.randn(n, 3, generator=self.generator, dtype=torch.float64) * std
         self.particles = apply_delta(self.particles, noisy)
 
-    def update(self, heatmap: Heatmap) -> None:
-        """Weigh the particles by ``heatmap``; inject and resample as needed.  Initialises an empty filter."""
+    def update(self, heatmap: Heatmap, extra_log_likelihood: Callable[[Tensor], Tensor] | None = None) -> None:
+        """Weigh the particles by ``heatmap`` (plus ``extra_log_likelihood(particles [N, 3]) -> [N]`` when given,
+        another sensor's term); inject and resample as needed.  Initialises an empty filter."""
         if not self.initialised:
             self.initialise(heatmap)
             return
         cfg = self.cfg
         n = self.particles.shape[0]
         log_lik = cfg.temperature * heatmap.lookup(self.particles, cfg.log_floor)  # [N]
+        if extra_log_likelihood is not None:
+            extra = torch.as_tensor(extra_log_likelihood(self.particles), dtype=torch.float64)
+            if extra.shape != log_lik.shape or not torch.isfinite(extra).all():
+                raise ValueError(f"extra_log_likelihood must give {n} finite values, got {tuple(extra.shape)}")
+            log_lik = log_lik + extra
         joint = self.log_weights + log_lik
         log_total = torch.logsumexp(joint, dim=0)  # log sum_i w_i p_i: the average likelihood under the prior
         self.log_weights = joint - log_total

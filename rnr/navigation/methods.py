@@ -2,6 +2,10 @@
 
 * ``rnr_nav``: RNR-Nav, the proposed model's correlation localizer with the particle filter; the
   goal image is located by the same correlation localizer.
+* ``rnr_nav_check``: RNR-Nav checked against the occupancy map (beyond the paper,
+  :mod:`rnr.navigation.goal_check`): the goal pose is the heatmap mode (of the first ``goal_candidates``,
+  refined) that the goal depth fits best, instead of the heatmap's peak alone; and, with
+  ``navigation.track_scan``, the particle filter also weighs each frame's depth on the occupancy map.
 * ``rnr_map_optim``: the original RNR-Map (unweighted, PE-less maps, plain rotation): its correlation
   localizer locates the start and the goal, then optimisation-based tracking refines the pose.
 """
@@ -18,17 +22,25 @@ import torch
 from rnr.baselines.correlation_optim import CorrelationThenOptim
 from rnr.baselines.optim_tracking import OptimTracking
 from rnr.baselines.render_map import RenderMap
-from rnr.config import Config
+from rnr.config import Config, NavigationConfig
 from rnr.localization.api import Localizer
 from rnr.localization.heatmap import Heatmap
 from rnr.localization.localizer import CorrelationLocalizer
 from rnr.localization.pose import CameraTilt, wrap_angle
 from rnr.mapping import GlobalMap
+from rnr.navigation.goal_check import (
+    GoalCheck,
+    LikelihoodField,
+    ParticleScanLikelihood,
+    check_goal,
+    scan_from_depth,
+)
+from rnr.navigation.occupancy import OccupancyMap
 from rnr.training.autoencoder import RNRMapModel
 from rnr.training.localizer import load_localization_net
 
-NAV_METHODS = ("rnr_nav", "rnr_map_optim")
-LABELS = {"rnr_nav": "RNR-Nav", "rnr_map_optim": "RNR-Map w/ Optim."}
+NAV_METHODS = ("rnr_nav", "rnr_nav_check", "rnr_map_optim")
+LABELS = {"rnr_nav": "RNR-Nav", "rnr_nav_check": "RNR-Nav + occupancy check", "rnr_map_optim": "RNR-Map w/ Optim."}
 NETS = Path("models/localizer")
 """Where ``train_localizer`` writes the nets (``<key>.pt``)."""
 
@@ -50,30 +62,64 @@ def heatmap_confidence(hm: Heatmap, radius_m: float = 0.5, yaw_bins: int = 1) ->
     return best, mass
 
 
-def goal_locator(localizer: CorrelationLocalizer) -> Callable[[np.ndarray, np.ndarray, CameraTilt | None],
-                                                                 tuple[np.ndarray, float]]:
-    """``locate_goal(rgb, depth, tilt) -> (xya, confidence)`` for the Navigator from a correlation localizer."""
-    def locate(rgb: np.ndarray, depth: np.ndarray, tilt: CameraTilt | None) -> tuple[np.ndarray, float]:
-        return heatmap_confidence(localizer.heatmap(rgb, depth, tilt))
-    return locate
+class HeatmapGoal:
+    """``locate_goal(rgb, depth, tilt) -> (xya [3], confidence)`` for the Navigator: the correlation heatmap's
+    peak; the confidence is the heatmap mass near it (refused below ``navigation.goal_min_confidence``)."""
+
+    confidence_param = "navigation.goal_min_confidence"
+
+    def __init__(self, localizer: CorrelationLocalizer, cfg: NavigationConfig):
+        self.localizer = localizer
+        self.min_confidence = cfg.goal_min_confidence
+
+    def __call__(self, rgb: np.ndarray, depth: np.ndarray, tilt: CameraTilt | None) -> tuple[np.ndarray, float]:
+        return heatmap_confidence(self.localizer.heatmap(rgb, depth, tilt))
+
+
+class CheckedGoal:
+    """``locate_goal`` whose pose is the heatmap mode that the goal depth fits best on the occupancy map
+    (:func:`rnr.navigation.goal_check.check_goal`); the confidence is that fit's inlier share (refused below
+    ``navigation.goal_min_inliers``).  ``last`` keeps the last :class:`GoalCheck`."""
+
+    confidence_param = "navigation.goal_min_inliers"
+
+    def __init__(self, localizer: CorrelationLocalizer, occupancy: OccupancyMap, K: np.ndarray, cfg: NavigationConfig):
+        self.localizer, self.K, self.cfg = localizer, np.asarray(K, dtype=np.float64), cfg
+        self.field = LikelihoodField(occupancy, cfg.goal_scan_sigma_m, cfg.goal_scan_kappa)
+        self.min_confidence = cfg.goal_min_inliers
+        self.last: GoalCheck | None = None
+
+    def __call__(self, rgb: np.ndarray, depth: np.ndarray, tilt: CameraTilt | None) -> tuple[np.ndarray, float]:
+        tilt = tilt or self.localizer.tilt
+        hm = self.localizer.heatmap(rgb, depth, tilt)
+        self.last = check_goal(hm, self.field, scan_from_depth(depth, self.K, tilt, self.cfg), self.cfg)
+        return self.last.xya, self.last.inliers
 
 
 def build_method(method: str, cfg: Config, models: dict[str, RNRMapModel], maps: dict[str, GlobalMap],
-                 K: np.ndarray, tilt: CameraTilt, seed: int) -> tuple[Localizer, Callable]:
+                 K: np.ndarray, tilt: CameraTilt, seed: int, occupancy: OccupancyMap | None = None
+                 ) -> tuple[Localizer, Callable]:
     """(localizer, locate_goal) of ``method`` on one environment; ``models`` / ``maps`` keyed ``rnr_map`` /
-    ``proposed``, the localizer nets at ``models/localizer/<key>.pt``."""
+    ``proposed``, the localizer nets at ``models/localizer/<key>.pt``; ``occupancy`` is needed by
+    ``rnr_nav_check``."""
     lc = cfg.localization
-    if method == "rnr_nav":
+    if method in ("rnr_nav", "rnr_nav_check"):
         net, _ = load_localization_net(NETS / "proposed.pt", lc)  # one read serves the tracker and the goal
+        if method == "rnr_nav_check" and occupancy is None:
+            raise ValueError("rnr_nav_check needs the environment's occupancy map")
+        extra = ParticleScanLikelihood(occupancy, K, cfg.navigation) \
+            if method == "rnr_nav_check" and cfg.navigation.track_scan else None
         track = CorrelationLocalizer(models["proposed"].encoder, net, maps["proposed"], K, lc, cfg.particle_filter,
-                                     seed, tilt)
+                                     seed, tilt, extra_likelihood=extra)
         goal = CorrelationLocalizer(models["proposed"].encoder, net, maps["proposed"], K, lc, None, tilt=tilt)
-        return track, goal_locator(goal)
+        if method == "rnr_nav":
+            return track, HeatmapGoal(goal, cfg.navigation)
+        return track, CheckedGoal(goal, occupancy, K, cfg.navigation)
     if method == "rnr_map_optim":
         net, _ = load_localization_net(NETS / "rnr_map.pt", lc)
         corr = CorrelationLocalizer(models["rnr_map"].encoder, net, maps["rnr_map"], K, lc, None, tilt=tilt)
         optim = OptimTracking(cfg.optim, RenderMap.from_global_map(models["rnr_map"].renderer, maps["rnr_map"]), K,
                               tilt, seed=seed, max_depth_m=cfg.model.map.max_depth_m)
-        return CorrelationThenOptim(corr, optim, cfg.model.map.max_depth_m), goal_locator(corr)
+        return CorrelationThenOptim(corr, optim, cfg.model.map.max_depth_m), HeatmapGoal(corr, cfg.navigation)
     raise ValueError(f"unknown navigation method {method!r}; expected one of {NAV_METHODS}")
 

@@ -42,10 +42,16 @@ def plot_episodes(results: dict[str, list], occupancies: dict[str, OccupancyMap]
     save_figure(fig, path)
 
 
-def plot_goal_views(results: dict[str, list], scenes: dict, cfg: Config, path: Path, per_method: int = 3) -> None:
-    """For a few RNR-Nav episodes: the goal image beside the view where the robot stopped."""
-    method = next(iter(results))
-    chosen = results[method][:: max(1, len(results[method]) // per_method)][:per_method]
+def plot_goal_views(results: dict[str, list], scenes: dict, cfg: Config, path: Path, per_method: int = 4,
+                    method: str | None = None) -> None:
+    """For a few episodes of ``method`` (default: the first of ``results``), half of them successes where there
+    are any: the goal image beside the view where the robot stopped."""
+    method = method if method in results else next(iter(results))
+    good = [r for r in results[method] if r.success]
+    bad = [r for r in results[method] if not r.success]
+    n_good = min(len(good), per_method // 2)
+    chosen = (good[:: max(1, len(good) // max(n_good, 1))][:n_good]
+              + bad[:: max(1, len(bad) // max(per_method - n_good, 1))][:per_method - n_good])
     if not chosen:
         return
     fig, axes = plt.subplots(len(chosen), 2, figsize=(6, 2.4 * len(chosen)), squeeze=False)
@@ -54,7 +60,7 @@ def plot_goal_views(results: dict[str, list], scenes: dict, cfg: Config, path: P
         goal_rgb, _ = robot.goal_image(r.goal)
         final_rgb, _ = robot.render(r.truth[-1]) if len(r.truth) else (np.zeros_like(goal_rgb), None)
         row[0].imshow(goal_rgb)
-        row[0].set_title(f"goal: {r.env} / {r.goal}", fontsize=8)
+        row[0].set_title(f"{method} goal: {r.env} / {r.goal}", fontsize=8)
         row[1].imshow(final_rgb)
         row[1].set_title(f"stopped ({r.reason}, {r.final_error_m:.2f} m off)", fontsize=8)
         for ax in row:

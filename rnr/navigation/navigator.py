@@ -106,18 +106,21 @@ class Navigator:
                  start: np.ndarray | None = None) -> np.ndarray:
         """Locate the goal image and make its pose the target; returns the target (x, y, alpha) [3].
 
-        Raises :class:`GoalNotFound` when ``locate_goal``'s confidence is below ``cfg.goal_min_confidence``,
+        Raises :class:`GoalNotFound` when ``locate_goal``'s confidence is below its ``min_confidence``
+        attribute (default ``cfg.goal_min_confidence``),
         when the target is farther than ``cfg.snap_m`` from the safe region, or when no safe path leads
         there from ``start`` (x, y, alpha) [3] (default: the last estimate, if any).
         """
         xya, confidence = self.locate_goal(goal_rgb, goal_depth, tilt)
+        min_confidence = getattr(self.locate_goal, "min_confidence", self.cfg.goal_min_confidence)
+        confidence_param = getattr(self.locate_goal, "confidence_param", "navigation.goal_min_confidence")
         xya = np.asarray(xya, dtype=np.float64)
         confidence = float(confidence)
         if xya.shape != (3,) or not np.isfinite(xya).all():
             raise ValueError(f"locate_goal must return a finite (x, y, alpha) [3], got {xya.tolist()}")
-        if not confidence >= self.cfg.goal_min_confidence:
+        if not confidence >= min_confidence:
             raise GoalNotFound(f"goal image not found in the map: confidence {confidence:.3g} is below "
-                               f"navigation.goal_min_confidence = {self.cfg.goal_min_confidence}",
+                               f"{confidence_param} = {min_confidence}",
                                "low_confidence", confidence)
         goal_cell = snap_to_safe(self.safe, tuple(self.occupancy.world_to_cell(xya[:2])), self._snap_cells)
         if goal_cell is None:

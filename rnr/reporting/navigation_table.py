@@ -13,7 +13,9 @@ from rnr.errors import DataError
 from rnr.reporting.inputs import fmt, hz, mapping, number, numeric_extras, section
 
 METHODS = ("rnr_map_optim", "rnr_nav")  # the paper's row order
-METHOD_LABELS = {"rnr_map_optim": "RNR-Map w/ Optim.", "rnr_nav": "RNR-Nav (ours)"}
+OPTIONAL_METHODS = ("rnr_nav_check",)  # beyond the paper: a row when navigation.json has it
+METHOD_LABELS = {"rnr_map_optim": "RNR-Map w/ Optim.", "rnr_nav": "RNR-Nav (ours)",
+                 "rnr_nav_check": "RNR-Nav + occupancy check (beyond the paper)"}
 ENVIRONMENTS = ("laboratory", "corridor")
 ENV_LABELS = {"laboratory": "Laboratory", "corridor": "Corridor", "total": "Total"}
 # Table III of the paper (real Jackal runs): successes k of n per environment, localization ms
@@ -48,7 +50,7 @@ def navigation_metrics(data: Any, path: Path | str) -> dict[str, Any]:
     """
     nav = section(data, "navigation", path)
     out: dict[str, Any] = {}
-    for method in METHODS:
+    for method in (*METHODS, *(m for m in OPTIONAL_METHODS if m in nav)):
         entry = mapping(nav, method, path, "navigation")
         row: dict[str, Any] = {}
         for env in ENVIRONMENTS:
@@ -64,7 +66,7 @@ def navigation_metrics(data: Any, path: Path | str) -> dict[str, Any]:
         row["loc_ms"] = number(entry, "loc_ms", path, f"navigation.{method}", nullable=True, lo=0.0)
         row.update(numeric_extras(entry, set(ENVIRONMENTS) | {"total", "loc_ms"}))
         out[method] = row
-    out.update(numeric_extras(nav, set(METHODS)))
+    out.update(numeric_extras(nav, set(METHODS) | set(OPTIONAL_METHODS)))
     return out
 
 
@@ -75,23 +77,34 @@ def _rate(k: int, n: int) -> str:
 def navigation_markdown(nav: dict[str, Any]) -> str:
     """Table III in Markdown: success % (k/n) and localization time, ours beside the paper's."""
     rows = ["| Method | Environment | Success (%) ↑ | paper | Loc. time (ms) ↓ | paper |", "|:--|:--|--:|--:|--:|--:|"]
-    for method in METHODS:
-        r, p = nav[method], PAPER_TABLE_III[method]
+    for method in _rows(nav):
+        r, p = nav[method], PAPER_TABLE_III.get(method)
         for i, env in enumerate((*ENVIRONMENTS, "total")):
             label = METHOD_LABELS[method] if i == 0 else ""
             time, paper_time = "", ""
             if i == 0:
                 rate = hz(r["loc_ms"])
                 time = f"{fmt(r['loc_ms'], 1)} ({fmt(rate, 2)} Hz)"
-                paper_time = f"{p['loc_ms']:.1f} ({hz(p['loc_ms']):.2f} Hz)"
+                paper_time = "–" if p is None else f"{p['loc_ms']:.1f} ({hz(p['loc_ms']):.2f} Hz)"
             ours = _rate(r[env]["k"], r[env]["n"])
             if env == "total":
                 ours, env_label = f"**{ours}**", "**Total**"
             else:
                 env_label = ENV_LABELS[env]
-            rows.append(f"| {label} | {env_label} | {ours} | {_rate(*p[env])} | {time} | {paper_time} |")
-    return ("\n".join(rows) + "\n\nOurs: simulated Laboratory and Corridor environments; the paper's: a real Jackal "
+            rows.append(f"| {label} | {env_label} | {ours} | {'–' if p is None else _rate(*p[env])} | {time} "
+                        f"| {paper_time} |")
+    text = ("\n".join(rows) + "\n\nOurs: simulated Laboratory and Corridor environments; the paper's: a real Jackal "
             "UGV with a Kinect v1.\n")
+    if "rnr_nav_check" in nav:
+        text += ("\nRNR-Nav + occupancy check (beyond the paper, rnr/navigation/goal_check.py): the goal pose is the "
+                 "correlation heatmap mode (of the first `navigation.goal_candidates`, refined) that the goal image's "
+                 "depth fits best on the occupancy map, instead of the heatmap's peak; with `navigation.track_scan` "
+                 "the particle filter also weighs each frame's depth on the occupancy map's likelihood field.\n")
+    return text
+
+
+def _rows(nav: dict[str, Any]) -> list[str]:
+    return [m for m in (*METHODS, *OPTIONAL_METHODS) if m in nav]
 
 
 def navigation_latex(nav: dict[str, Any]) -> str:
@@ -100,8 +113,10 @@ def navigation_latex(nav: dict[str, Any]) -> str:
              r"\textbf{Method} & \textbf{Environment} & {\textbf{Success Rate} (\%) $\uparrow$} & "
              r"\textbf{Loc. Time($\boldsymbol{ms}$)} $\downarrow$ \\ \midrule"]
     labels = {"rnr_map_optim": r"\begin{tabular}[c]{@{}c@{}}RNR-Map\\ w/ Optim.\end{tabular}",
-              "rnr_nav": r"\textbf{RNR-Nav (Ours)}"}
-    for j, method in enumerate(METHODS):
+              "rnr_nav": r"\textbf{RNR-Nav (Ours)}",
+              "rnr_nav_check": r"\begin{tabular}[c]{@{}c@{}}RNR-Nav\\ + occupancy check\end{tabular}"}
+    rows = _rows(nav)
+    for j, method in enumerate(rows):
         r = nav[method]
         rate = hz(r["loc_ms"])
         time = (rf"\multirow{{3}}{{*}}{{\begin{{tabular}}[c]{{@{{}}c@{{}}}}{fmt(r['loc_ms'], 1)} \\ "
@@ -109,7 +124,7 @@ def navigation_latex(nav: dict[str, Any]) -> str:
         for i, env in enumerate((*ENVIRONMENTS, "total")):
             first = rf"\multirow{{3}}{{*}}{{{labels[method]}}}" if i == 0 else ""
             cell = _rate(r[env]["k"], r[env]["n"])
-            end = r" \\" + (r" \midrule" if env == "total" and j < len(METHODS) - 1 else "")
+            end = r" \\" + (r" \midrule" if env == "total" and j < len(rows) - 1 else "")
             lines.append(f"{first} & {ENV_LABELS[env]} & {{{cell}}} & {time if i == 0 else ''}{end}")
     lines += [r"\bottomrule", r"\end{tabular}"]
     return "\n".join(lines) + "\n"

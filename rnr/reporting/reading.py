@@ -261,6 +261,13 @@ def _nav_paragraph(nav: dict[str, Any]) -> str:
                  + (f"{ratio:.1f}× faster than" if ratio >= 1 else f"{1 / ratio:.1f}× slower than")
                  + f" optimisation's {base['loc_ms']:.1f} ms (paper: {p['rnr_nav']['loc_ms']:.1f} vs "
                  f"{p['rnr_map_optim']['loc_ms']:.0f} ms, {paper_ratio:.1f}×)")
+    if "rnr_nav_check" in nav:
+        c = nav["rnr_nav_check"]
+        text += (f". Beyond the paper, RNR-Nav + occupancy check (the goal pose chosen among the heatmap's modes by "
+                 f"how the goal depth fits the occupancy map, and the filter weighing each frame's depth there too) "
+                 f"reaches the goal in {c['total']['k']} of {c['total']['n']} episodes "
+                 f"(laboratory {c['laboratory']['k']}/{c['laboratory']['n']}, corridor "
+                 f"{c['corridor']['k']}/{c['corridor']['n']}) at {_f(c['loc_ms'], 1)} ms per step")
     return text + "."
 
 

@@ -153,3 +153,36 @@ def test_seeded_determinism_and_errors():
     a.initialise(bump_heatmap(torch.as_tensor(truths[0])))
     with pytest.raises(ValueError, match="not finite"):
         a.predict(np.array([0.1, math.nan, 0.0]))
+
+
+def test_an_extra_likelihood_settles_an_ambiguous_heatmap():
+    """Two equal heatmap modes: the extra per-particle term (another sensor) decides between them."""
+    truths = trajectory(25)
+    offset = np.array([3.0, 2.0, 0.0])  # a translated copy of the track: odometry fits both
+
+    def two_modes(truth):
+        hm_true = bump_heatmap(torch.as_tensor(truth)).log_prob.double()
+        hm_ghost = bump_heatmap(torch.as_tensor(truth + offset)).log_prob.double()
+        return Heatmap((torch.logaddexp(hm_true, hm_ghost) - math.log(2)).float(), ORIGIN, S)
+
+    def run_with(extra_for, target=(0.0, 0.0, 0.0)):
+        pf = ParticleFilter(small_cfg(), seed=2)
+        rng = np.random.default_rng(2)
+        for i, truth in enumerate(truths):
+            if i > 0:
+                pf.predict(body_delta(truths[i - 1], truth) + rng.normal(0, [0.02, 0.02, 0.02]))
+            pf.update(two_modes(truth), extra_for(truth))
+        est = pf.estimate()
+        goal = truths[-1] + np.asarray(target)
+        return math.hypot(est.x - goal[0], est.y - goal[1])
+
+    def near(shift):
+        return lambda truth: lambda p: -((p[:, 0] - truth[0] - shift[0]) ** 2
+                                         + (p[:, 1] - truth[1] - shift[1]) ** 2) / (2 * 0.5 ** 2)
+
+    assert run_with(near(np.zeros(3))) < 0.2
+    assert run_with(near(offset), target=offset) < 0.2  # the same heatmaps, the other mode
+    pf = ParticleFilter(small_cfg(), seed=0)
+    pf.update(bump_heatmap(torch.tensor([0.0, 0.0, 0.0])))
+    with pytest.raises(ValueError, match="extra_log_likelihood"):
+        pf.update(bump_heatmap(torch.tensor([0.0, 0.0, 0.0])), lambda p: torch.zeros(3))

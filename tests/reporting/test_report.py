@@ -271,3 +271,23 @@ def test_real_overlays_are_detected():
     for name in ("smoke", "paper"):
         cfg = to_dict(from_dict(deep_merge(to_dict(Config()), overlays[name])))
         assert detect_profile(cfg, overlays).label == name
+
+
+def test_the_occupancy_check_row_appears_when_navigation_json_has_it(tmp_path):
+    nav = navigation_json()
+    nav["navigation"]["rnr_nav_check"] = {"laboratory": {"k": 12, "n": 20}, "corridor": {"k": 3, "n": 12},
+                                          "loc_ms": 55.0}
+    write_inputs(tmp_path, **{"reports/navigation.json": nav})
+    report, readme = build(tmp_path)
+    tables = tmp_path / "reports/tables"
+    nav_md = (tables / "navigation.md").read_text()
+    assert "| RNR-Nav + occupancy check (beyond the paper) | Laboratory | 60.0 (12/20) | – | 55.0 (18.18 Hz) | – |" \
+        in nav_md
+    assert "| **Total** | **46.9 (15/32)** | – |" in nav_md
+    tex = (tables / "navigation.tex").read_text()
+    assert r"+ occupancy check" in tex and tex.count(r"\midrule") == 3
+    assert "RNR-Nav + occupancy check" in readme and "15 of 32 episodes" in readme
+    # without it the table keeps the paper's two methods
+    write_inputs(tmp_path)
+    build(tmp_path)
+    assert "occupancy check" not in (tables / "navigation.md").read_text()

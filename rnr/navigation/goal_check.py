@@ -1,0 +1,234 @@
+"""Checking goal-pose hypotheses against the occupancy map (an addition to the paper's RNR-Nav).
+
+The paper takes the target pose as the correlation heatmap's peak.  On our maps that peak is often metres
+off for a single goal image, while a pose near the truth is usually among the heatmap's first few dozen
+modes.  The goal image's depth tells them apart: seen from the right pose, its points in the robot's
+obstacle band land on the occupancy map's obstacles and its floor points on free cells.
+
+``check_goal``:
+
+1. **Candidates**: the ``k`` largest entries of the heatmap ``log_prob`` [R, U, V], each suppressing its
+   neighbours within ``radius_cells`` cells and ``radius_bins`` yaw bins (non-maximum suppression).
+2. **Scan**: the goal depth's points nearer than ``occupancy_max_depth_m``, classified by height with the
+   rule of :meth:`OccupancyMap.from_frames` (floor / obstacle band), in the robot's body frame, evenly
+   thinned to at most ``goal_scan_points`` of each class.
+3. **Likelihood field** (as in laser Monte Carlo localization): an obstacle point ``d`` metres from the
+   nearest occupied cell centre has ``p = z_hit exp(-d^2 / 2 sigma^2) + z_rand``; a floor point has
+   ``z_hit + z_rand`` on a free cell, ``z_rand`` elsewhere; points off the grid ``z_rand``.  The scan's
+   log-likelihood is ``sum log p / kappa`` (``kappa`` > 1: neighbouring pixels are not independent).
+4. **Refinement**: each candidate moves to the best of a 5 x 5 x 5 grid of offsets (±``refine_m``,
+   ±``refine_deg``), then again at 0.4 x that spacing.
+5. **Choice**: the candidate with the highest ``log_prob + log-likelihood``; its **inlier share** (obstacle
+   points within 2 sigma of an obstacle, floor points on free cells) is the confidence a navigator can
+   refuse a goal by (a goal image from another place fits nowhere).
+
+The same likelihood field also weighs the particle filter's particles while the robot drives
+(:class:`ParticleScanLikelihood`, ``navigation.track_scan_*``): each frame's depth adds its scan
+log-likelihood to the heatmap's, as a laser adds its term in AMCL.
+
+``scan_log_likelihood_reference`` is the plain per-pose, per-point loop the vectorised
+``LikelihoodField.log_likelihood`` is tested against.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy import ndimage
+
+from rnr.config import NavigationConfig
+from rnr.geometry import backproject, transform_points
+from rnr.localization.heatmap import Heatmap
+from rnr.localization.pose import CameraTilt, pose_matrix, wrap_angle
+from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap
+
+Z_HIT, Z_RAND = 0.9, 0.1
+_REFINE_SCALES = (1.0, 0.4)
+
+
+@dataclass
+class Scan:
+    """The goal image's classified points in the robot's body frame: ``obstacle`` [P, 2], ``floor`` [F, 2] (m)."""
+
+    obstacle: np.ndarray
+    floor: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.obstacle) + len(self.floor)
+
+
+def _thin(points: np.ndarray, at_most: int) -> np.ndarray:
+    if len(points) <= at_most:
+        return points
+    return points[np.linspace(0, len(points) - 1, at_most).round().astype(np.int64)]
+
+
+def scan_from_depth(depth: np.ndarray, K: np.ndarray, tilt: CameraTilt, cfg: NavigationConfig) -> Scan:
+    """Body-frame floor and obstacle points of ``depth`` [H, W] metres (0 / non-finite invalid), intrinsics
+    ``K`` [3, 3], camera mount ``tilt`` (height above the floor, pitch, roll)."""
+    d = np.asarray(depth, dtype=np.float64)
+    valid = np.isfinite(d) & (d > 0) & (d <= cfg.occupancy_max_depth_m)
+    pts = transform_points(pose_matrix(np.zeros(3), tilt), backproject(np.where(valid, d, 0.0), K)[valid])
+    z = pts[:, 2]
+    floor = np.abs(z) <= cfg.floor_max_height
+    obstacle = (z > cfg.obstacle_min_height) & (z <= cfg.obstacle_max_height)
+    return Scan(_thin(pts[obstacle, :2], cfg.goal_scan_points), _thin(pts[floor, :2], cfg.goal_scan_points))
+
+
+class LikelihoodField:
+    """Per-point likelihoods of body-frame scans at planar poses on an :class:`OccupancyMap`."""
+
+    def __init__(self, occupancy: OccupancyMap, sigma_m: float, kappa: float):
+        if not (sigma_m > 0 and kappa > 0):
+            raise ValueError(f"LikelihoodField: sigma_m and kappa must be > 0, got {sigma_m}, {kappa}")
+        self.occupancy, self.sigma, self.kappa = occupancy, float(sigma_m), float(kappa)
+        occupied = occupancy.state == OCCUPIED
+        if occupied.any():
+            self.distance = ndimage.distance_transform_edt(~occupied) * occupancy.resolution
+        else:
+            self.distance = np.full(occupancy.shape, np.inf)
+        """[U, V] metres from each cell centre to the nearest occupied cell centre."""
+        self.free = occupancy.state == FREE
+
+    def _cells(self, poses: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """World cells of body points ``pts`` [P, 2] at ``poses`` [N, 3] -> (u, v clipped [N, P], inside [N, P])."""
+        c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+        wx = poses[:, :1] + c * pts[None, :, 0] - s * pts[None, :, 1]
+        wy = poses[:, 1:2] + s * pts[None, :, 0] + c * pts[None, :, 1]
+        occ = self.occupancy
+        u = np.floor((wx - occ.origin_xy[0]) / occ.resolution).astype(np.int64)
+        v = np.floor((wy - occ.origin_xy[1]) / occ.resolution).astype(np.int64)
+        inside = (u >= 0) & (u < occ.shape[0]) & (v >= 0) & (v < occ.shape[1])
+        return np.clip(u, 0, occ.shape[0] - 1), np.clip(v, 0, occ.shape[1] - 1), inside
+
+    def point_probabilities(self, poses: np.ndarray, scan: Scan) -> tuple[np.ndarray, np.ndarray]:
+        """(obstacle p [N, P], floor p [N, F]) of ``scan`` at ``poses`` [N, 3]."""
+        poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+        u, v, inside = self._cells(poses, scan.obstacle)
+        d = self.distance[u, v]
+        p_obs = np.where(inside, Z_HIT * np.exp(-0.5 * (d / self.sigma) ** 2) + Z_RAND, Z_RAND)
+        u, v, inside = self._cells(poses, scan.floor)
+        p_floor = np.where(inside & self.free[u, v], Z_HIT + Z_RAND, Z_RAND)
+        return p_obs, p_floor
+
+    def log_likelihood(self, poses: np.ndarray, scan: Scan) -> np.ndarray:
+        """[N] ``sum log p / kappa`` of ``scan`` at each of ``poses`` [N, 3]."""
+        p_obs, p_floor = self.point_probabilities(poses, scan)
+        return (np.log(p_obs).sum(1) + np.log(p_floor).sum(1)) / self.kappa
+
+    def inlier_share(self, pose: np.ndarray, scan: Scan) -> float:
+        """Share of ``scan``'s points that fit at ``pose`` [3]: obstacle points within 2 sigma of an obstacle,
+        floor points on free cells (NaN for an empty scan)."""
+        if len(scan) == 0:
+            return math.nan
+        p_obs, p_floor = self.point_probabilities(np.asarray(pose)[None], scan)
+        hit = Z_HIT * math.exp(-2.0) + Z_RAND
+        return float(((p_obs >= hit).sum() + (p_floor > Z_RAND).sum()) / len(scan))
+
+
+def scan_log_likelihood_reference(field: LikelihoodField, poses: np.ndarray, scan: Scan) -> np.ndarray:
+    """The plain loop over poses and points that :meth:`LikelihoodField.log_likelihood` vectorises."""
+    occ = field.occupancy
+    out = []
+    for x, y, a in np.asarray(poses, dtype=np.float64).reshape(-1, 3):
+        total = 0.0
+        for kind, pts in (("obstacle", scan.obstacle), ("floor", scan.floor)):
+            for bx, by in pts:
+                wx, wy = x + math.cos(a) * bx - math.sin(a) * by, y + math.sin(a) * bx + math.cos(a) * by
+                u = math.floor((wx - occ.origin_xy[0]) / occ.resolution)
+                v = math.floor((wy - occ.origin_xy[1]) / occ.resolution)
+                if not (0 <= u < occ.shape[0] and 0 <= v < occ.shape[1]):
+                    p = Z_RAND
+                elif kind == "obstacle":
+                    p = Z_HIT * math.exp(-0.5 * (field.distance[u, v] / field.sigma) ** 2) + Z_RAND
+                else:
+                    p = Z_HIT + Z_RAND if occ.state[u, v] == FREE else Z_RAND
+                total += math.log(p)
+        out.append(total / field.kappa)
+    return np.array(out)
+
+
+def heatmap_candidates(hm: Heatmap, k: int, radius_cells: int = 2, radius_bins: int = 1
+                       ) -> tuple[np.ndarray, np.ndarray]:
+    """The ``k`` strongest modes of ``hm`` by greedy non-maximum suppression -> (xya [k', 3] at cell centres
+    and bin angles, log_prob [k']), strongest first; fewer than ``k`` when the finite entries run out."""
+    lp = hm.log_prob.detach().double().clone().numpy()
+    R, U, V = lp.shape
+    x0, y0 = hm.origin_xy
+    poses, scores = [], []
+    for _ in range(k):
+        i = int(np.argmax(lp))
+        best = lp.flat[i]
+        if not np.isfinite(best):
+            break
+        r, u, v = np.unravel_index(i, lp.shape)
+        poses.append((x0 + (u + 0.5) * hm.cell_size, y0 + (v + 0.5) * hm.cell_size, 2 * math.pi * r / R))
+        scores.append(best)
+        bins = [(r + d) % R for d in range(-radius_bins, radius_bins + 1)]
+        lp[np.ix_(bins, range(max(0, u - radius_cells), min(U, u + radius_cells + 1)),
+                  range(max(0, v - radius_cells), min(V, v + radius_cells + 1)))] = -np.inf
+    return np.array(poses, dtype=np.float64).reshape(-1, 3), np.array(scores, dtype=np.float64)
+
+
+def refine_poses(field: LikelihoodField, scan: Scan, poses: np.ndarray, step_m: float, step_deg: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """Coarse-to-fine grid search of each pose [N, 3] within ±``step_m`` and ±``step_deg`` (5 x 5 x 5 offsets,
+    then again at 0.4 x) -> (refined poses [N, 3], their log-likelihoods [N])."""
+    poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+    grid = np.linspace(-1.0, 1.0, 5)
+    offsets = np.stack(np.meshgrid(grid * step_m, grid * step_m, grid * math.radians(step_deg), indexing="ij"),
+                       -1).reshape(-1, 3)
+    best = poses.copy()
+    ll = field.log_likelihood(best, scan)
+    for scale in _REFINE_SCALES:
+        trial = (best[:, None] + scale * offsets[None]).reshape(-1, 3)
+        trial_ll = field.log_likelihood(trial, scan).reshape(len(best), -1)
+        k = trial_ll.argmax(1)
+        better = trial_ll[np.arange(len(best)), k] > ll
+        best[better] = trial.reshape(len(best), -1, 3)[better, k[better]]
+        ll[better] = trial_ll[better, k[better]]
+    best[:, 2] = wrap_angle(best[:, 2])
+    return best, ll
+
+
+@dataclass
+class GoalCheck:
+    """The checked goal: ``xya`` [3], its ``inliers`` share, the ``candidates`` [k, 3] (refined), their heatmap
+    ``log_prob`` [k] and scan ``log_likelihood`` [k], and the ``chosen`` index (0 = the heatmap's peak)."""
+
+    xya: np.ndarray
+    inliers: float
+    candidates: np.ndarray
+    log_prob: np.ndarray
+    log_likelihood: np.ndarray
+    chosen: int
+
+
+def check_goal(hm: Heatmap, field: LikelihoodField, scan: Scan, cfg: NavigationConfig) -> GoalCheck:
+    """The goal pose: the heatmap candidate (refined) with the best heatmap log-probability + scan log-likelihood."""
+    poses, log_prob = heatmap_candidates(hm, cfg.goal_candidates)
+    if len(poses) == 0:
+        raise ValueError("check_goal: the heatmap has no finite entry")
+    refined, ll = refine_poses(field, scan, poses, cfg.goal_refine_m, cfg.goal_refine_deg)
+    total = log_prob + ll
+    j = int(np.argmax(total))
+    return GoalCheck(refined[j], field.inlier_share(refined[j], scan), refined, log_prob, ll, j)
+
+
+class ParticleScanLikelihood:
+    """``extra_likelihood(depth, tilt)`` for :class:`~rnr.localization.localizer.CorrelationLocalizer`: the
+    frame's scan (at most ``track_scan_points`` per class) on the occupancy map's likelihood field (std
+    ``goal_scan_sigma_m``, divided by ``track_scan_kappa``), as a function of the particles [N, 3]."""
+
+    def __init__(self, occupancy: OccupancyMap, K: np.ndarray, cfg: NavigationConfig):
+        self.field = LikelihoodField(occupancy, cfg.goal_scan_sigma_m, cfg.track_scan_kappa)
+        self.K = np.asarray(K, dtype=np.float64)
+        self.cfg = replace(cfg, goal_scan_points=cfg.track_scan_points)
+
+    def __call__(self, depth: np.ndarray, tilt: CameraTilt):
+        scan = scan_from_depth(depth, self.K, tilt, self.cfg)
+        if len(scan) == 0:
+            return None
+        return lambda particles: self.field.log_likelihood(np.asarray(particles, dtype=np.float64), scan)

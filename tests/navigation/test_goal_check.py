@@ -1,0 +1,140 @@
+"""The goal check: the vectorised likelihood field equals its loop reference; the goal depth's points are
+classified like the occupancy map's; of two heatmap modes the one the scan fits wins even when the other is
+stronger; a navigator refuses a goal below its locator's own confidence threshold."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from rnr.config import NavigationConfig
+from rnr.geometry import transform_points
+from rnr.localization.heatmap import Heatmap
+from rnr.localization.pose import CameraTilt, pose_matrix
+from rnr.navigation.goal_check import (
+    LikelihoodField,
+    Scan,
+    check_goal,
+    heatmap_candidates,
+    refine_poses,
+    scan_from_depth,
+    scan_log_likelihood_reference,
+)
+from rnr.navigation.navigator import GoalNotFound, Navigator
+from rnr.navigation.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
+
+CFG = NavigationConfig(look_around_steps=0)
+K = np.array([[128.0, 0.0, 75.5], [0.0, 128.0, 56.0], [0.0, 0.0, 1.0]])
+
+
+def l_room() -> OccupancyMap:
+    """8 m x 6 m at 0.05 m: walls all round, an unknown strip, and a 1 m x 1 m box at (5.5, 4.5)."""
+    s = np.full((160, 120), FREE, np.uint8)
+    s[:2] = s[-2:] = OCCUPIED
+    s[:, :2] = s[:, -2:] = OCCUPIED
+    s[100:120, 80:100] = OCCUPIED
+    s[20:30, 10:110] = UNKNOWN
+    return OccupancyMap(s, (0.0, 0.0), 0.05)
+
+
+def box_corner_scan(pose: np.ndarray) -> Scan:
+    """What a robot at ``pose`` (x, y, alpha) sees of the box's two near faces and the floor before them,
+    in its body frame."""
+    t = np.linspace(0.0, 1.0, 60)
+    faces = np.concatenate([np.stack([np.full_like(t, 5.0), 4.0 + t], 1), np.stack([5.0 + t, np.full_like(t, 4.0)], 1)])
+    floor = np.stack(np.meshgrid(np.linspace(4.0, 4.8, 8), np.linspace(3.0, 3.8, 8)), -1).reshape(-1, 2)
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    to_body = np.array([[c, s], [-s, c]])
+    return Scan((faces - pose[:2]) @ to_body.T, (floor - pose[:2]) @ to_body.T)
+
+
+def test_vectorised_likelihood_equals_the_loop_reference():
+    field = LikelihoodField(l_room(), 0.1, 20.0)
+    rng = np.random.default_rng(0)
+    scan = Scan(rng.uniform(-3, 3, (37, 2)), rng.uniform(-2, 2, (23, 2)))
+    poses = np.column_stack([rng.uniform(-1, 9, 30), rng.uniform(-1, 7, 30), rng.uniform(-math.pi, math.pi, 30)])
+    fast = field.log_likelihood(poses, scan)
+    np.testing.assert_allclose(fast, scan_log_likelihood_reference(field, poses, scan), rtol=1e-10, atol=1e-10)
+    assert fast.std() > 0.1  # the poses are told apart
+
+
+def test_scan_points_of_a_wall_lie_at_its_distance_in_the_obstacle_band():
+    tilt = CameraTilt(height=0.45, pitch=0.0, roll=0.0)
+    rows = np.arange(113)
+    heights = 0.45 - (rows - K[1, 2]) / K[1, 1] * 2.0  # of a fronto-parallel wall 2 m ahead
+    depth = np.full((113, 152), 2.0, np.float32)
+    depth[heights < 0.04] = 0.0  # the wall stands on the floor
+    depth[:, :10] = 0.0  # invalid pixels are dropped
+    scan = scan_from_depth(depth, K, tilt, CFG)
+    assert len(scan.obstacle) > 0 and len(scan.floor) == 0
+    np.testing.assert_allclose(scan.obstacle[:, 0], 2.0, atol=1e-9)
+    # as many obstacle points as pixels whose height is in the band (thinned to goal_scan_points)
+    band = (heights > CFG.obstacle_min_height) & (heights <= CFG.obstacle_max_height)
+    per_row = 152 - 10
+    assert len(scan.obstacle) == min(CFG.goal_scan_points, int(band.sum()) * per_row)
+    assert scan.obstacle[:, 1].max() <= (151 - K[0, 2]) / K[0, 0] * 2.0 + 1e-9
+    # a floor seen at a pitch: floor points, at the right range
+    pitched = CameraTilt(height=0.45, pitch=math.radians(-30.0), roll=0.0)
+    T = pose_matrix(np.zeros(3), pitched)
+    u, v = np.meshgrid(np.arange(152.0), np.arange(113.0))
+    rays = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones_like(u)], -1)
+    world_rays = rays @ T[:3, :3].T
+    z_cam = np.where(world_rays[..., 2] < -1e-6, -0.45 / np.minimum(world_rays[..., 2], -1e-6), 0.0)
+    z_cam[z_cam > CFG.occupancy_max_depth_m] = 0.0
+    floor_scan = scan_from_depth(z_cam.astype(np.float64), K, pitched, CFG)
+    assert len(floor_scan.floor) > 0 and len(floor_scan.obstacle) == 0
+    hit = transform_points(T, rays[z_cam > 0][:5] * z_cam[z_cam > 0][:5, None])
+    np.testing.assert_allclose(hit[:, 2], 0.0, atol=1e-9)
+
+
+def test_heatmap_candidates_are_suppressed_modes_strongest_first():
+    lp = torch.full((36, 20, 20), -math.inf)
+    lp[3, 5, 5], lp[3, 6, 5], lp[4, 5, 6], lp[20, 15, 15], lp[3, 5, 9] = -1.0, -1.5, -1.2, -2.0, -3.0
+    poses, scores = heatmap_candidates(Heatmap(lp, (0.0, 0.0), 0.25), 10)
+    np.testing.assert_allclose(scores, [-1.0, -2.0, -3.0])  # the two neighbours of the peak are suppressed
+    np.testing.assert_allclose(poses[0], [5.5 * 0.25, 5.5 * 0.25, 3 * 2 * math.pi / 36])
+    np.testing.assert_allclose(poses[1], [15.5 * 0.25, 15.5 * 0.25, 20 * 2 * math.pi / 36])
+
+
+def test_the_mode_the_scan_fits_beats_a_stronger_wrong_mode():
+    occ = l_room()
+    field = LikelihoodField(occ, CFG.goal_scan_sigma_m, CFG.goal_scan_kappa)
+    truth = np.array([3.6, 2.9, math.radians(40.0)])
+    scan = box_corner_scan(truth)
+    # the heatmap (0.25 m cells over the room): a strong wrong mode and a weaker one near the truth
+    lp = torch.full((36, 32, 24), -math.inf)
+    lp[30, 8, 18] = -0.5  # at (2.1, 4.6) facing 300 deg: nothing there fits
+    lp[4, 14, 11] = -3.0  # (3.625, 2.875) at 40 deg
+    hm = Heatmap(lp, (0.0, 0.0), 0.25)
+    check = check_goal(hm, field, scan, CFG)
+    assert check.chosen == 1
+    assert np.hypot(*(check.xya[:2] - truth[:2])) < 0.15  # the finest refinement step is 0.05 m, 1.6 deg
+    assert abs(math.remainder(check.xya[2] - truth[2], 2 * math.pi)) < math.radians(4.0)
+    assert check.inliers > 0.9
+    # the wrong pose fits few of the points
+    assert field.inlier_share(np.array([2.125, 4.625, math.radians(300.0)]), scan) < 0.5
+    # refinement never lowers the likelihood
+    start = np.array([[3.5, 3.0, math.radians(30.0)], [2.1, 4.6, 5.2]])
+    refined, ll = refine_poses(field, scan, start, CFG.goal_refine_m, CFG.goal_refine_deg)
+    assert (ll >= field.log_likelihood(start, scan) - 1e-12).all()
+    assert np.hypot(*(refined[0, :2] - truth[:2])) < np.hypot(*(start[0, :2] - truth[:2]))
+
+
+def test_navigator_refuses_a_goal_below_the_locators_own_threshold():
+    class Locator:
+        min_confidence, confidence_param = 0.5, "navigation.goal_min_inliers"
+
+        def __call__(self, rgb, depth, tilt):
+            return np.array([4.0, 2.0, 0.0]), 0.3
+
+    class Still:
+        def reset(self, initial=None):
+            pass
+
+    nav = Navigator(Still(), l_room(), CFG, Locator())
+    with pytest.raises(GoalNotFound, match="goal_min_inliers = 0.5") as err:
+        nav.set_goal(np.zeros((4, 4, 3), np.uint8), np.ones((4, 4), np.float32))
+    assert err.value.reason == "low_confidence" and err.value.confidence == pytest.approx(0.3)
