@@ -163,6 +163,7 @@ navigation:
   local_goal_m: 1.0
   replan_jump_m: 0.5
   stop_m: 0.3
+  stop_requires_converged: true  # near the target with an unsettled filter: turn in place (one full turn at most)
   success_m: 0.5
   max_steps: 186           # the look-around included
   look_around_steps: 36     # a full turn in place before planning, so the filter sees all round

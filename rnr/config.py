@@ -270,6 +270,7 @@ class NavigationConfig:
     local_goal_m: float = param(1.0, "local goal this far along the planned path, metres", gt=0)
     replan_jump_m: float = param(0.5, "replan when the pose estimate jumps by more than this, metres", gt=0)
     stop_m: float = param(0.30, "stop when the estimated distance to the target is below this, metres", gt=0)
+    stop_requires_converged: bool = param(True, "STOP only on a converged estimate (Estimate.converged); near the target with an unconverged one the robot turns in place, for at most a full turn, until it settles")
     success_m: float = param(0.5, "an episode succeeds when the robot stops within this of the goal, metres", gt=0)
     max_steps: int = param(186, "actions per episode before it counts as a failure (the look-around included)", ge=1)
     look_around_steps: int = param(36, "global localization: the robot first turns in place (LEFT) this many steps, a full turn at 10 degrees, so the filter sees all round before it plans (0 = drive at once)", ge=0)

@@ -9,7 +9,9 @@ frame, asks the localizer for the current pose and returns one of the four actio
   start pose is unknown, and the particle filter settles far more often when it has seen all round
   before the robot commits to a path;
 * STOP when the estimated distance to the target (or to the safe cell the goal snapped to) is below
-  ``cfg.stop_m``;
+  ``cfg.stop_m`` and the estimate has converged (``Estimate.converged``; with ``cfg.stop_requires_converged``):
+  an unconverged particle filter's mean can sit on the target while the particles are spread along a
+  corridor, so the robot first turns in place, for at most one full turn, until the estimate settles;
 * the path from the estimated pose (A* on the safe region, cells near its edge dearer by
   ``cfg.clearance_cost_m``, shortcut by line of sight) is (re)planned when there is none yet, when the local goal is
   reached (within 3/4 of a forward step), when the estimate jumps by more than ``cfg.replan_jump_m``
@@ -75,6 +77,7 @@ class Navigator:
         """[U, V] >= 1: planning cost per cell, dearer near the safe region's edge."""
         self._snap_cells = cfg.snap_m / occupancy.resolution
         self._turn = math.radians(cfg.turn_deg)
+        self._full_turn = math.ceil(2 * math.pi / self._turn - 1e-9)
         self.target: np.ndarray | None = None
         self.goal_xy: np.ndarray | None = None
         self.goal_confidence = math.nan
@@ -91,6 +94,7 @@ class Navigator:
         self._heading: float | None = None  # a committed heading while getting round a blocked step
         self._no_path_steps = 0
         self._looked = 0  # look-around steps taken
+        self._settling = 0  # turns taken at the target waiting for the estimate to converge
 
     def reset(self, initial: np.ndarray | None = None) -> None:
         """Start a new episode: reset the localizer (``initial`` (x, y, alpha) [3] if known) and forget the
@@ -182,10 +186,17 @@ class Navigator:
                 self.events.append({"step": self.steps, "kind": "look_around", "steps": self.cfg.look_around_steps})
             action = Action.LEFT
         elif min(np.hypot(*(pose[:2] - self.target[:2])), np.hypot(*(pose[:2] - self.goal_xy))) < self.cfg.stop_m:
-            self.status = "stopped"
-            self.events.append({"step": self.steps, "kind": "stop", "x": float(pose[0]), "y": float(pose[1]),
-                                "target_m": float(np.hypot(*(pose[:2] - self.target[:2])))})
-            action = Action.STOP
+            if self.cfg.stop_requires_converged and not estimate.converged and self._settling < self._full_turn:
+                self._settling += 1  # at the target by an unsettled estimate: look round until it settles
+                if self._settling == 1:
+                    self.events.append({"step": self.steps, "kind": "settle", "x": float(pose[0]), "y": float(pose[1])})
+                action = Action.LEFT
+            else:
+                self.status = "stopped"
+                self.events.append({"step": self.steps, "kind": "stop", "x": float(pose[0]), "y": float(pose[1]),
+                                    "target_m": float(np.hypot(*(pose[:2] - self.target[:2]))),
+                                    "converged": bool(estimate.converged)})
+                action = Action.STOP
         else:
             action = self._follow(pose, reason)
         self.decision_ms = 1e3 * (time.perf_counter() - t0)

@@ -46,7 +46,7 @@ class TruePose:
         pass
 
     def step(self, rgb, depth, odometry_delta, tilt=None):
-        return Estimate(*self.robot.pose, ms=0.1)
+        return Estimate(*self.robot.pose, converged=True, ms=0.1)
 
 
 def test_ordered_landmark_pairs():

@@ -8,6 +8,7 @@ not localization); the robot loop applies the real action semantics of ``Navigat
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -27,8 +28,9 @@ RGB, DEPTH = np.zeros((4, 4, 3), np.uint8), np.ones((4, 4), np.float32)
 class TruePose:
     """Reports ``pose`` (x, y, alpha) [3] plus an optional ``offset`` [3]; counts its steps."""
 
-    def __init__(self, pose):
+    def __init__(self, pose, converged=True):
         self.pose, self.offset, self.calls, self.resets = np.asarray(pose, float), np.zeros(3), 0, 0
+        self.converged = converged
 
     def reset(self, initial=None):
         self.resets += 1
@@ -36,7 +38,7 @@ class TruePose:
     def step(self, rgb, depth, odometry_delta, tilt=None):
         self.calls += 1
         x, y, a = self.pose + self.offset
-        return Estimate(x, y, a)
+        return Estimate(x, y, a, converged=self.converged)
 
 
 def room_with_wall(split: bool = False) -> OccupancyMap:
@@ -107,6 +109,27 @@ def test_stops_at_once_when_the_target_is_within_stop_m():
     nav.set_goal(RGB, DEPTH)
     assert nav.act(RGB, DEPTH, None) == Action.STOP
     assert nav.events[-1]["kind"] == "stop" and nav.events[-1]["target_m"] < CFG.stop_m
+
+
+def test_an_unconverged_estimate_at_the_target_turns_to_settle_before_it_stops():
+    nav, loc = navigator(room_with_wall(), (1.2, 1.1, 0.0))
+    nav.set_goal(RGB, DEPTH)
+    loc.converged = False
+    full_turn = round(360 / CFG.turn_deg)
+    assert [nav.act(RGB, DEPTH, None) for _ in range(3)] == [Action.LEFT] * 3
+    assert [e["kind"] for e in nav.events].count("settle") == 1 and nav.status == "navigating"
+    loc.converged = True  # it settles: stop at once
+    assert nav.act(RGB, DEPTH, None) == Action.STOP and nav.events[-1]["converged"]
+    # never settling: one full turn, then it stops anyway and says so
+    nav.reset()
+    loc.converged = False
+    actions = [nav.act(RGB, DEPTH, None) for _ in range(full_turn + 1)]
+    assert actions == [Action.LEFT] * full_turn + [Action.STOP] and not nav.events[-1]["converged"]
+    # without the gate it stops on the unconverged estimate
+    gate_off = Navigator(loc, room_with_wall(), dataclasses.replace(CFG, stop_requires_converged=False),
+                         lambda rgb, depth, tilt: (np.array([1.2, 1.1, 0.0]), 0.9))
+    gate_off.set_goal(RGB, DEPTH)
+    assert gate_off.act(RGB, DEPTH, None) == Action.STOP
 
 
 def test_goal_not_found_on_low_confidence_and_no_goal_set():
