@@ -199,6 +199,8 @@ navigation:
   goal_refine_m: 0.25
   goal_refine_deg: 10.0
   goal_min_inliers: 0.5
+  goal_min_margin: 1.0          # ... refused as ambiguous when another place (> goal_margin_m) fits within this (nats)
+  goal_margin_m: 1.0
   track_scan: true              # rnr_nav_check: the filter also weighs the depth on the occupancy map
   track_scan_points: 100
   track_scan_kappa: 20.0

@@ -306,6 +306,8 @@ class NavigationConfig:
     goal_refine_m: float = param(0.25, "rnr_nav_check: each candidate is refined on a grid within this, then 0.4 x this, metres", ge=0)
     goal_refine_deg: float = param(10.0, "rnr_nav_check: ... and within this yaw, degrees", ge=0)
     goal_min_inliers: float = param(0.5, "rnr_nav_check: GoalNotFound when fewer than this share of the goal depth's points fit the occupancy map at the chosen pose", ge=0, le=1)
+    goal_min_margin: float = param(1.0, "rnr_nav_check: GoalNotFound (ambiguous) when a candidate farther than goal_margin_m scores within this many nats of the chosen one (0 = never)", ge=0)
+    goal_margin_m: float = param(1.0, "rnr_nav_check: candidates farther than this from the chosen goal count as another place, metres", gt=0)
     track_scan: bool = param(True, "rnr_nav_check: the particle filter also weighs each frame's depth on the occupancy map's likelihood field (false: the goal check alone)")
     track_scan_points: int = param(100, "rnr_nav_check tracking: at most this many obstacle-band and this many floor points per frame", ge=1)
     track_scan_kappa: float = param(20.0, "rnr_nav_check tracking: the frame's scan log-likelihood is divided by this", gt=0)

@@ -19,8 +19,9 @@ obstacle band land on the occupancy map's obstacles and its floor points on free
 4. **Refinement**: each candidate moves to the best of a 5 x 5 x 5 grid of offsets (±``refine_m``,
    ±``refine_deg``), then again at 0.4 x that spacing.
 5. **Choice**: the candidate with the highest ``log_prob + log-likelihood``; its **inlier share** (obstacle
-   points within 2 sigma of an obstacle, floor points on free cells) is the confidence a navigator can
-   refuse a goal by (a goal image from another place fits nowhere).
+   points within 2 sigma of an obstacle, floor points on free cells) and its **margin** (how many nats it
+   beats the best candidate farther than ``goal_margin_m`` from it by) are what a navigator can refuse a
+   goal by: a goal that fits nowhere, or equally well in two places (a symmetric corridor).
 
 The same likelihood field also weighs the particle filter's particles while the robot drives
 (:class:`ParticleScanLikelihood`, ``navigation.track_scan_*``): each frame's depth adds its scan
@@ -195,11 +196,13 @@ def refine_poses(field: LikelihoodField, scan: Scan, poses: np.ndarray, step_m: 
 
 @dataclass
 class GoalCheck:
-    """The checked goal: ``xya`` [3], its ``inliers`` share, the ``candidates`` [k, 3] (refined), their heatmap
+    """The checked goal: ``xya`` [3], its ``inliers`` share and ``margin`` (nats over the best candidate farther
+    than ``goal_margin_m``; inf when there is none), the ``candidates`` [k, 3] (refined), their heatmap
     ``log_prob`` [k] and scan ``log_likelihood`` [k], and the ``chosen`` index (0 = the heatmap's peak)."""
 
     xya: np.ndarray
     inliers: float
+    margin: float
     candidates: np.ndarray
     log_prob: np.ndarray
     log_likelihood: np.ndarray
@@ -214,7 +217,9 @@ def check_goal(hm: Heatmap, field: LikelihoodField, scan: Scan, cfg: NavigationC
     refined, ll = refine_poses(field, scan, poses, cfg.goal_refine_m, cfg.goal_refine_deg)
     total = log_prob + ll
     j = int(np.argmax(total))
-    return GoalCheck(refined[j], field.inlier_share(refined[j], scan), refined, log_prob, ll, j)
+    far = np.hypot(*(refined[:, :2] - refined[j, :2]).T) > cfg.goal_margin_m
+    margin = float(total[j] - total[far].max()) if far.any() else math.inf
+    return GoalCheck(refined[j], field.inlier_share(refined[j], scan), margin, refined, log_prob, ll, j)
 
 
 class ParticleScanLikelihood:

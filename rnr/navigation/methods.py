@@ -35,6 +35,7 @@ from rnr.navigation.goal_check import (
     check_goal,
     scan_from_depth,
 )
+from rnr.navigation.navigator import GoalNotFound
 from rnr.navigation.occupancy import OccupancyMap
 from rnr.training.autoencoder import RNRMapModel
 from rnr.training.localizer import load_localization_net
@@ -79,7 +80,9 @@ class HeatmapGoal:
 class CheckedGoal:
     """``locate_goal`` whose pose is the heatmap mode that the goal depth fits best on the occupancy map
     (:func:`rnr.navigation.goal_check.check_goal`); the confidence is that fit's inlier share (refused below
-    ``navigation.goal_min_inliers``).  ``last`` keeps the last :class:`GoalCheck`."""
+    ``navigation.goal_min_inliers``).  A goal that another place, farther than ``goal_margin_m``, explains
+    within ``goal_min_margin`` nats raises :class:`GoalNotFound` (``ambiguous``): the robot says it cannot
+    tell where the goal is instead of driving to one of the places.  ``last`` keeps the last :class:`GoalCheck`."""
 
     confidence_param = "navigation.goal_min_inliers"
 
@@ -93,6 +96,11 @@ class CheckedGoal:
         tilt = tilt or self.localizer.tilt
         hm = self.localizer.heatmap(rgb, depth, tilt)
         self.last = check_goal(hm, self.field, scan_from_depth(depth, self.K, tilt, self.cfg), self.cfg)
+        if self.last.margin < self.cfg.goal_min_margin:
+            raise GoalNotFound(f"goal image is ambiguous: a place more than navigation.goal_margin_m = "
+                               f"{self.cfg.goal_margin_m} m away fits it within {self.last.margin:.2f} nats, below "
+                               f"navigation.goal_min_margin = {self.cfg.goal_min_margin}", "ambiguous",
+                               self.last.margin)
         return self.last.xya, self.last.inliers
 
 

@@ -114,6 +114,7 @@ def test_the_mode_the_scan_fits_beats_a_stronger_wrong_mode():
     assert np.hypot(*(check.xya[:2] - truth[:2])) < 0.15  # the finest refinement step is 0.05 m, 1.6 deg
     assert abs(math.remainder(check.xya[2] - truth[2], 2 * math.pi)) < math.radians(4.0)
     assert check.inliers > 0.9
+    assert check.margin > 5.0  # nothing else fits: unambiguous
     # the wrong pose fits few of the points
     assert field.inlier_share(np.array([2.125, 4.625, math.radians(300.0)]), scan) < 0.5
     # refinement never lowers the likelihood
@@ -138,3 +139,45 @@ def test_navigator_refuses_a_goal_below_the_locators_own_threshold():
     with pytest.raises(GoalNotFound, match="goal_min_inliers = 0.5") as err:
         nav.set_goal(np.zeros((4, 4, 3), np.uint8), np.ones((4, 4), np.float32))
     assert err.value.reason == "low_confidence" and err.value.confidence == pytest.approx(0.3)
+
+
+def symmetric_room() -> OccupancyMap:
+    """6 m x 4 m at 0.05 m with two identical 1 m boxes at (1.5, 2) and (4.5, 2): seen from in front, the same."""
+    s = np.full((120, 80), FREE, np.uint8)
+    s[:2] = s[-2:] = OCCUPIED
+    s[:, :2] = s[:, -2:] = OCCUPIED
+    s[20:40, 30:50] = OCCUPIED
+    s[80:100, 30:50] = OCCUPIED
+    return OccupancyMap(s, (0.0, 0.0), 0.05)
+
+
+class HeatmapOnly:
+    """The correlation side of a goal locator: a fixed heatmap (the occupancy check is under test)."""
+
+    def __init__(self, hm: Heatmap):
+        self.hm, self.tilt = hm, CameraTilt(0.45, 0.0, 0.0)
+
+    def heatmap(self, rgb, depth, tilt=None):
+        return self.hm
+
+
+def test_a_goal_two_places_explain_equally_is_refused_as_ambiguous():
+    from rnr.navigation.methods import CheckedGoal
+
+    occ = symmetric_room()
+    rows = np.arange(113)
+    heights = 0.45 - (rows - K[1, 2]) / K[1, 1] * 1.0
+    depth = np.zeros((113, 152), np.float32)
+    depth[(heights > 0.04) & (heights < 0.6), 40:112] = 1.0  # a box face 1 m ahead, nothing else in range
+    lp = torch.full((36, 24, 16), -math.inf)
+    lp[9, 6, 1], lp[9, 18, 1] = -1.0, -1.1  # in front of either box, facing +y
+    locate = CheckedGoal(HeatmapOnly(Heatmap(lp, (0.0, 0.0), 0.25)), occ, K, CFG)
+    with pytest.raises(GoalNotFound, match="goal_min_margin") as err:
+        locate(np.zeros((113, 152, 3), np.uint8), depth, None)
+    assert err.value.reason == "ambiguous" and 0.0 <= locate.last.margin < CFG.goal_min_margin
+    # one box only: the same image is found in front of it
+    single = symmetric_room()
+    single.state[80:100, 30:50] = FREE
+    locate = CheckedGoal(HeatmapOnly(Heatmap(lp, (0.0, 0.0), 0.25)), single, K, CFG)
+    xya, inliers = locate(np.zeros((113, 152, 3), np.uint8), depth, None)
+    assert abs(xya[0] - 1.5) < 0.3 and xya[1] < 1.1 and inliers > 0.9 and locate.last.margin >= CFG.goal_min_margin
