@@ -10,7 +10,7 @@ obstacle band land on the occupancy map's obstacles and its floor points on free
 1. **Candidates**: the ``k`` largest entries of the heatmap ``log_prob`` [R, U, V], each suppressing its
    neighbours within ``radius_cells`` cells and ``radius_bins`` yaw bins (non-maximum suppression).
 2. **Scan**: the goal depth's points nearer than ``occupancy_max_depth_m``, classified by height with the
-   rule of :meth:`OccupancyMap.from_frames` (floor / obstacle band), in the robot's body frame, evenly
+   rule of :func:`rnr.navigation.occupancy.classify_depth` (floor / obstacle band), in the robot's body frame, evenly
    thinned to at most ``goal_scan_points`` of each class.
 3. **Likelihood field** (as in laser Monte Carlo localization): an obstacle point ``d`` metres from the
    nearest occupied cell centre has ``p = z_hit exp(-d^2 / 2 sigma^2) + z_rand``; a floor point has
@@ -40,10 +40,9 @@ import numpy as np
 from scipy import ndimage
 
 from rnr.config import NavigationConfig
-from rnr.geometry import backproject, transform_points
 from rnr.localization.heatmap import Heatmap
 from rnr.localization.pose import CameraTilt, pose_matrix, wrap_angle
-from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap
+from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap, classify_depth
 
 Z_HIT, Z_RAND = 0.9, 0.1
 _REFINE_SCALES = (1.0, 0.4)
@@ -69,13 +68,8 @@ def _thin(points: np.ndarray, at_most: int) -> np.ndarray:
 def scan_from_depth(depth: np.ndarray, K: np.ndarray, tilt: CameraTilt, cfg: NavigationConfig) -> Scan:
     """Body-frame floor and obstacle points of ``depth`` [H, W] metres (0 / non-finite invalid), intrinsics
     ``K`` [3, 3], camera mount ``tilt`` (height above the floor, pitch, roll)."""
-    d = np.asarray(depth, dtype=np.float64)
-    valid = np.isfinite(d) & (d > 0) & (d <= cfg.occupancy_max_depth_m)
-    pts = transform_points(pose_matrix(np.zeros(3), tilt), backproject(np.where(valid, d, 0.0), K)[valid])
-    z = pts[:, 2]
-    floor = np.abs(z) <= cfg.floor_max_height
-    obstacle = (z > cfg.obstacle_min_height) & (z <= cfg.obstacle_max_height)
-    return Scan(_thin(pts[obstacle, :2], cfg.goal_scan_points), _thin(pts[floor, :2], cfg.goal_scan_points))
+    floor, obstacle = classify_depth(depth, K, pose_matrix(np.zeros(3), tilt), cfg)
+    return Scan(_thin(obstacle, cfg.goal_scan_points), _thin(floor, cfg.goal_scan_points))
 
 
 class LikelihoodField:
@@ -99,10 +93,9 @@ class LikelihoodField:
         wx = poses[:, :1] + c * pts[None, :, 0] - s * pts[None, :, 1]
         wy = poses[:, 1:2] + s * pts[None, :, 0] + c * pts[None, :, 1]
         occ = self.occupancy
-        u = np.floor((wx - occ.origin_xy[0]) / occ.resolution).astype(np.int64)
-        v = np.floor((wy - occ.origin_xy[1]) / occ.resolution).astype(np.int64)
-        inside = (u >= 0) & (u < occ.shape[0]) & (v >= 0) & (v < occ.shape[1])
-        return np.clip(u, 0, occ.shape[0] - 1), np.clip(v, 0, occ.shape[1] - 1), inside
+        uv = occ.world_to_cell(np.stack([wx, wy], axis=-1))
+        inside = occ.contains(uv)
+        return np.clip(uv[..., 0], 0, occ.shape[0] - 1), np.clip(uv[..., 1], 0, occ.shape[1] - 1), inside
 
     def point_probabilities(self, poses: np.ndarray, scan: Scan) -> tuple[np.ndarray, np.ndarray]:
         """(obstacle p [N, P], floor p [N, F]) of ``scan`` at ``poses`` [N, 3]."""

@@ -212,7 +212,7 @@ class Navigator:
             self._replan(pose, reason)
         if self.path_world is None:
             self._no_path_steps += 1
-            if self._no_path_steps > math.ceil(2 * math.pi / self._turn):
+            if self._no_path_steps > self._full_turn:
                 self.status = "no_path"
                 self.events.append({"step": self.steps, "kind": "stop", "reason": "no_path",
                                     "x": float(pose[0]), "y": float(pose[1])})

@@ -45,6 +45,20 @@ def safe_radius(cfg: NavigationConfig) -> float:
     return robot_radius(cfg) + cfg.safety_margin
 
 
+def classify_depth(depth: np.ndarray, K: np.ndarray, T_wc: np.ndarray, cfg: NavigationConfig
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The occupancy height rule on one depth frame: ``depth`` [H, W] metres (0 / non-finite invalid, only
+    nearer than ``cfg.occupancy_max_depth_m`` used), ``K`` [3, 3], ``T_wc`` [4, 4] into a floor-at-0 frame ->
+    (floor points [F, 2], obstacle-band points [P, 2]) as that frame's (x, y)."""
+    d = np.asarray(depth, dtype=np.float64)
+    valid = np.isfinite(d) & (d > 0) & (d <= cfg.occupancy_max_depth_m)
+    pts = transform_points(T_wc, backproject(np.where(valid, d, 0.0), K)[valid])
+    z = pts[:, 2]
+    floor = np.abs(z) <= cfg.floor_max_height
+    obstacle = (z > cfg.obstacle_min_height) & (z <= cfg.obstacle_max_height)
+    return pts[floor, :2], pts[obstacle, :2]
+
+
 @dataclass
 class OccupancyMap:
     """Occupancy grid ``state`` [U, V] uint8 (FREE / OCCUPIED / UNKNOWN), u along x, v along y."""
@@ -156,13 +170,7 @@ class OccupancyMap:
         res = cfg.occupancy_resolution
 
         def classified(i: int) -> tuple[np.ndarray, np.ndarray]:
-            d = depth[i].astype(np.float64)
-            valid = np.isfinite(d) & (d > 0) & (d <= cfg.occupancy_max_depth_m)
-            pts = transform_points(T_wc[i], backproject(np.where(valid, d, 0.0), K)[valid])
-            z = pts[:, 2]
-            floor = np.abs(z) <= cfg.floor_max_height
-            obstacle = (z > cfg.obstacle_min_height) & (z <= cfg.obstacle_max_height)
-            return pts[floor, :2], pts[obstacle, :2]
+            return classify_depth(depth[i], K, T_wc[i], cfg)
 
         cams = T_wc[:, :2, 3]
         if bounds is None:

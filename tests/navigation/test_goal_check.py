@@ -30,11 +30,17 @@ CFG = NavigationConfig(look_around_steps=0)
 K = np.array([[128.0, 0.0, 75.5], [0.0, 128.0, 56.0], [0.0, 0.0, 1.0]])
 
 
-def l_room() -> OccupancyMap:
-    """8 m x 6 m at 0.05 m: walls all round, an unknown strip, and a 1 m x 1 m box at (5.5, 4.5)."""
-    s = np.full((160, 120), FREE, np.uint8)
+def walled(cells: tuple[int, int]) -> np.ndarray:
+    """A free [U, V] state grid with 2-cell walls all round."""
+    s = np.full(cells, FREE, np.uint8)
     s[:2] = s[-2:] = OCCUPIED
     s[:, :2] = s[:, -2:] = OCCUPIED
+    return s
+
+
+def l_room() -> OccupancyMap:
+    """8 m x 6 m at 0.05 m: walls all round, an unknown strip, and a 1 m x 1 m box at (5.5, 4.5)."""
+    s = walled((160, 120))
     s[100:120, 80:100] = OCCUPIED
     s[20:30, 10:110] = UNKNOWN
     return OccupancyMap(s, (0.0, 0.0), 0.05)
@@ -143,9 +149,7 @@ def test_navigator_refuses_a_goal_below_the_locators_own_threshold():
 
 def symmetric_room() -> OccupancyMap:
     """6 m x 4 m at 0.05 m with two identical 1 m boxes at (1.5, 2) and (4.5, 2): seen from in front, the same."""
-    s = np.full((120, 80), FREE, np.uint8)
-    s[:2] = s[-2:] = OCCUPIED
-    s[:, :2] = s[:, -2:] = OCCUPIED
+    s = walled((120, 80))
     s[20:40, 30:50] = OCCUPIED
     s[80:100, 30:50] = OCCUPIED
     return OccupancyMap(s, (0.0, 0.0), 0.05)
