@@ -284,7 +284,7 @@ stages:
       - reports/figures/replay_jackal.png:
           cache: false
   navigate:
-    desc: Table III - image-goal episodes between every ordered landmark pair, RNR-Nav, RNR-Nav + occupancy check (beyond the paper) and RNR-Map w/ Optim.; each episode as a bag
+    desc: Table III - image-goal episodes between every ordered landmark pair, RNR-Nav, RNR-Nav + goal check (beyond the paper) and RNR-Map w/ Optim.; each episode as a bag
     cmd: python -m stages.navigate
     deps:
       - data/jackal
@@ -297,6 +297,7 @@ stages:
       - stages/navigate.py
       - stages/_common.py
       - rnr/navigation
+      - rnr/data/store.py
       - rnr/training/localizer.py
       - rnr/localization
       - rnr/baselines

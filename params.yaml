@@ -201,6 +201,13 @@ navigation:
   goal_min_inliers: 0.5
   goal_min_margin: 1.0          # ... refused as ambiguous when another place (> goal_margin_m) fits within this (nats)
   goal_margin_m: 1.0
+  goal_photo: true              # rnr_nav_check: the goal pose must look like the mapping drive's keyframes from there
+  goal_photo_points: 400
+  goal_photo_min_height: 0.1    # floor points are left out (floors look alike)
+  goal_photo_tau: 0.03          # colour tolerance (sim colours are exact; ~0.1 for a real camera)
+  goal_photo_depth_tol_m: 0.05  # keyframe depth agreement, x (1 + z)
+  goal_photo_nats: 50.0         # share x this is added to a candidate's score
+  goal_min_photo: 0.5           # refused (no match) below this confirmed share
   track_scan: true              # rnr_nav_check: the filter also weighs the depth on the occupancy map
   track_scan_points: 100
   track_scan_kappa: 20.0

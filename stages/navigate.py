@@ -11,11 +11,13 @@ import numpy as np
 from tqdm import tqdm
 
 from rnr.config import Config
+from rnr.data.store import load_scene
 from rnr.data.synthetic import make_scene
 from rnr.io.atomic import atomic_write_json
 from rnr.localization.pose import CameraTilt
 from rnr.mapping.fusion import load_map
 from rnr.navigation.episodes import EpisodeRecorder, landmark_pairs, run_episode
+from rnr.navigation.keyframes import KeyframeAppearance
 from rnr.navigation.methods import LABELS, NAV_METHODS, build_method
 from rnr.navigation.navigation_figures import plot_episodes, plot_goal_views
 from rnr.navigation.navigator import Navigator
@@ -40,9 +42,11 @@ def main(cfg: Config) -> str:
         scene = make_scene(cfg.synthetic, cfg.seed, kind)
         occ = OccupancyMap.load(MAPS / kind / "occupancy.npz")
         occupancies[kind] = occ
+        mapping = load_scene(MAPS / kind / "mapping.npz")  # the mapping bag's frames: the keyframe check's
+        keyframes = KeyframeAppearance.from_scene(mapping, cfg.navigation)
         maps = {k: load_map(MAPS / kind / f"map_{k}.pt", cfg.model.map, cfg.model.encoder.latent_dim,
                             weight=v.weight, pe=v.pe) for k, v in variants.items()}
-        floor = float(np.asarray(load_scene_T_align(MAPS / kind))[2, 3])
+        floor = float(np.asarray(mapping.T_align)[2, 3])
         pairs = landmark_pairs([m.name for m in scene.landmarks])
         for method in NAV_METHODS:
             for start, goal in tqdm(pairs, desc=f"{kind} {method}", unit="episode", leave=False):
@@ -51,7 +55,8 @@ def main(cfg: Config) -> str:
                 # the map's world is the simulator's shifted by the floor estimate of the mapping bag
                 tilt = CameraTilt(robot.tilt.height + floor, robot.tilt.pitch, robot.tilt.roll)
                 robot.tilt = tilt
-                localizer, locate_goal = build_method(method, cfg, models, maps, robot.K, tilt, seed, occ)
+                localizer, locate_goal = build_method(method, cfg, models, maps, robot.K, tilt, seed, occ,
+                                                      keyframes)
                 navigator = Navigator(localizer, occ, cfg.navigation, locate_goal)
                 recorder = EpisodeRecorder()
                 result = run_episode(robot, navigator, kind, method, start, goal, cfg.navigation, on_frame=recorder)
@@ -88,13 +93,6 @@ def main(cfg: Config) -> str:
 
 def _ms(value: float | None) -> str:
     return "n/a" if value is None else f"{value:.1f}"
-
-
-def load_scene_T_align(env_dir: Path) -> np.ndarray:
-    """The mapping drive's T_align (the map world relative to the recorded one)."""
-    from rnr.data.store import load_scene
-
-    return load_scene(env_dir / "mapping.npz").T_align
 
 
 if __name__ == "__main__":

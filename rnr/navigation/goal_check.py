@@ -34,6 +34,7 @@ log-likelihood to the heatmap's, as a laser adds its term in AMCL.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -200,19 +201,32 @@ class GoalCheck:
     log_prob: np.ndarray
     log_likelihood: np.ndarray
     chosen: int
+    photo: np.ndarray | None = None
+    """[k] the candidates' photometric shares (:mod:`rnr.navigation.keyframes`), None without that check."""
+
+    @property
+    def photo_share(self) -> float:
+        """The chosen pose's photometric share (nan without the keyframe check)."""
+        return math.nan if self.photo is None else float(self.photo[self.chosen])
 
 
-def check_goal(hm: Heatmap, field: LikelihoodField, scan: Scan, cfg: NavigationConfig) -> GoalCheck:
-    """The goal pose: the heatmap candidate (refined) with the best heatmap log-probability + scan log-likelihood."""
+def check_goal(hm: Heatmap, field: LikelihoodField, scan: Scan, cfg: NavigationConfig,
+               appearance: Callable[[np.ndarray], np.ndarray] | None = None) -> GoalCheck:
+    """The goal pose: the heatmap candidate (refined) with the best heatmap log-probability + scan log-likelihood
+    (+ ``cfg.goal_photo_nats`` x its photometric share, when ``appearance(poses [k, 3]) -> shares [k]`` is given)."""
     poses, log_prob = heatmap_candidates(hm, cfg.goal_candidates)
     if len(poses) == 0:
         raise ValueError("check_goal: the heatmap has no finite entry")
     refined, ll = refine_poses(field, scan, poses, cfg.goal_refine_m, cfg.goal_refine_deg)
     total = log_prob + ll
+    photo = None
+    if appearance is not None:
+        photo = np.asarray(appearance(refined), dtype=np.float64).reshape(len(refined))
+        total = total + cfg.goal_photo_nats * photo
     j = int(np.argmax(total))
     far = np.hypot(*(refined[:, :2] - refined[j, :2]).T) > cfg.goal_margin_m
     margin = float(total[j] - total[far].max()) if far.any() else math.inf
-    return GoalCheck(refined[j], field.inlier_share(refined[j], scan), margin, refined, log_prob, ll, j)
+    return GoalCheck(refined[j], field.inlier_share(refined[j], scan), margin, refined, log_prob, ll, j, photo)
 
 
 class ParticleScanLikelihood:

@@ -1,4 +1,4 @@
-"""The two navigation systems of Table III, built on one environment's maps.
+"""The navigation systems of Table III (and one beyond it), built on one environment's maps.
 
 * ``rnr_nav``: RNR-Nav, the proposed model's correlation localizer with the particle filter; the
   goal image is located by the same correlation localizer.
@@ -6,6 +6,9 @@
   :mod:`rnr.navigation.goal_check`): the goal pose is the heatmap mode (of the first ``goal_candidates``,
   refined) that the goal depth fits best, instead of the heatmap's peak alone; and, with
   ``navigation.track_scan``, the particle filter also weighs each frame's depth on the occupancy map.
+  With ``navigation.goal_photo`` the candidates are also scored by how much of the goal image the mapping
+  drive's keyframes confirm from there (:mod:`rnr.navigation.keyframes`), and a goal they do not confirm
+  is refused.
 * ``rnr_map_optim``: the original RNR-Map (unweighted, PE-less maps, plain rotation): its correlation
   localizer locates the start and the goal, then optimisation-based tracking refines the pose.
 """
@@ -35,13 +38,14 @@ from rnr.navigation.goal_check import (
     check_goal,
     scan_from_depth,
 )
+from rnr.navigation.keyframes import KeyframeAppearance, goal_points
 from rnr.navigation.navigator import GoalNotFound
 from rnr.navigation.occupancy import OccupancyMap
 from rnr.training.autoencoder import RNRMapModel
 from rnr.training.localizer import load_localization_net
 
 NAV_METHODS = ("rnr_nav", "rnr_nav_check", "rnr_map_optim")
-LABELS = {"rnr_nav": "RNR-Nav", "rnr_nav_check": "RNR-Nav + occupancy check", "rnr_map_optim": "RNR-Map w/ Optim."}
+LABELS = {"rnr_nav": "RNR-Nav", "rnr_nav_check": "RNR-Nav + goal check", "rnr_map_optim": "RNR-Map w/ Optim."}
 NETS = Path("models/localizer")
 """Where ``train_localizer`` writes the nets (``<key>.pt``)."""
 
@@ -79,42 +83,72 @@ class HeatmapGoal:
 
 class CheckedGoal:
     """``locate_goal`` whose pose is the heatmap mode that the goal depth fits best on the occupancy map
-    (:func:`rnr.navigation.goal_check.check_goal`); the confidence is that fit's inlier share (refused below
-    ``navigation.goal_min_inliers``).  A goal that another place, farther than ``goal_margin_m``, explains
-    within ``goal_min_margin`` nats raises :class:`GoalNotFound` (``ambiguous``): the robot says it cannot
-    tell where the goal is instead of driving to one of the places.  ``last`` keeps the last :class:`GoalCheck`."""
+    (:func:`rnr.navigation.goal_check.check_goal`) and, with ``appearance`` (the mapping drive's keyframes,
+    :mod:`rnr.navigation.keyframes`), that looks most like what the keyframes saw from there.
 
-    confidence_param = "navigation.goal_min_inliers"
+    Refusals (:class:`GoalNotFound`):
 
-    def __init__(self, localizer: CorrelationLocalizer, occupancy: OccupancyMap, K: np.ndarray, cfg: NavigationConfig):
-        self.localizer, self.K, self.cfg = localizer, np.asarray(K, dtype=np.float64), cfg
+    * ``low_inliers``: fewer than ``navigation.goal_min_inliers`` of the goal depth's points fit the occupancy map
+      (without ``appearance`` the Navigator refuses the same goal as ``low_confidence``);
+    * ``ambiguous``: another place, farther than ``goal_margin_m``, scores within ``goal_min_margin`` nats:
+      the robot says it cannot tell where the goal is instead of driving to one of the places (checked last);
+    * ``no_match``: with ``appearance``, less than ``navigation.goal_min_photo`` of the goal's points are
+      confirmed by a keyframe at the chosen pose (a goal image from somewhere else).
+
+    The returned confidence is the photometric share (the inlier share without ``appearance``), which the
+    Navigator holds against ``min_confidence`` / ``confidence_param``.
+
+    ``last`` keeps the last :class:`GoalCheck`."""
+
+    def __init__(self, localizer: CorrelationLocalizer, occupancy: OccupancyMap, K: np.ndarray, cfg: NavigationConfig,
+                 appearance: KeyframeAppearance | None = None):
+        self.localizer, self.K, self.cfg, self.appearance = localizer, np.asarray(K, dtype=np.float64), cfg, appearance
         self.field = LikelihoodField(occupancy, cfg.goal_scan_sigma_m, cfg.goal_scan_kappa)
-        self.min_confidence = cfg.goal_min_inliers
+        if appearance is None:
+            self.min_confidence, self.confidence_param = cfg.goal_min_inliers, "navigation.goal_min_inliers"
+        else:
+            self.min_confidence, self.confidence_param = cfg.goal_min_photo, "navigation.goal_min_photo"
         self.last: GoalCheck | None = None
 
     def __call__(self, rgb: np.ndarray, depth: np.ndarray, tilt: CameraTilt | None) -> tuple[np.ndarray, float]:
         tilt = tilt or self.localizer.tilt
         hm = self.localizer.heatmap(rgb, depth, tilt)
-        self.last = check_goal(hm, self.field, scan_from_depth(depth, self.K, tilt, self.cfg), self.cfg)
+        shares = None
+        if self.appearance is not None:
+            points = goal_points(rgb, depth, self.K, tilt, self.cfg)
+            shares = lambda poses: self.appearance.share(poses, points, tilt)  # noqa: E731
+        self.last = check_goal(hm, self.field, scan_from_depth(depth, self.K, tilt, self.cfg), self.cfg, shares)
+        if self.appearance is not None and not self.last.inliers >= self.cfg.goal_min_inliers:
+            raise GoalNotFound(f"goal image does not fit the occupancy map: inlier share {self.last.inliers:.3g} is "
+                               f"below navigation.goal_min_inliers = {self.cfg.goal_min_inliers}", "low_inliers",
+                               self.last.inliers)
+        if self.appearance is not None and not self.last.photo_share >= self.cfg.goal_min_photo:
+            raise GoalNotFound(f"goal image matches nothing the mapping drive saw: a keyframe confirms "
+                               f"{self.last.photo_share:.3g} of its points at the best pose, below "
+                               f"navigation.goal_min_photo = {self.cfg.goal_min_photo}", "no_match",
+                               self.last.photo_share)
         if self.last.margin < self.cfg.goal_min_margin:
             raise GoalNotFound(f"goal image is ambiguous: a place more than navigation.goal_margin_m = "
                                f"{self.cfg.goal_margin_m} m away fits it within {self.last.margin:.2f} nats, below "
                                f"navigation.goal_min_margin = {self.cfg.goal_min_margin}", "ambiguous",
                                self.last.margin)
-        return self.last.xya, self.last.inliers
+        confidence = self.last.inliers if self.appearance is None else self.last.photo_share
+        return self.last.xya, confidence
 
 
 def build_method(method: str, cfg: Config, models: dict[str, RNRMapModel], maps: dict[str, GlobalMap],
-                 K: np.ndarray, tilt: CameraTilt, seed: int, occupancy: OccupancyMap | None = None
-                 ) -> tuple[Localizer, Callable]:
+                 K: np.ndarray, tilt: CameraTilt, seed: int, occupancy: OccupancyMap | None = None,
+                 keyframes: KeyframeAppearance | None = None) -> tuple[Localizer, Callable]:
     """(localizer, locate_goal) of ``method`` on one environment; ``models`` / ``maps`` keyed ``rnr_map`` /
     ``proposed``, the localizer nets at ``models/localizer/<key>.pt``; ``occupancy`` is needed by
-    ``rnr_nav_check``."""
+    ``rnr_nav_check``, and ``keyframes`` too when ``navigation.goal_photo`` is on."""
     lc = cfg.localization
     if method in ("rnr_nav", "rnr_nav_check"):
         net, _ = load_localization_net(NETS / "proposed.pt", lc)  # one read serves the tracker and the goal
         if method == "rnr_nav_check" and occupancy is None:
             raise ValueError("rnr_nav_check needs the environment's occupancy map")
+        if method == "rnr_nav_check" and cfg.navigation.goal_photo and keyframes is None:
+            raise ValueError("rnr_nav_check with navigation.goal_photo needs the mapping drive's keyframes")
         extra = ParticleScanLikelihood(occupancy, K, cfg.navigation) \
             if method == "rnr_nav_check" and cfg.navigation.track_scan else None
         track = CorrelationLocalizer(models["proposed"].encoder, net, maps["proposed"], K, lc, cfg.particle_filter,
@@ -122,7 +156,8 @@ def build_method(method: str, cfg: Config, models: dict[str, RNRMapModel], maps:
         goal = CorrelationLocalizer(models["proposed"].encoder, net, maps["proposed"], K, lc, None, tilt=tilt)
         if method == "rnr_nav":
             return track, HeatmapGoal(goal, cfg.navigation)
-        return track, CheckedGoal(goal, occupancy, K, cfg.navigation)
+        return track, CheckedGoal(goal, occupancy, K, cfg.navigation,
+                                  keyframes if cfg.navigation.goal_photo else None)
     if method == "rnr_map_optim":
         net, _ = load_localization_net(NETS / "rnr_map.pt", lc)
         corr = CorrelationLocalizer(models["rnr_map"].encoder, net, maps["rnr_map"], K, lc, None, tilt=tilt)

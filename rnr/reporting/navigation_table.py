@@ -15,7 +15,7 @@ from rnr.reporting.inputs import fmt, hz, mapping, number, numeric_extras, secti
 METHODS = ("rnr_map_optim", "rnr_nav")  # the paper's row order
 OPTIONAL_METHODS = ("rnr_nav_check",)  # beyond the paper: a row when navigation.json has it
 METHOD_LABELS = {"rnr_map_optim": "RNR-Map w/ Optim.", "rnr_nav": "RNR-Nav (ours)",
-                 "rnr_nav_check": "RNR-Nav + occupancy check (beyond the paper)"}
+                 "rnr_nav_check": "RNR-Nav + goal check (beyond the paper)"}
 ENVIRONMENTS = ("laboratory", "corridor")
 ENV_LABELS = {"laboratory": "Laboratory", "corridor": "Corridor", "total": "Total"}
 # Table III of the paper (real Jackal runs): successes k of n per environment, localization ms
@@ -96,10 +96,13 @@ def navigation_markdown(nav: dict[str, Any]) -> str:
     text = ("\n".join(rows) + "\n\nOurs: simulated Laboratory and Corridor environments; the paper's: a real Jackal "
             "UGV with a Kinect v1.\n")
     if "rnr_nav_check" in nav:
-        text += ("\nRNR-Nav + occupancy check (beyond the paper, rnr/navigation/goal_check.py): the goal pose is the "
-                 "correlation heatmap mode (of the first `navigation.goal_candidates`, refined) that the goal image's "
-                 "depth fits best on the occupancy map, instead of the heatmap's peak; with `navigation.track_scan` "
-                 "the particle filter also weighs each frame's depth on the occupancy map's likelihood field.\n")
+        text += ("\nRNR-Nav + goal check (beyond the paper, rnr/navigation/goal_check.py and keyframes.py): the goal "
+                 "pose is the correlation heatmap mode (of the first `navigation.goal_candidates`, refined) that the "
+                 "goal image's depth fits best on the occupancy map and, with `navigation.goal_photo`, that the "
+                 "mapping drive's keyframes confirm best (same depth, same colour), instead of the heatmap's peak; a "
+                 "goal the keyframes do not confirm, or that two places explain alike, is refused; with "
+                 "`navigation.track_scan` the particle filter also weighs each frame's depth on the occupancy map's "
+                 "likelihood field.\n")
     return text
 
 
@@ -114,7 +117,7 @@ def navigation_latex(nav: dict[str, Any]) -> str:
              r"\textbf{Loc. Time($\boldsymbol{ms}$)} $\downarrow$ \\ \midrule"]
     labels = {"rnr_map_optim": r"\begin{tabular}[c]{@{}c@{}}RNR-Map\\ w/ Optim.\end{tabular}",
               "rnr_nav": r"\textbf{RNR-Nav (Ours)}",
-              "rnr_nav_check": r"\begin{tabular}[c]{@{}c@{}}RNR-Nav\\ + occupancy check\end{tabular}"}
+              "rnr_nav_check": r"\begin{tabular}[c]{@{}c@{}}RNR-Nav\\ + goal check\end{tabular}"}
     rows = _rows(nav)
     for j, method in enumerate(rows):
         r = nav[method]

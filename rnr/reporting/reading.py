@@ -263,8 +263,9 @@ def _nav_paragraph(nav: dict[str, Any]) -> str:
                  f"{p['rnr_map_optim']['loc_ms']:.0f} ms, {paper_ratio:.1f}×)")
     if "rnr_nav_check" in nav:
         c = nav["rnr_nav_check"]
-        text += (f". Beyond the paper, RNR-Nav + occupancy check (the goal pose chosen among the heatmap's modes by "
-                 f"how the goal depth fits the occupancy map, and the filter weighing each frame's depth there too) "
+        text += (f". Beyond the paper, RNR-Nav + goal check (the goal pose chosen among the heatmap's modes by "
+                 f"how the goal depth fits the occupancy map and how much of the goal image the mapping drive's "
+                 f"keyframes confirm, and the filter weighing each frame's depth on the occupancy map too) "
                  f"reaches the goal in {c['total']['k']} of {c['total']['n']} episodes "
                  f"(laboratory {c['laboratory']['k']}/{c['laboratory']['n']}, corridor "
                  f"{c['corridor']['k']}/{c['corridor']['n']}) at {_f(c['loc_ms'], 1)} ms per step")

@@ -281,13 +281,13 @@ def test_the_occupancy_check_row_appears_when_navigation_json_has_it(tmp_path):
     report, readme = build(tmp_path)
     tables = tmp_path / "reports/tables"
     nav_md = (tables / "navigation.md").read_text()
-    assert "| RNR-Nav + occupancy check (beyond the paper) | Laboratory | 60.0 (12/20) | – | 55.0 (18.18 Hz) | – |" \
+    assert "| RNR-Nav + goal check (beyond the paper) | Laboratory | 60.0 (12/20) | – | 55.0 (18.18 Hz) | – |" \
         in nav_md
     assert "| **Total** | **46.9 (15/32)** | – |" in nav_md
     tex = (tables / "navigation.tex").read_text()
-    assert r"+ occupancy check" in tex and tex.count(r"\midrule") == 3
-    assert "RNR-Nav + occupancy check" in readme and "15 of 32 episodes" in readme
+    assert r"+ goal check" in tex and tex.count(r"\midrule") == 3
+    assert "RNR-Nav + goal check" in readme and "15 of 32 episodes" in readme
     # without it the table keeps the paper's two methods
     write_inputs(tmp_path)
     build(tmp_path)
-    assert "occupancy check" not in (tables / "navigation.md").read_text()
+    assert "goal check" not in (tables / "navigation.md").read_text()
