@@ -153,6 +153,7 @@ optim:
 navigation:
   robot_length: 0.51           # Jackal footprint
   robot_width: 0.43
+  robot_height: 0.6            # sim: obstacles with their underside above this (table tops) do not collide
   safety_margin: 0.1
   occupancy_resolution: 0.05
   forward_m: 0.25
@@ -208,6 +209,7 @@ navigation:
   goal_photo_depth_tol_m: 0.05  # keyframe depth agreement, x (1 + z)
   goal_photo_nats: 50.0         # share x this is added to a candidate's score
   goal_min_photo: 0.5           # refused (no match) below this confirmed share
+  start_check: true             # rnr_nav_check: the first frame is located like the goal; the filter starts there
   track_scan: true              # rnr_nav_check: the filter also weighs the depth on the occupancy map
   track_scan_points: 100
   track_scan_kappa: 20.0
@@ -233,3 +235,6 @@ bench:
   min_repeats: 3
   memory: true
   threads: 0
+
+runtime:                       # how stages run, not what they compute (no stage lists it as a DVC param)
+  scene_cache: 0               # training: scenes kept in memory per process (0 = all read up front; ScanNet: e.g. 16)

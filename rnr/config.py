@@ -260,6 +260,7 @@ class NavigationConfig:
 
     robot_length: float = param(0.51, "Jackal footprint length, metres", gt=0)
     robot_width: float = param(0.43, "Jackal footprint width, metres", gt=0)
+    robot_height: float = param(0.6, "sim: the Jackal with its Kinect mount is this tall; obstacles whose underside is higher (table tops) do not collide, metres (keep obstacle_max_height at or above it)", gt=0)
     safety_margin: float = param(0.1, "obstacles are inflated by the robot radius plus this, metres", ge=0)
     occupancy_resolution: float = param(0.05, "occupancy grid cell, metres", gt=0)
     forward_m: float = param(0.25, "the forward action's travel, metres", gt=0)
@@ -315,6 +316,7 @@ class NavigationConfig:
     goal_photo_depth_tol_m: float = param(0.05, "rnr_nav_check keyframe check: a keyframe sees a point when its depth agrees within this x (1 + z), metres", gt=0)
     goal_photo_nats: float = param(50.0, "rnr_nav_check: the photometric share (0-1) times this is added to a candidate's log-probability + scan log-likelihood, nats", ge=0)
     goal_min_photo: float = param(0.5, "rnr_nav_check: GoalNotFound (no match) when less than this share of the goal's points is confirmed by a keyframe at the chosen pose", ge=0, le=1)
+    start_check: bool = param(True, "rnr_nav_check: the first frame is located like the goal image (occupancy and keyframe check) and the filter starts around that pose; false, or when it is not found: the filter starts from its heatmap")
     track_scan: bool = param(True, "rnr_nav_check: the particle filter also weighs each frame's depth on the occupancy map's likelihood field (false: the goal check alone)")
     track_scan_points: int = param(100, "rnr_nav_check tracking: at most this many obstacle-band and this many floor points per frame", ge=1)
     track_scan_kappa: float = param(20.0, "rnr_nav_check tracking: the frame's scan log-likelihood is divided by this", gt=0)
@@ -332,6 +334,14 @@ class BagsConfig:
     tf_static_topic: str = param("/tf_static", "tf2_msgs/msg/TFMessage static transforms (camera mount)")
     max_sync_s: float = param(0.02, "colour, depth, odometry and pose messages within this many seconds are one frame", gt=0)
     compress: bool = param(True, "zstd-compress the MCAP chunks of written bags (rosbag2 storage compression)")
+
+
+@dataclass
+class RuntimeConfig:
+    """How stages run, not what they compute: no stage lists this section as a DVC param, since changing it
+    changes memory and speed, never a result."""
+
+    scene_cache: int = param(0, "training stages: resized scenes each process keeps in memory, reading the others when a step draws them (0 = the whole split read up front; for ScanNet under torchrun, e.g. 16)", ge=0)
 
 
 @dataclass
@@ -371,6 +381,7 @@ class Config:
     navigation: NavigationConfig = section(NavigationConfig, "RNR-Nav simulation")
     bags: BagsConfig = section(BagsConfig, "ROS 2 bag topics")
     bench: BenchConfig = section(BenchConfig, "benchmarks")
+    runtime: RuntimeConfig = section(RuntimeConfig, "execution settings that do not change results")
 
     def __post_init__(self) -> None:
         s = self.synthetic
@@ -378,6 +389,10 @@ class Config:
             raise ConfigError(f"synthetic.min_rooms ({s.min_rooms}) exceeds synthetic.max_rooms ({s.max_rooms})")
         if s.camera_height_min > s.camera_height_max:
             raise ConfigError("synthetic.camera_height_min exceeds synthetic.camera_height_max")
+        n = self.navigation
+        if n.obstacle_max_height < n.robot_height:
+            raise ConfigError(f"navigation.obstacle_max_height ({n.obstacle_max_height}) is below navigation.robot_height "
+                              f"({n.robot_height}): the occupancy map would miss obstacles the robot hits")
         t = self.train_autoencoder
         if t.context_every >= t.clip_frames:
             raise ConfigError("train_autoencoder.context_every must be below train_autoencoder.clip_frames "

@@ -26,7 +26,8 @@ FIGURE = Path(f"reports/figures/loss_{VARIANT.tag}.png")
 
 def main(cfg: Config) -> str:
     with distributed(cfg.device) as ctx:
-        summary = train_autoencoder(cfg, VARIANT, load_split(RESIZED, "train"), MODEL, CHECKPOINT, ctx=ctx)
+        scenes = load_split(RESIZED, "train", cfg.runtime.scene_cache)
+        summary = train_autoencoder(cfg, VARIANT, scenes, MODEL, CHECKPOINT, ctx=ctx)
     if not ctx.is_main:
         return f"rank {ctx.rank} of {ctx.world_size} done"
     history = summary.pop("history")

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import zipfile
+from collections import OrderedDict
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -74,3 +76,43 @@ def load_scene(path: Path | str) -> SceneFrames:
         if len(arrays[key]) != n:
             raise DataError(f"{path}: {key} has {len(arrays[key])} frames, frame_ids has {n}")
     return SceneFrames(name=meta["name"], info=meta["info"], **arrays)
+
+
+class LazyScenes(Sequence):
+    """The scenes of ``paths`` as a sequence that reads a scene when it is indexed and keeps at most ``cache``
+    of them in memory (least recently used dropped first).  Training draws give the same scenes as from a
+    list of all of them loaded up front, so results do not depend on ``cache``; only memory does (one
+    process holds ``cache`` scenes, not the whole split).  Missing files are refused at construction."""
+
+    def __init__(self, paths: list[Path | str], cache: int):
+        if cache < 1:
+            raise ValueError(f"LazyScenes: cache must be >= 1 scene, got {cache}")
+        self.paths = [Path(p) for p in paths]
+        missing = [str(p) for p in self.paths if not p.is_file()]
+        if missing:
+            raise DataError(f"{missing[0]}: no such scene file (run the resize stage)"
+                            + (f"; {len(missing) - 1} more missing" if len(missing) > 1 else ""))
+        self.cache = int(cache)
+        self._loaded: OrderedDict[int, SceneFrames] = OrderedDict()
+        self.loads = 0
+        """How many times a file was read (a cache miss each)."""
+
+    def __len__(self) -> int:
+        return len(self.paths)
+
+    def __getitem__(self, i: int) -> SceneFrames:  # type: ignore[override]
+        if not isinstance(i, (int, np.integer)):
+            raise TypeError(f"LazyScenes indices are integers, got {type(i).__name__}")
+        i = int(i)
+        if not -len(self) <= i < len(self):
+            raise IndexError(f"scene {i} of {len(self)}")
+        i %= len(self)
+        if i in self._loaded:
+            self._loaded.move_to_end(i)
+            return self._loaded[i]
+        scene = load_scene(self.paths[i])
+        self.loads += 1
+        self._loaded[i] = scene
+        while len(self._loaded) > self.cache:
+            self._loaded.popitem(last=False)
+        return scene

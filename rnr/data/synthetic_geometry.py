@@ -118,6 +118,11 @@ class Layout:
     obstacles: list[Obstacle]
     height: float
 
+    def below(self, height: float) -> Layout:
+        """This layout as a robot ``height`` metres tall meets it: without the obstacles whose underside is at or
+        above ``height`` (a table top it drives under).  Walls always stay."""
+        return Layout(self.rooms, self.doors, [o for o in self.obstacles if o.lo[2] < height], self.height)
+
     @functools.cached_property
     def walls(self) -> list[tuple[np.ndarray, np.ndarray, str]]:
         """The walls as boxes ``(lo [3], hi [3], label)``: straight runs cut at the doors, and lintels."""

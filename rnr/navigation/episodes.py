@@ -159,10 +159,12 @@ def bag_odometry_deltas(frames: list[BagFrame]) -> Iterator[np.ndarray | None]:
         prev = f.odometry
 
 
-def replay_estimates(path: Path | str, cfg: BagsConfig, localizer: Localizer, tilt) -> np.ndarray:
-    """Feed a recorded bag's frames and odometry through ``localizer`` (reset first) -> estimates [T, 3]."""
+def replay_estimates(path: Path | str, cfg: BagsConfig, localizer: Localizer, tilt,
+                     initial: np.ndarray | None = None) -> np.ndarray:
+    """Feed a recorded bag's frames and odometry through ``localizer`` (reset first, around ``initial`` (x, y,
+    alpha) when the episode's ``start_check`` event found one) -> estimates [T, 3]."""
     frames = read_jackal_bag(path, cfg)
-    localizer.reset()
+    localizer.reset(initial)
     deltas = bag_odometry_deltas(frames)
     out = [localizer.step(f.rgb, f.depth, d, tilt).xya for f, d in zip(frames, deltas, strict=True)]
     return np.array(out).reshape(-1, 3)

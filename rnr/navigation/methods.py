@@ -100,6 +100,9 @@ class CheckedGoal:
 
     ``last`` keeps the last :class:`GoalCheck`."""
 
+    locates_start = True
+    """With ``navigation.start_check`` the Navigator also locates the first frame with it (the filter's start)."""
+
     def __init__(self, localizer: CorrelationLocalizer, occupancy: OccupancyMap, K: np.ndarray, cfg: NavigationConfig,
                  appearance: KeyframeAppearance | None = None):
         self.localizer, self.K, self.cfg, self.appearance = localizer, np.asarray(K, dtype=np.float64), cfg, appearance

@@ -157,8 +157,30 @@ class Navigator:
         if self.target is None:
             raise ValueError("Navigator.act called before set_goal")
         odometry_delta = check_odometry(odometry_delta)
+        if self.steps == 0 and self.last_estimate is None and self.cfg.start_check \
+                and getattr(self.locate_goal, "locates_start", False):
+            self._check_start(rgb, depth, tilt)
         estimate = self.localizer.step(rgb, depth, odometry_delta, tilt)
         return self.decide(estimate, odometry_delta)
+
+    def _check_start(self, rgb: np.ndarray, depth: np.ndarray, tilt: CameraTilt | None) -> None:
+        """Locate the first frame as a goal image is located; when found, the localizer starts around that pose
+        (an event ``start_check`` says where, or why not: then the filter starts from its own heatmap)."""
+        t0 = time.perf_counter()
+        event: dict = {"step": 0, "kind": "start_check"}
+        try:
+            xya, confidence = self.locate_goal(rgb, depth, tilt)
+            min_confidence = getattr(self.locate_goal, "min_confidence", self.cfg.goal_min_confidence)
+            if not float(confidence) >= min_confidence:
+                raise GoalNotFound("start frame below the locator's confidence", "low_confidence", float(confidence))
+        except GoalNotFound as err:
+            event.update(found=False, reason=err.reason)
+        else:
+            xya = np.asarray(xya, dtype=np.float64)
+            self.localizer.reset(xya)
+            event.update(found=True, x=float(xya[0]), y=float(xya[1]), yaw=float(xya[2]), confidence=float(confidence))
+        event["ms"] = 1e3 * (time.perf_counter() - t0)
+        self.events.append(event)
 
     def decide(self, estimate: Estimate, odometry_delta: np.ndarray | None = None) -> Action:
         """The navigation module alone: the action for a pose ``estimate`` (``odometry_delta`` [3] is the

@@ -153,11 +153,13 @@ class SimRobot:
         self.odometry_pose: np.ndarray | None = None
         self.collided = False
         self.steps = 0
+        self.blocking = scene.layout.below(cfg.robot_height)
+        """The layout as the robot meets it: obstacles it drives under (underside above ``robot_height``) left out."""
 
     # state ---------------------------------------------------------------------------
     def collides(self, pose_xya: np.ndarray) -> np.ndarray:
-        """[...] whether the footprint at ``pose_xya`` [..., 3] hits something."""
-        return footprint_collides(self.scene.layout, pose_xya, self.cfg.robot_length, self.cfg.robot_width)
+        """[...] whether the footprint at ``pose_xya`` [..., 3] hits a wall or an obstacle lower than the robot."""
+        return footprint_collides(self.blocking, pose_xya, self.cfg.robot_length, self.cfg.robot_width)
 
     def reset(self, pose_xya) -> None:
         """Place the robot at ``pose_xya`` (x, y, alpha); ValueError if its footprint collides there."""

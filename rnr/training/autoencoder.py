@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -27,7 +28,7 @@ from torch import nn
 from tqdm import tqdm
 
 from rnr.config import Config, ModelConfig, TrainAutoencoderConfig, to_dict
-from rnr.data.store import SceneFrames, load_scene
+from rnr.data.store import LazyScenes, SceneFrames, load_scene
 from rnr.errors import DataError
 from rnr.io.atomic import atomic_write_bytes
 from rnr.mapping import MapEncoder, MapGrid, grid_for_scene, register_frames, weighted_map
@@ -155,7 +156,7 @@ class ClipDraw:
     generator: torch.Generator
 
 
-def draw_clip(scenes: list[SceneFrames], cfg: TrainAutoencoderConfig, model_cfg: ModelConfig, seed: int,
+def draw_clip(scenes: Sequence[SceneFrames], cfg: TrainAutoencoderConfig, model_cfg: ModelConfig, seed: int,
               step: int, clip: int = 0) -> ClipDraw:
     """Clip ``clip`` of ``step``: deterministic given ``(seed, step, clip)``, whichever process draws it."""
     rng, gen = step_rng(seed, step, stream=clip)
@@ -235,7 +236,7 @@ def piece_loss(pred: dict[str, torch.Tensor], rays: dict[str, torch.Tensor], fir
     return l1_rgb + depth_weight * l1_depth, parts, None
 
 
-def training_step(model: RNRMapModel, scenes: list[SceneFrames], cfg: TrainAutoencoderConfig, seed: int,
+def training_step(model: RNRMapModel, scenes: Sequence[SceneFrames], cfg: TrainAutoencoderConfig, seed: int,
                   step: int, ctx: DistContext | None = None,
                   forward: nn.Module | None = None) -> tuple[torch.Tensor, dict[str, float]]:
     """This process's loss of ``step`` and the step's statistics over all processes.
@@ -264,8 +265,9 @@ def training_step(model: RNRMapModel, scenes: list[SceneFrames], cfg: TrainAutoe
                   "psnr": -10.0 * math.log10(max(mse, 1e-10))}
 
 
-def load_split(resized_dir: Path, split: str) -> list[SceneFrames]:
-    """Every resized scene of ``split`` (in ``index.json`` order)."""
+def load_split(resized_dir: Path, split: str, cache: int = 0) -> Sequence[SceneFrames]:
+    """Every resized scene of ``split`` (in ``index.json`` order): all read now (``cache`` 0), or a
+    :class:`~rnr.data.store.LazyScenes` that reads them when drawn and keeps ``cache`` in memory."""
     import json
 
     index_path = resized_dir / "index.json"
@@ -273,10 +275,12 @@ def load_split(resized_dir: Path, split: str) -> list[SceneFrames]:
         index = json.loads(index_path.read_text())
     except FileNotFoundError:
         raise DataError(f"{index_path}: missing (run the resize stage)") from None
-    scenes = [load_scene(resized_dir / split / s["file"]) for s in index["splits"][split]["scenes"]]
-    if not scenes:
+    paths = [resized_dir / split / s["file"] for s in index["splits"][split]["scenes"]]
+    if not paths:
         raise DataError(f"{index_path}: split {split} has no scenes")
-    return scenes
+    if cache:
+        return LazyScenes(paths, cache)
+    return [load_scene(p) for p in paths]
 
 
 def checkpoint_config(cfg: Config, variant: Variant) -> dict[str, Any]:
@@ -285,7 +289,7 @@ def checkpoint_config(cfg: Config, variant: Variant) -> dict[str, Any]:
             "train": to_dict(cfg.train_autoencoder), "data": to_dict(cfg.data), "synthetic": to_dict(cfg.synthetic)}
 
 
-def train_autoencoder(cfg: Config, variant: Variant, scenes: list[SceneFrames], model_path: Path,
+def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrames], model_path: Path,
                       checkpoint_path: Path, stop_after: int | None = None,
                       ctx: DistContext | None = None) -> dict[str, Any]:
     """Train one variant, resuming from ``checkpoint_path`` when it holds a compatible checkpoint.

@@ -20,6 +20,12 @@ cross-entropy with the log heatmap; Adam with a linear warm-up and a cosine deca
 the held-out queries' top-1 accuracy goes into the history (the validation curve of the loss figure).
 Randomness comes from ``(seed, step)`` only, so a run resumed from a checkpoint equals an uninterrupted
 one.
+
+Under ``torchrun --nproc_per_node=N`` (:mod:`rnr.training.distributed`) every process draws the whole step
+and takes a contiguous share of its ``batch`` queries (:func:`~rnr.training.distributed.shard_range`); the
+net is wrapped in DistributedDataParallel, and each share's loss is its cross-entropy *sum* over the
+step's queries used on all processes, so the averaged gradient is the whole step's.  The result does not
+depend on the number of processes (up to float summation order).  Only rank 0 writes files.
 """
 
 from __future__ import annotations
@@ -27,6 +33,7 @@ from __future__ import annotations
 import io
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -34,6 +41,7 @@ from typing import Any
 import numpy as np
 import torch
 from torch import Tensor
+from torch.nn.parallel import DistributedDataParallel
 from tqdm import tqdm
 
 from rnr.config import Config, LocalizationConfig, MapConfig, to_dict
@@ -42,12 +50,13 @@ from rnr.device import resolve_device
 from rnr.errors import DataError
 from rnr.io.atomic import atomic_write_bytes
 from rnr.localization.heatmap import Heatmap
-from rnr.localization.net import LocalizationNet
+from rnr.localization.net import KeyMap, LocalizationNet
 from rnr.localization.pose import camera_tilt, planar_pose
 from rnr.localization.query import query_map
 from rnr.mapping import GlobalMap, MapEncoder, grid_for_scene, register_frames
 from rnr.training.autoencoder import Variant, frames_to_tensors, load_model
 from rnr.training.checkpoint import load_checkpoint, restore, save_checkpoint, step_rng
+from rnr.training.distributed import DistContext, all_reduce_sum, barrier, shard_range
 from rnr.training.schedule import warmup_cosine
 
 METHODS = ("rnr_map", "proposed")
@@ -200,6 +209,19 @@ def heatmap_loss(log_prob: Tensor, target: Tensor) -> tuple[Tensor, int]:
     return -(t * lp).flatten(1).sum(1).mean(), int(keep.sum())
 
 
+def heatmap_loss_sum(log_prob: Tensor, target: Tensor) -> tuple[Tensor, int]:
+    """(sum of the cross-entropies of the queries :func:`heatmap_loss` uses, their number); the sum stays on the
+    autograd graph (as 0) when no query is used, so that a process with nothing to learn still joins DDP's
+    gradient reduction."""
+    finite = torch.isfinite(log_prob)
+    t = torch.where(finite, target, torch.zeros_like(target))
+    mass = t.flatten(1).sum(1)
+    keep = mass > 1e-8
+    lp = torch.where(finite, log_prob, torch.zeros_like(log_prob))
+    t = torch.where(keep[:, None, None, None], t / mass.clamp_min(1e-8)[:, None, None, None], torch.zeros_like(t))
+    return -(t * lp).flatten(1).sum(1).sum(), int(keep.sum())
+
+
 def top1_within(log_prob: Tensor, xya: np.ndarray, origin_xy: tuple[float, float], cell_size: float,
                 radius_m: float = 1.0) -> np.ndarray:
     """[B] bool: the heatmap's most probable cell lies within ``radius_m`` of the true position."""
@@ -213,23 +235,53 @@ def top1_within(log_prob: Tensor, xya: np.ndarray, origin_xy: tuple[float, float
 # ---------------------------------------------------------------------------------------------- training
 
 
+class StepForward(torch.nn.Module):
+    """One process's forward of a step: the key side of the (shifted) key map and the log heatmaps of its
+    queries.  It wraps the net so that DistributedDataParallel sees one forward per step."""
+
+    def __init__(self, net: LocalizationNet):
+        super().__init__()
+        self.net = net
+
+    def forward(self, M: Tensor, N: Tensor, origin: tuple[float, float], cell_size: float, M_q: Tensor,
+                N_q: Tensor) -> tuple[KeyMap, Tensor]:
+        key = self.net.key_map(M, N, origin, cell_size)
+        return key, self.net.log_heatmap_box(key, M_q, N_q)  # outside the box: -inf, no loss
+
+
 def training_step(net: LocalizationNet, data: list[SceneData], lc: LocalizationConfig, seed: int,
-                  step: int) -> tuple[Tensor, dict[str, float]]:
-    """Loss of one step (deterministic given ``(seed, step)``)."""
+                  step: int, ctx: DistContext | None = None,
+                  forward: torch.nn.Module | None = None) -> tuple[Tensor, dict[str, float]]:
+    """This process's loss of one step (deterministic given ``(seed, step)``) and the step's statistics.
+
+    One process: the mean cross-entropy of the ``batch`` queries.  Several (``ctx``): this process's share of
+    the queries, its cross-entropy sum divided by the number of queries used on all processes, times the
+    number of processes (DDP averages the gradients); ``forward`` is the DDP-wrapped :class:`StepForward`."""
+    ctx = ctx or DistContext()
+    forward = forward or StepForward(net)
     rng, _ = step_rng(seed, step, stream=4)
     sd = data[int(rng.integers(0, len(data)))]
     du, dv = (int(x) for x in rng.integers(-lc.origin_shift_cells, lc.origin_shift_cells + 1, 2))
     M, N = shift_map(sd.key_M, sd.key_N, du, dv)
     origin = (sd.origin_xy[0] + du * sd.cell_size, sd.origin_xy[1] + dv * sd.cell_size)
     pick = rng.choice(len(sd.query_M), size=lc.batch, replace=len(sd.query_M) < lc.batch)
-    key = net.key_map(M, N, origin, sd.cell_size)
-    log_prob = net.log_heatmap_box(key, sd.query_M[pick], sd.query_N[pick])  # outside the box: -inf, no loss
+    if ctx.is_distributed:
+        pick = pick[slice(*shard_range(lc.batch, ctx.rank, ctx.world_size))]
+    key, log_prob = forward(M, N, origin, sd.cell_size, sd.query_M[pick], sd.query_N[pick])
     box_origin = (origin[0] + key.box[0] * sd.cell_size, origin[1] + key.box[1] * sd.cell_size)
     target = pose_target(sd.query_xya[pick], box_origin, sd.cell_size, tuple(log_prob.shape[1:]),
                          lc.target_sigma_cells).to(log_prob.device)
-    loss, used = heatmap_loss(log_prob, target)
     top1 = top1_within(log_prob, sd.query_xya[pick], box_origin, sd.cell_size)
-    return loss, {"loss": float(loss.detach()), "top1_1m": float(top1.mean()), "used": used}
+    if not ctx.is_distributed:
+        loss, used = heatmap_loss(log_prob, target)
+        return loss, {"loss": float(loss.detach()), "top1_1m": float(top1.mean()), "used": used}
+    ce_sum, used = heatmap_loss_sum(log_prob, target)
+    totals = all_reduce_sum(torch.tensor([float(ce_sum.detach()), used, float(top1.sum())], dtype=torch.float64),
+                            ctx)
+    all_used = int(round(float(totals[1])))
+    loss = ce_sum * (ctx.world_size / max(all_used, 1))
+    return loss, {"loss": float(totals[0]) / all_used if all_used else 0.0, "top1_1m": float(totals[2]) / lc.batch,
+                  "used": all_used}
 
 
 @torch.no_grad()
@@ -257,17 +309,21 @@ def checkpoint_config(cfg: Config, method: str) -> dict[str, Any]:
             "synthetic": to_dict(cfg.synthetic)}
 
 
-def train_localizer(cfg: Config, method: str, scenes: list[SceneFrames], encoder: MapEncoder, model_path: Path,
-                    checkpoint_path: Path, stop_after: int | None = None) -> dict[str, Any]:
+def train_localizer(cfg: Config, method: str, scenes: Sequence[SceneFrames], encoder: MapEncoder, model_path: Path,
+                    checkpoint_path: Path, stop_after: int | None = None,
+                    ctx: DistContext | None = None) -> dict[str, Any]:
     """Train one localizer on ``scenes`` with the frozen ``encoder``; resume from a compatible checkpoint.
 
     Writes ``model_path`` when all ``localization.steps`` are done; returns a summary with the history.
     ``stop_after`` ends the run after that many steps (tests use it to simulate a kill).  Runs on
     ``cfg.device`` (``auto``: a GPU when present); the saved weights are the same either way up to float
-    tolerance, and load on any device.
+    tolerance, and load on any device.  ``ctx`` (:func:`rnr.training.distributed.distributed`): this process's
+    rank and device under torchrun; every process returns the same summary and only rank 0 writes files.
     """
     lc = cfg.localization
-    device = resolve_device(cfg.device)
+    device = ctx.device if ctx is not None else resolve_device(cfg.device)
+    ctx = ctx or DistContext(device=device)
+    say = print if ctx.is_main else (lambda *_: None)
     variant, rotation = method_variant(cfg, method)
     if (encoder.weight, encoder.pe) != (variant.weight, variant.pe):
         raise ValueError(f"method {method} needs the {variant.tag} encoder, got weight={encoder.weight}, "
@@ -275,7 +331,8 @@ def train_localizer(cfg: Config, method: str, scenes: list[SceneFrames], encoder
     encoder = encoder.to(device).eval().requires_grad_(False)
     t_prep = time.perf_counter()
     prep_rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 4, 0]))
-    data = [prepare_scene(encoder, s, cfg, prep_rng) for s in tqdm(scenes, desc=f"prepare {method}", unit="scene")]
+    data = [prepare_scene(encoder, s, cfg, prep_rng)
+            for s in tqdm(scenes, desc=f"prepare {method}", unit="scene", disable=not ctx.is_main)]
     prep_seconds = time.perf_counter() - t_prep
     torch.manual_seed(cfg.seed)
     net = LocalizationNet(lc, encoder.latent_dim, rotation).to(device)
@@ -288,26 +345,31 @@ def train_localizer(cfg: Config, method: str, scenes: list[SceneFrames], encoder
         try:
             blob = load_checkpoint(checkpoint_path, ck_cfg)
         except DataError as err:
-            print(f"train_localizer[{method}]: starting afresh: {err}")
+            say(f"train_localizer[{method}]: starting afresh: {err}")
         else:
             restore(blob, modules, optimizer)  # load_state_dict copies the CPU-read state onto the net's device
             start, history = blob["step"], blob["history"]
-            print(f"train_localizer[{method}]: resuming from step {start} ({checkpoint_path})")
+            say(f"train_localizer[{method}]: resuming from step {start} ({checkpoint_path})")
     end = lc.steps if stop_after is None else min(lc.steps, start + stop_after)
     warmup = min(lc.warmup_steps, lc.steps // 4)
     t0 = time.perf_counter()
-    bar = tqdm(range(start, end), desc=f"train localizer {method}", unit="step", initial=start, total=lc.steps)
+    forward: torch.nn.Module = StepForward(net)
+    if ctx.is_distributed:
+        forward = DistributedDataParallel(forward, device_ids=None)
+    bar = tqdm(range(start, end), desc=f"train localizer {method}", unit="step", initial=start, total=lc.steps,
+               disable=not ctx.is_main)
     for step in bar:
         net.train()
-        loss, stats = training_step(net, data, lc, cfg.seed, step)
+        loss, stats = training_step(net, data, lc, cfg.seed, step, ctx, forward)
         if not torch.isfinite(loss):
             raise FloatingPointError(f"train_localizer[{method}]: loss is {float(loss)} at step {step}")
         lr = lc.lr * warmup_cosine(step, lc.steps, warmup, lc.lr_final_ratio)
         for group in optimizer.param_groups:
             group["lr"] = lr
         optimizer.zero_grad(set_to_none=True)
-        if stats["used"] > 0:
+        if stats["used"] > 0 or ctx.is_distributed:  # every process joins DDP's reduction
             loss.backward()
+        if stats["used"] > 0:
             if lc.grad_clip > 0:
                 stats["grad_norm"] = float(torch.nn.utils.clip_grad_norm_(net.parameters(), lc.grad_clip))
             optimizer.step()
@@ -318,18 +380,19 @@ def train_localizer(cfg: Config, method: str, scenes: list[SceneFrames], encoder
         history.append({"step": step, **stats})
         if step % 10 == 0:
             bar.set_postfix(loss=f"{stats['loss']:.3f}", top1=f"{stats['top1_1m']:.2f}")
-        if (step + 1) % lc.checkpoint_every == 0 or step + 1 == end:
+        if ctx.is_main and ((step + 1) % lc.checkpoint_every == 0 or step + 1 == end):
             save_checkpoint(checkpoint_path, step + 1, modules, optimizer, history, ck_cfg)
     seconds = time.perf_counter() - t0
     finished = end == lc.steps
-    if finished:
+    if finished and ctx.is_main:
         save_localizer(model_path, net, method, variant, lc)
+    barrier(ctx)  # the files exist before any process returns
     done = max(end - start, 1)
     head = history[:max(1, len(history) // 10)]
     tail = history[-max(1, len(history) // 10):]
     summary = {
         "method": method, "variant": variant.tag, "rotation": rotation, "rotate_features": lc.rotate_features,
-        "device": str(device), "threads": torch.get_num_threads(),
+        "device": str(device), "threads": torch.get_num_threads(), "processes": ctx.world_size,
         "steps": len(history), "seconds": round(seconds, 1), "seconds_per_step": round(seconds / done, 4),
         "prepare_seconds": round(prep_seconds, 1),
         "first_loss": round(float(np.mean([h["loss"] for h in head])), 5) if history else float("nan"),

@@ -227,3 +227,50 @@ def test_an_episode_starts_with_a_full_turn_in_place_then_drives_to_the_goal():
     assert nav.path_world is not None  # it plans only after the turn
     nav.reset()
     assert nav.act(RGB, DEPTH, None) == Action.LEFT  # a new episode looks around again
+
+
+def test_a_locator_that_locates_starts_sets_the_filters_start_from_the_first_frame():
+    class Checked:
+        """Finds the goal image at (5, 1) and the first frame at (1, 1); refuses what it is told to."""
+
+        locates_start, min_confidence = True, 0.5
+
+        def __init__(self, start_result):
+            self.calls, self.start_result = 0, start_result
+
+        def __call__(self, rgb, depth, tilt):
+            self.calls += 1
+            if self.calls == 1:
+                return np.array([5.0, 1.0, 0.0]), 0.9
+            if isinstance(self.start_result, GoalNotFound):
+                raise self.start_result
+            return np.asarray(self.start_result, float), 0.9
+
+    class Recording(TruePose):
+        def reset(self, initial=None):
+            super().reset(initial)
+            self.initial = initial
+
+    for result, found in (((1.0, 1.1, -1.5), True), (GoalNotFound("two places", "ambiguous"), False)):
+        loc = Recording((1.0, 1.0, -math.pi / 2))
+        locate = Checked(result)
+        nav = Navigator(loc, room_with_wall(), CFG, locate)
+        nav.set_goal(RGB, DEPTH)
+        nav.act(RGB, DEPTH, None)
+        nav.act(RGB, DEPTH, np.zeros(3))
+        assert locate.calls == 2  # the goal, then the first frame only
+        event = [e for e in nav.events if e["kind"] == "start_check"]
+        assert len(event) == 1 and event[0]["found"] is found
+        if found:
+            assert loc.resets == 1 and np.allclose(loc.initial, result) and event[0]["x"] == 1.0
+        else:
+            assert loc.resets == 0 and event[0]["reason"] == "ambiguous"
+    # off by the param, or for a locator that does not locate starts (the paper's heatmap peak)
+    for cfg, checked in ((dataclasses.replace(CFG, start_check=False), True), (CFG, False)):
+        loc = Recording((1.0, 1.0, -math.pi / 2))
+        locate = Checked((1.0, 1.1, -1.5))
+        locate.locates_start = checked
+        nav = Navigator(loc, room_with_wall(), cfg, locate)
+        nav.set_goal(RGB, DEPTH)
+        nav.act(RGB, DEPTH, None)
+        assert locate.calls == 1 and loc.resets == 0 and not [e for e in nav.events if e["kind"] == "start_check"]

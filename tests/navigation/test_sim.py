@@ -85,7 +85,7 @@ def test_collision_stops_at_the_last_free_pose_and_ends_the_episode(lab):
         r = robot.step(Action.FORWARD)
         if r.collided:
             break
-    assert r.collided and not footprint_collides(lab.layout, robot.pose, CFG.robot_length, CFG.robot_width)
+    assert r.collided and not robot.collides(robot.pose)
     assert r.odometry_delta[0] < 0.25
     with pytest.raises(RuntimeError, match="collided"):
         robot.step(Action.LEFT)
@@ -109,3 +109,30 @@ def test_camera_at_the_f128_size_and_goal_images(lab):
     assert not np.array_equal(SimRobot(lab, CFG, 1).goal_image(m)[1], goal_depth)
     full = SimRobot(lab, CFG, 0, focal=CFG.kinect_fx, crop=0)
     assert full.size == (640, 480)
+
+
+def test_the_robot_drives_under_a_table_top_but_not_through_its_own_height(lab):
+    """A table top whose underside is above ``robot_height`` does not collide; a taller robot hits it."""
+    tops = [o for o in lab.layout.obstacles if o.kind == "box" and o.lo[2] >= CFG.robot_height]
+    assert tops, "the laboratory has table tops above the robot"
+    top = tops[0]
+    pose = np.array([*top.centre, 0.0])
+    assert footprint_collides(lab.layout, pose, CFG.robot_length, CFG.robot_width)  # any height counts there
+    low = lab.layout.below(CFG.robot_height)
+    assert len(low.obstacles) < len(lab.layout.obstacles) and all(o.lo[2] < CFG.robot_height for o in low.obstacles)
+    robot = SimRobot(lab, CFG, 0)
+    # under the top (when no lower obstacle stands there): free for the 0.6 m robot, blocked for a 0.8 m one
+    if not footprint_collides(low, pose, CFG.robot_length, CFG.robot_width):
+        assert not robot.collides(pose)
+        tall = SimRobot(lab, dataclasses.replace(CFG, robot_height=top.lo[2] + 0.05), 0)
+        assert tall.collides(pose)
+    # the exact test still equals the sampled reference on the layout the robot meets
+    rng = np.random.default_rng(1)
+    x0, y0, x1, y1 = lab.layout.bounds
+    poses = np.column_stack([rng.uniform(x0, x1, 60), rng.uniform(y0, y1, 60), rng.uniform(-np.pi, np.pi, 60)])
+    L, W = CFG.robot_length, CFG.robot_width
+    exact = footprint_collides(low, poses, L, W)
+    sure = (exact == footprint_collides(low, poses, L - 0.05, W - 0.05)) & \
+        (exact == footprint_collides(low, poses, L + 0.05, W + 0.05))
+    for p, e in zip(poses[sure], exact[sure], strict=True):
+        assert footprint_collides_sampled(low, p, L, W, step=0.02) == e

@@ -1,4 +1,4 @@
-"""Data-parallel autoencoder training: the shares of a step tile it, N shares give the whole step's
+"""Data-parallel training: the shares of a step tile it, N shares give the whole step's
 gradient, and ``torchrun --nproc_per_node=2`` (gloo, CPU) trains to the result of one process."""
 
 import json
@@ -98,3 +98,52 @@ def test_torchrun_two_cpu_processes_train_like_one(tmp_path, scenes):
     assert m2["final_loss"] == pytest.approx(m1["final_loss"], rel=1e-4)
     for k in w1:
         torch.testing.assert_close(w2[k], w1[k], rtol=1e-3, atol=1e-5, msg=k)
+
+
+def test_torchrun_two_cpu_processes_train_the_localizer_like_one(tmp_path, scenes):
+    """``train_localizer`` under torchrun (gloo): 2 processes take 2 of each step's 4 queries each and end
+    where 1 process ends, up to float summation order; rank 0 alone writes and reports."""
+    import shutil
+
+    params = {"localization": {"window": 12, "rotations": 8, "feature_dim": 4, "unet_width": 4, "unet_levels": 1,
+                               "head_width": 2, "steps": 6, "batch": 4, "lr": 0.01, "checkpoint_every": 3,
+                               "origin_shift_cells": 3, "query_pool": 0, "eval_queries": 2, "warmup_steps": 1,
+                               "validate_every": 0}}
+    base = make_project(tmp_path / "base", {"train": scenes}, params)
+    result = run_stage(base, "train_autoencoder", "true", "true")
+    assert result.returncode == 0, result.stdout + result.stderr
+    runs = {}
+    for nproc in (1, 2):
+        project = shutil.copytree(base, tmp_path / f"p{nproc}")
+        result = run_stage(project, "train_localizer", "proposed", nproc=nproc)
+        assert result.returncode == 0, result.stdout + result.stderr
+        assert result.stdout.count("train_localizer: proposed") == 1  # rank 0 alone reports
+        runs[nproc] = (json.loads((project / "reports/stages/train_localizer_proposed.json").read_text()),
+                       torch.load(project / "models/localizer/proposed.pt", weights_only=True)["state"])
+    (m1, w1), (m2, w2) = runs[1], runs[2]
+    assert (m1["processes"], m2["processes"]) == (1, 2) and m1["steps"] == m2["steps"] == 6
+    assert m1["skipped_queries"] == m2["skipped_queries"]
+    assert m2["first_loss"] == pytest.approx(m1["first_loss"], rel=1e-5)
+    assert m2["final_loss"] == pytest.approx(m1["final_loss"], rel=1e-4)
+    assert m2["heldout_top1_1m"] == m1["heldout_top1_1m"]
+    for k in w1:
+        torch.testing.assert_close(w2[k], w1[k], rtol=1e-3, atol=1e-5, msg=k)
+    assert m1["final_loss"] != m1["first_loss"]  # it trained
+
+
+def test_steps_from_lazily_read_scenes_equal_steps_from_a_list(tmp_path, scenes):
+    """``runtime.scene_cache``: a LazyScenes holding one scene at a time gives the very same steps."""
+    from rnr.data.store import LazyScenes, save_scene
+
+    paths = [tmp_path / f"{s.name}.npz" for s in scenes]
+    for s, p in zip(scenes, paths, strict=True):
+        save_scene(p, s)
+    cfg = from_dict(TINY_PARAMS)
+    lazy = LazyScenes(paths, cache=1)
+    for step in range(4):
+        torch.manual_seed(0)
+        a, _ = training_step(RNRMapModel(cfg.model, Variant(True, True)), scenes, cfg.train_autoencoder, 3, step)
+        torch.manual_seed(0)
+        b, _ = training_step(RNRMapModel(cfg.model, Variant(True, True)), lazy, cfg.train_autoencoder, 3, step)
+        assert torch.equal(a, b)
+    assert lazy.loads >= 1 and len(lazy._loaded) == 1
