@@ -8,12 +8,13 @@ points are points those keyframes saw: at the same depth and in the same colour.
 
 :class:`KeyframeAppearance` scores a goal pose by its **photometric share**:
 
-1. **Goal points**: the goal depth's valid pixels whose world
-   height under the known mount lies above ``goal_photo_min_height`` (the floor looks alike everywhere),
-   evenly thinned to at most ``goal_photo_points``, with their colours in [0, 1].
-2. **Projection**: at a candidate pose each point is projected into every keyframe.  A keyframe *sees*
-   the point when it falls inside its image in front of the camera and the keyframe's depth there agrees
-   with the point's to ``goal_photo_depth_tol_m * (1 + z)`` (occlusion test).
+1. **Goal points**: the goal depth's valid pixels whose world height under the known mount lies above
+   ``goal_photo_min_height`` (the floor looks alike everywhere), evenly thinned to at most
+   ``goal_photo_points``, with their colours in [0, 1].
+2. **Projection**: at a candidate pose each point is projected into every keyframe (nearest pixel, with
+   :mod:`rnr.geometry`'s conventions).  A keyframe *sees* the point when it falls inside its image in front
+   of the camera and the keyframe's depth there agrees with the point's to ``goal_photo_depth_tol_m * (1 + z)``
+   (occlusion test).
 3. **Share**: the share of goal points that some keyframe sees with a colour within ``goal_photo_tau``
    (mean absolute difference over the three channels).
 
@@ -29,6 +30,7 @@ import numpy as np
 
 from rnr.config import NavigationConfig
 from rnr.data.store import SceneFrames
+from rnr.geometry import backproject, project, transform_points
 from rnr.localization.pose import CameraTilt, pose_matrix
 
 
@@ -50,16 +52,21 @@ def goal_points(rgb: np.ndarray, depth: np.ndarray, K: np.ndarray, tilt: CameraT
     invalid), ``K`` [3, 3], the mount ``tilt``; heights are taken in the map's floor-at-0 world."""
     d = np.asarray(depth, dtype=np.float64)
     valid = np.isfinite(d) & (d > 0)
-    v, u = np.nonzero(valid)
-    z = d[v, u]
-    cam = np.stack([(u + 0.5 - K[0, 2]) / K[0, 0] * z, (v + 0.5 - K[1, 2]) / K[1, 1] * z, z], axis=1)
-    T0 = pose_matrix(np.zeros(3), tilt)
-    height = cam @ T0[2, :3] + T0[2, 3]
+    cam = backproject(np.where(valid, d, 0.0), K)[valid]  # [Q, 3]
+    height = transform_points(pose_matrix(np.zeros(3), tilt), cam)[:, 2]
     keep = np.nonzero(height > cfg.goal_photo_min_height)[0]
     if len(keep) > cfg.goal_photo_points:
         keep = keep[np.linspace(0, len(keep) - 1, cfg.goal_photo_points).round().astype(np.int64)]
-    colour = np.asarray(rgb, dtype=np.float64)[v[keep], u[keep]] / 255.0
+    colour = np.asarray(rgb, dtype=np.float64)[valid][keep] / 255.0
     return GoalPoints(cam[keep], colour)
+
+
+def _pixels(uv: np.ndarray, width: int, height: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Nearest pixels of projected ``uv`` [..., 2] (NaN behind the camera) -> (column, row, inside the image)."""
+    pix = np.rint(np.nan_to_num(uv, nan=-1.0)).astype(np.int64)
+    inside = np.isfinite(uv).all(-1) & (pix[..., 0] >= 0) & (pix[..., 0] < width) & \
+        (pix[..., 1] >= 0) & (pix[..., 1] < height)
+    return np.clip(pix[..., 0], 0, width - 1), np.clip(pix[..., 1], 0, height - 1), inside
 
 
 class KeyframeAppearance:
@@ -98,16 +105,10 @@ class KeyframeAppearance:
         frames = np.arange(N)[:, None]
         out = np.empty(len(poses_xya))
         for m, T in enumerate(T_wc):
-            world = points.camera @ T[:3, :3].T + T[:3, 3]  # [P, 3]
+            world = transform_points(T, points.camera)  # [P, 3]
             cam = np.einsum("nij,pj->npi", self.T_cw[:, :3, :3], world) + self.T_cw[:, None, :3, 3]  # [N, P, 3]
-            z = cam[..., 2]
-            ahead = z > 1e-6
-            zs = np.where(ahead, z, 1.0)
-            pu = np.floor(cam[..., 0] / zs * K[0, 0] + K[0, 2])
-            pv = np.floor(cam[..., 1] / zs * K[1, 1] + K[1, 2])
-            inside = ahead & (pu >= 0) & (pu < W) & (pv >= 0) & (pv < H)
-            iu = np.clip(pu, 0, W - 1).astype(np.int64)
-            iv = np.clip(pv, 0, H - 1).astype(np.int64)
+            uv, z = project(cam, K)
+            iu, iv, inside = _pixels(uv, W, H)
             d = self.depth[frames, iv, iu]  # [N, P]
             seen = inside & (d > 0) & (np.abs(d - z) <= tol * (1.0 + z))
             diff = np.abs(self.rgb[frames, iv, iu] - points.colour[None]).mean(-1)  # [N, P]
@@ -128,10 +129,10 @@ def photometric_share_reference(appearance: KeyframeAppearance, pose_xya: np.nda
         world = T[:3, :3] @ p + T[:3, 3]
         for n in range(N):
             c = appearance.T_cw[n, :3, :3] @ world + appearance.T_cw[n, :3, 3]
-            if c[2] <= 1e-6:
+            if c[2] <= 0:
                 continue
-            u = int(np.floor(c[0] / c[2] * K[0, 0] + K[0, 2]))
-            v = int(np.floor(c[1] / c[2] * K[1, 1] + K[1, 2]))
+            u = int(round(c[0] / c[2] * K[0, 0] + K[0, 2]))
+            v = int(round(c[1] / c[2] * K[1, 1] + K[1, 2]))
             if not (0 <= u < W and 0 <= v < H):
                 continue
             d = float(appearance.depth[n, v, u])

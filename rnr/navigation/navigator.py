@@ -116,8 +116,7 @@ class Navigator:
         there from ``start`` (x, y, alpha) [3] (default: the last estimate, if any).
         """
         xya, confidence = self.locate_goal(goal_rgb, goal_depth, tilt)
-        min_confidence = getattr(self.locate_goal, "min_confidence", self.cfg.goal_min_confidence)
-        confidence_param = getattr(self.locate_goal, "confidence_param", "navigation.goal_min_confidence")
+        min_confidence, confidence_param = self._confidence_threshold()
         xya = np.asarray(xya, dtype=np.float64)
         confidence = float(confidence)
         if xya.shape != (3,) or not np.isfinite(xya).all():
@@ -170,17 +169,23 @@ class Navigator:
         event: dict = {"step": 0, "kind": "start_check"}
         try:
             xya, confidence = self.locate_goal(rgb, depth, tilt)
-            min_confidence = getattr(self.locate_goal, "min_confidence", self.cfg.goal_min_confidence)
-            if not float(confidence) >= min_confidence:
-                raise GoalNotFound("start frame below the locator's confidence", "low_confidence", float(confidence))
         except GoalNotFound as err:
             event.update(found=False, reason=err.reason)
         else:
-            xya = np.asarray(xya, dtype=np.float64)
-            self.localizer.reset(xya)
-            event.update(found=True, x=float(xya[0]), y=float(xya[1]), yaw=float(xya[2]), confidence=float(confidence))
+            if not float(confidence) >= self._confidence_threshold()[0]:
+                event.update(found=False, reason="low_confidence")
+            else:
+                xya = np.asarray(xya, dtype=np.float64)
+                self.localizer.reset(xya)
+                event.update(found=True, x=float(xya[0]), y=float(xya[1]), yaw=float(xya[2]),
+                             confidence=float(confidence))
         event["ms"] = 1e3 * (time.perf_counter() - t0)
         self.events.append(event)
+
+    def _confidence_threshold(self) -> tuple[float, str]:
+        """(the confidence ``locate_goal`` must reach, the param that sets it): its own, or ``goal_min_confidence``."""
+        return (getattr(self.locate_goal, "min_confidence", self.cfg.goal_min_confidence),
+                getattr(self.locate_goal, "confidence_param", "navigation.goal_min_confidence"))
 
     def decide(self, estimate: Estimate, odometry_delta: np.ndarray | None = None) -> Action:
         """The navigation module alone: the action for a pose ``estimate`` (``odometry_delta`` [3] is the

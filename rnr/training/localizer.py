@@ -195,13 +195,18 @@ def pose_target(xya: np.ndarray, origin_xy: tuple[float, float], cell_size: floa
     return torch.from_numpy(yaw[:, :, None, None] * spatial[:, None]).float()
 
 
-def heatmap_loss(log_prob: Tensor, target: Tensor) -> tuple[Tensor, int]:
-    """Mean cross-entropy over the queries whose target has mass on finite cells (renormalised there).
-    ``log_prob``, ``target`` [B, R, U, V] -> (loss, number of queries used)."""
+def _usable(log_prob: Tensor, target: Tensor) -> tuple[Tensor, Tensor, Tensor, Tensor]:
+    """(finite cells [B, R, U, V], the target there, its mass [B], the queries with mass [B])."""
     finite = torch.isfinite(log_prob)
     t = torch.where(finite, target, torch.zeros_like(target))
     mass = t.flatten(1).sum(1)
-    keep = mass > 1e-8
+    return finite, t, mass, mass > 1e-8
+
+
+def heatmap_loss(log_prob: Tensor, target: Tensor) -> tuple[Tensor, int]:
+    """Mean cross-entropy over the queries whose target has mass on finite cells (renormalised there).
+    ``log_prob``, ``target`` [B, R, U, V] -> (loss, number of queries used)."""
+    finite, t, mass, keep = _usable(log_prob, target)
     if not keep.any():
         return log_prob.new_zeros(()) * 0.0, 0
     t = t[keep] / mass[keep][:, None, None, None]
@@ -213,10 +218,7 @@ def heatmap_loss_sum(log_prob: Tensor, target: Tensor) -> tuple[Tensor, int]:
     """(sum of the cross-entropies of the queries :func:`heatmap_loss` uses, their number); the sum stays on the
     autograd graph (as 0) when no query is used, so that a process with nothing to learn still joins DDP's
     gradient reduction."""
-    finite = torch.isfinite(log_prob)
-    t = torch.where(finite, target, torch.zeros_like(target))
-    mass = t.flatten(1).sum(1)
-    keep = mass > 1e-8
+    finite, t, mass, keep = _usable(log_prob, target)
     lp = torch.where(finite, log_prob, torch.zeros_like(log_prob))
     t = torch.where(keep[:, None, None, None], t / mass.clamp_min(1e-8)[:, None, None, None], torch.zeros_like(t))
     return -(t * lp).flatten(1).sum(1).sum(), int(keep.sum())
