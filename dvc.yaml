@@ -231,6 +231,7 @@ stages:
     desc: Simulated Jackal mapping drives of the Laboratory and the Corridor (and a drive the other way) as ROS 2 bags (MCAP)
     cmd: python -m stages.record_jackal
     deps:
+      - rnr/geometry.py
       - stages/record_jackal.py
       - stages/_common.py
       - rnr/navigation/record.py
@@ -254,6 +255,7 @@ stages:
     desc: From the mapping bags - RNR-Map++ / RNR-Map and the occupancy map; replay of the recorded drives through the localizer
     cmd: python -m stages.replay_jackal
     deps:
+      - rnr/geometry.py
       - data/bags
       - models/autoencoder/false_false.pt
       - models/autoencoder/true_false.pt
@@ -287,6 +289,7 @@ stages:
     desc: Table III - image-goal episodes between every ordered landmark pair, RNR-Nav, RNR-Nav + goal check (beyond the paper) and RNR-Map w/ Optim.; each episode as a bag
     cmd: python -m stages.navigate
     deps:
+      - rnr/geometry.py
       - data/jackal
       - models/autoencoder/false_false.pt
       - models/autoencoder/true_false.pt
