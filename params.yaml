@@ -190,6 +190,7 @@ navigation:
   occupancy_max_depth_m: 3.0
   obstacle_min_points: 2
   inflate_unknown: true         # conservative safe region
+  unknown_hole_max_m2: 0.01    # unknown pockets this small, enclosed by free floor, count as free (depth holes)
   snap_m: 0.5
   clearance_cost_m: 0.25
   goal_min_confidence: 0.005
@@ -210,6 +211,8 @@ navigation:
   goal_photo_nats: 50.0         # share x this is added to a candidate's score
   goal_min_photo: 0.5           # refused (no match) below this confirmed share
   start_check: true             # rnr_nav_check: the first frame is located like the goal; the filter starts there
+  start_check_every: 9          # ... tried again every 9 look-around steps (90 degrees) until found
+  track_recovery: false         # rnr_nav_check: no particle injection once the start check placed the filter
   track_scan: true              # rnr_nav_check: the filter also weighs the depth on the occupancy map
   track_scan_points: 100
   track_scan_kappa: 20.0
@@ -231,6 +234,7 @@ bench:
   rotations: [18, 36, 72]
   particles: [100, 1000, 10000]
   frames: [10, 50, 200]
+  encoder_widths: [32, 48, 64]  # encoder alone at these widths: GFLOP per frame and rate against a matmul
   max_seconds: 4.0
   min_repeats: 3
   memory: true

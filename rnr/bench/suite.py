@@ -16,6 +16,7 @@ from rnr.bench import components as comp
 from rnr.bench.components import ComponentResult
 from rnr.bench.inputs import UNTRAINED_NOTE
 from rnr.bench.localization import localization_case, localization_parts, particle_filter_update
+from rnr.bench.roofline import encoder_widths, matmul_rate, roofline_summary
 from rnr.bench.scaling import scaling_curves
 from rnr.bench.timing import process_max_rss_mb
 from rnr.bench.tracking import CPU, loc_nerf_step, localization_step, navigation_decision, optim_step
@@ -32,7 +33,7 @@ def quick_config(cfg: Config) -> Config:
     b = cfg.bench
     quick = dataclasses.replace(b, warmup=1, repeats=3, max_seconds=1.0, min_repeats=1, memory=False,
                                 map_sizes=b.map_sizes[:2], rotations=b.rotations[:2], particles=b.particles[:2],
-                                frames=b.frames[:2])
+                                frames=b.frames[:2], encoder_widths=b.encoder_widths[:1])
     return dataclasses.replace(cfg, bench=quick)
 
 
@@ -78,6 +79,12 @@ def run_bench(cfg: Config, device: torch.device | str | None = None,
     add(loc_nerf_step(cfg, cpu_case))
     add(optim_step(cfg, cpu_case))
     add(navigation_decision(cfg, cpu_case))
+    widths = sorted({*cfg.bench.encoder_widths, cfg.model.encoder.width})
+    width_results = encoder_widths(cfg, dev, widths)
+    add(width_results)
+    matmul = matmul_rate(cfg, dev)
+    add(matmul)
+    roofline = roofline_summary(width_results, matmul, cfg.model.encoder.width)
     scaling = scaling_curves(cfg, dev, case)
     for name, point in scaling["points"].items():
         log(f"{name:<26} {point['median_ms']:12.3f} ms  (n={point['n']})")
@@ -95,6 +102,7 @@ def run_bench(cfg: Config, device: torch.device | str | None = None,
     head.update(device=env["device"], threads=env["threads"], cpu_model=env["cpu_model"])
     env["process_max_rss_mb"] = round(process_max_rss_mb(), 1)
     return {"bench": head, "components": {k: r.to_dict() for k, r in results.items()}, "scaling": scaling,
+            "roofline": roofline,
             "environment": env,
             "notes": [f"models: {UNTRAINED_NOTE}",
                       "localization_pf_step, loc_nerf_step and optim_step run on the CPU on the same frame, map and "
@@ -123,6 +131,15 @@ def markdown_table(report: dict[str, Any]) -> str:
     rows += ["", "| headline | value |", "|:--|--:|"]
     for key in ("f_reg_ms", "localization_pf_ms", "loc_nerf_ms", "optim_ms", "loc_nerf_ratio", "optim_ratio"):
         rows.append(f"| {key} | {cell(b.get(key), 3)} |")
+    roof = report.get("roofline") or {}
+    if roof.get("widths"):
+        rows += ["", f"Encoder alone on one frame against a float32 matmul at {roof['matmul_gflops']} GFLOP/s "
+                 "(the practical peak of these threads):", "",
+                 "| encoder width | GFLOP / frame | ms | GFLOP/s | share of matmul rate |", "|--:|--:|--:|--:|--:|"]
+        for width, w in roof["widths"].items():
+            mark = " (configured)" if int(width) == roof.get("encoder_width") else ""
+            rows.append(f"| {width}{mark} | {w['gflop']:.3f} | {w['ms']:.3f} | {w['gflops']:.1f} | "
+                        f"{w['gflops'] / roof['matmul_gflops']:.2f} |")
     s = report["scaling"]
     rows += ["", "| scaling | fit |", "|:--|:--|"]
     ms = s["map_size"]

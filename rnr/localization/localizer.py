@@ -77,13 +77,16 @@ class CorrelationLocalizer:
     the intrinsics of the frames; ``pf_cfg`` None = correlation only; ``tilt`` the default known
     camera height / pitch / roll (a robot's mount); ``extra_likelihood(depth, tilt)`` (optional, with the
     filter) returns a further per-particle log-likelihood ``f(particles [N, 3]) -> [N]`` of the frame that
-    the filter adds to the heatmap's (e.g. the depth against an occupancy map), or None for none.
+    the filter adds to the heatmap's (e.g. the depth against an occupancy map), or None for none;
+    ``recovery_at_known_start`` False: a filter started at a known pose (``reset(initial)``) does not inject
+    particles from the heatmap (``ParticleFilter.recovery``); ``reset()`` without a pose turns it back on.
     """
 
     def __init__(self, encoder: MapEncoder, net: LocalizationNet, global_map: GlobalMap, K: np.ndarray,
                  cfg: LocalizationConfig, pf_cfg: ParticleFilterConfig | None = None, seed: int = 0,
                  tilt: CameraTilt | None = None,
-                 extra_likelihood: Callable[[np.ndarray, CameraTilt], Callable[[Tensor], Tensor] | None] | None = None):
+                 extra_likelihood: Callable[[np.ndarray, CameraTilt], Callable[[Tensor], Tensor] | None] | None = None,
+                 recovery_at_known_start: bool = True):
         if (encoder.weight, encoder.pe) != (global_map.weight, global_map.pe):
             raise ValueError(f"the encoder (weight={encoder.weight}, pe={encoder.pe}) is not the one the map was "
                              f"built with (weight={global_map.weight}, pe={global_map.pe})")
@@ -104,6 +107,7 @@ class CorrelationLocalizer:
                                            global_map.grid.cell_size)
         self.filter = ParticleFilter(pf_cfg, seed) if pf_cfg is not None else None
         self.extra_likelihood = extra_likelihood
+        self.recovery_at_known_start = recovery_at_known_start
         self.last: np.ndarray | None = None
 
     def heatmap(self, rgb: np.ndarray, depth: np.ndarray, tilt: CameraTilt | None = None) -> Heatmap:
@@ -143,6 +147,7 @@ class CorrelationLocalizer:
             self.last = initial.copy()
         if self.filter is not None:
             self.filter.reset()
+            self.filter.recovery = initial is None or self.recovery_at_known_start
             if initial is not None:
                 self.filter.initialise_at(initial, self.key.cell_size, 2 * math.pi / self.cfg.rotations)
 

@@ -9,7 +9,9 @@ position (u, v) is the same thing in cells).  Per frame:
   ``log w += tau * log H(x, y, alpha)`` (trilinear lookup, a floor off the map), normalises, keeps the
   AMCL running means w_slow / w_fast of the average likelihood, injects particles drawn from the
   current heatmap with probability ``max(0, 1 - w_fast / w_slow)`` (kidnapped-robot recovery) and
-  resamples systematically when ``N_eff = 1 / sum w^2`` falls below ``resample_ratio * N``;
+  resamples systematically when ``N_eff = 1 / sum w^2`` falls below ``resample_ratio * N``; with
+  ``recovery`` off it never injects (ROS AMCL's default, ``recovery_alpha_slow = recovery_alpha_fast = 0``:
+  for a robot whose start is known and that is not carried off);
 * :meth:`ParticleFilter.estimate` is eq. 9: the weighted mean position and
   ``alpha = atan2(sum w sin alpha, sum w cos alpha)``, with a covariance.
 
@@ -92,6 +94,8 @@ class ParticleFilter:
     def __init__(self, cfg: ParticleFilterConfig, seed: int):
         self.cfg = cfg
         self.seed = int(seed)
+        self.recovery = True
+        """Kidnapped-robot injection on (the default); :meth:`reset` leaves it as it is."""
         self.reset()
 
     def reset(self) -> None:
@@ -175,7 +179,7 @@ class ParticleFilter:
         w_avg = math.exp(float(log_total))
         self.w_slow = w_avg if self.w_slow == 0.0 else self.w_slow + cfg.alpha_slow * (w_avg - self.w_slow)
         self.w_fast = w_avg if self.w_fast == 0.0 else self.w_fast + cfg.alpha_fast * (w_avg - self.w_fast)
-        p_inject = max(0.0, 1.0 - self.w_fast / self.w_slow) if self.w_slow > 0 else 0.0
+        p_inject = max(0.0, 1.0 - self.w_fast / self.w_slow) if self.w_slow > 0 and self.recovery else 0.0
         inject = torch.rand(n, generator=self.generator, dtype=torch.float64) < p_inject if p_inject > 0 else None
         k = int(inject.sum()) if inject is not None else 0
         self.last_injected = k

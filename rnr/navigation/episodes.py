@@ -160,11 +160,25 @@ def bag_odometry_deltas(frames: list[BagFrame]) -> Iterator[np.ndarray | None]:
 
 
 def replay_estimates(path: Path | str, cfg: BagsConfig, localizer: Localizer, tilt,
-                     initial: np.ndarray | None = None) -> np.ndarray:
-    """Feed a recorded bag's frames and odometry through ``localizer`` (reset first, around ``initial`` (x, y,
-    alpha) when the episode's ``start_check`` event found one) -> estimates [T, 3]."""
+                     starts: dict[int, np.ndarray] | None = None) -> np.ndarray:
+    """Feed a recorded bag's frames and odometry through ``localizer`` -> estimates [T, 3].  ``starts``: frame
+    index -> the pose (x, y, alpha) an episode's ``start_check`` found there (:func:`start_poses`); the
+    localizer is reset around it before that frame, which then moves it by nothing, as online."""
     frames = read_jackal_bag(path, cfg)
-    localizer.reset(initial)
+    starts = dict(starts or {})
+    localizer.reset(starts.get(0))
     deltas = bag_odometry_deltas(frames)
-    out = [localizer.step(f.rgb, f.depth, d, tilt).xya for f, d in zip(frames, deltas, strict=True)]
+    out = []
+    for i, (f, d) in enumerate(zip(frames, deltas, strict=True)):
+        if i in starts:
+            if i > 0:
+                localizer.reset(starts[i])
+            d = None
+        out.append(localizer.step(f.rgb, f.depth, d, tilt).xya)
     return np.array(out).reshape(-1, 3)
+
+
+def start_poses(events: list[dict]) -> dict[int, np.ndarray]:
+    """Frame index -> (x, y, alpha) [3] of the ``start_check`` events that found the start (for replay)."""
+    return {int(e["step"]): np.array([e["x"], e["y"], e["yaw"]]) for e in events
+            if e.get("kind") == "start_check" and e.get("found")}

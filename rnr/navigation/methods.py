@@ -155,7 +155,8 @@ def build_method(method: str, cfg: Config, models: dict[str, RNRMapModel], maps:
         extra = ParticleScanLikelihood(occupancy, K, cfg.navigation) \
             if method == "rnr_nav_check" and cfg.navigation.track_scan else None
         track = CorrelationLocalizer(models["proposed"].encoder, net, maps["proposed"], K, lc, cfg.particle_filter,
-                                     seed, tilt, extra_likelihood=extra)
+                                     seed, tilt, extra_likelihood=extra,
+                                     recovery_at_known_start=method == "rnr_nav" or cfg.navigation.track_recovery)
         goal = CorrelationLocalizer(models["proposed"].encoder, net, maps["proposed"], K, lc, None, tilt=tilt)
         if method == "rnr_nav":
             return track, HeatmapGoal(goal, cfg.navigation)

@@ -38,7 +38,7 @@ from rnr.config import NavigationConfig
 from rnr.localization.api import Estimate, Localizer, check_odometry
 from rnr.localization.pose import CameraTilt, apply_delta, wrap_angle
 from rnr.navigation.actions import Action
-from rnr.navigation.occupancy import OccupancyMap, safe_radius
+from rnr.navigation.occupancy import OccupancyMap, safe_clearance, safe_radius
 from rnr.navigation.planner import clearance_cost, line_of_sight, plan, segment_cells, snap_to_safe
 
 LocateGoal = Callable[[np.ndarray, np.ndarray, "CameraTilt | None"], tuple[np.ndarray, float]]
@@ -69,7 +69,7 @@ class Navigator:
                  locate_goal: LocateGoal):
         self.localizer, self.occupancy, self.cfg, self.locate_goal = localizer, occupancy, cfg, locate_goal
         self.radius = safe_radius(cfg)
-        self.clearance = occupancy.clearance(cfg.inflate_unknown)
+        self.clearance = safe_clearance(occupancy, cfg)
         """[U, V] metres from each free cell to the nearest blocking cell (0 if not free)."""
         self.safe = self.clearance > self.radius
         """[U, V] bool: the safe region the planner and the forward check keep to."""
@@ -95,6 +95,7 @@ class Navigator:
         self._no_path_steps = 0
         self._looked = 0  # look-around steps taken
         self._settling = 0  # turns taken at the target waiting for the estimate to converge
+        self._start_found = False  # a start check has placed the localizer
 
     def reset(self, initial: np.ndarray | None = None) -> None:
         """Start a new episode: reset the localizer (``initial`` (x, y, alpha) [3] if known) and forget the
@@ -156,17 +157,28 @@ class Navigator:
         if self.target is None:
             raise ValueError("Navigator.act called before set_goal")
         odometry_delta = check_odometry(odometry_delta)
-        if self.steps == 0 and self.last_estimate is None and self.cfg.start_check \
-                and getattr(self.locate_goal, "locates_start", False):
-            self._check_start(rgb, depth, tilt)
-        estimate = self.localizer.step(rgb, depth, odometry_delta, tilt)
+        step_delta = odometry_delta
+        if self._checks_start() and self._check_start(rgb, depth, tilt):
+            step_delta = None  # the localizer now starts at this frame's pose: nothing to move it by
+        estimate = self.localizer.step(rgb, depth, step_delta, tilt)
         return self.decide(estimate, odometry_delta)
 
-    def _check_start(self, rgb: np.ndarray, depth: np.ndarray, tilt: CameraTilt | None) -> None:
-        """Locate the first frame as a goal image is located; when found, the localizer starts around that pose
-        (an event ``start_check`` says where, or why not: then the filter starts from its own heatmap)."""
+    def _checks_start(self) -> bool:
+        """Whether this frame gets a start check: the first frame, then (while none has found the start) every
+        ``start_check_every`` look-around steps; only for a ``locate_goal`` that ``locates_start``."""
+        if not (self.cfg.start_check and getattr(self.locate_goal, "locates_start", False)) or self._start_found:
+            return False
+        if self.steps == 0:
+            return self.last_estimate is None
+        every = self.cfg.start_check_every
+        return every > 0 and self._looked < self.cfg.look_around_steps and self.steps % every == 0
+
+    def _check_start(self, rgb: np.ndarray, depth: np.ndarray, tilt: CameraTilt | None) -> bool:
+        """Locate this frame as a goal image is located; when found, the localizer starts around that pose
+        (an event ``start_check`` says where, or why not: then the filter goes on from its own heatmap).
+        Returns whether it was found."""
         t0 = time.perf_counter()
-        event: dict = {"step": 0, "kind": "start_check"}
+        event: dict = {"step": self.steps, "kind": "start_check"}
         try:
             xya, confidence = self.locate_goal(rgb, depth, tilt)
         except GoalNotFound as err:
@@ -177,10 +189,12 @@ class Navigator:
             else:
                 xya = np.asarray(xya, dtype=np.float64)
                 self.localizer.reset(xya)
+                self._start_found = True
                 event.update(found=True, x=float(xya[0]), y=float(xya[1]), yaw=float(xya[2]),
                              confidence=float(confidence))
         event["ms"] = 1e3 * (time.perf_counter() - t0)
         self.events.append(event)
+        return bool(event.get("found"))
 
     def _confidence_threshold(self) -> tuple[float, str]:
         """(the confidence ``locate_goal`` must reach, the param that sets it): its own, or ``goal_min_confidence``."""

@@ -13,6 +13,10 @@ distance from its centre to the nearest edge of a blocking cell, exceeds the inf
 in place anywhere on a path).  Unknown cells block like obstacles by default (``inflate_unknown``):
 a floor the camera never saw may hold a low obstacle, and a conservative planner should not bet
 on it; the cells a recording robot drove over are known free, which keeps its own track open.
+Small unknown pockets enclosed by free cells (:meth:`OccupancyMap.floor_holes`: depth dropouts and
+sparsely seen floor, ``unknown_hole_max_m2``) count as free: an obstacle in the height band would
+have left points there, and each such hole would otherwise cut a robot-sized disc out of the safe
+region (in the default Corridor they cut off the start landmark).
 """
 
 from __future__ import annotations
@@ -43,6 +47,17 @@ def robot_radius(cfg: NavigationConfig) -> float:
 def safe_radius(cfg: NavigationConfig) -> float:
     """How far the safe region keeps from blocking cells: robot radius plus ``safety_margin``, metres."""
     return robot_radius(cfg) + cfg.safety_margin
+
+
+def safe_clearance(occupancy: OccupancyMap, cfg: NavigationConfig) -> np.ndarray:
+    """The clearance [U, V] metres the navigator's safe region is cut from (``inflate_unknown`` and the floor
+    holes of ``unknown_hole_max_m2`` as configured): safe = ``safe_clearance(...) > safe_radius(cfg)``."""
+    return occupancy.clearance(cfg.inflate_unknown, hole_cells(cfg, occupancy.resolution))
+
+
+def hole_cells(cfg: NavigationConfig, resolution: float) -> int:
+    """``unknown_hole_max_m2`` in cells of ``resolution`` metres (rounded to the nearest whole cell)."""
+    return int(round(cfg.unknown_hole_max_m2 / resolution ** 2))
 
 
 def classify_depth(depth: np.ndarray, K: np.ndarray, T_wc: np.ndarray, cfg: NavigationConfig
@@ -117,10 +132,28 @@ class OccupancyMap:
 
     # ------------------------------------------------------------------ safe region
 
-    def clearance(self, inflate_unknown: bool = True) -> np.ndarray:
+    def floor_holes(self, max_cells: int) -> np.ndarray:
+        """[U, V] bool: the unknown pockets (8-connected) of at most ``max_cells`` cells that touch neither an
+        occupied cell nor the grid's edge, i.e. whose every neighbour is free: holes in the seen floor."""
+        unknown = self.unknown
+        if max_cells <= 0 or not unknown.any():
+            return np.zeros(self.shape, bool)
+        eight = np.ones((3, 3), bool)
+        labels, n = ndimage.label(unknown, structure=eight)
+        sizes = np.bincount(labels.ravel(), minlength=n + 1)
+        ok = sizes <= max_cells
+        ok[0] = False
+        ok[np.unique(labels[ndimage.binary_dilation(self.occupied, structure=eight)])] = False
+        edge = np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]])
+        ok[np.unique(edge)] = False
+        return ok[labels]
+
+    def clearance(self, inflate_unknown: bool = True, hole_max_cells: int = 0) -> np.ndarray:
         """Distance [U, V] metres from each free cell's centre to the nearest edge of a blocking cell
-        (occupied, and unknown or outside the grid when ``inflate_unknown``); 0 in cells that are not free."""
-        blocking = ~self.free if inflate_unknown else self.occupied
+        (occupied, and unknown or outside the grid when ``inflate_unknown``); 0 in cells that are not free.
+        Unknown pockets of :meth:`floor_holes` (``hole_max_cells``) count as free cells."""
+        free = self.free | self.floor_holes(hole_max_cells)
+        blocking = ~free if inflate_unknown else self.occupied
         # outside the grid is unknown: it blocks when unknown cells do
         padded = np.pad(~blocking, 1, constant_values=not inflate_unknown)
         if not (~padded).any():  # nothing blocks anywhere
@@ -128,14 +161,14 @@ class OccupancyMap:
         else:
             dist = ndimage.distance_transform_edt(padded)
         clear = np.maximum(dist[1:-1, 1:-1] - 0.5, 0.0) * self.resolution
-        clear[~self.free] = 0.0
+        clear[~free] = 0.0
         return clear
 
-    def inflate(self, radius: float, inflate_unknown: bool = True) -> np.ndarray:
+    def inflate(self, radius: float, inflate_unknown: bool = True, hole_max_cells: int = 0) -> np.ndarray:
         """Safe mask [U, V] bool: free cells whose :meth:`clearance` exceeds ``radius`` metres."""
         if not (math.isfinite(radius) and radius >= 0):
             raise ValueError(f"inflation radius must be a non-negative number of metres, got {radius}")
-        return self.clearance(inflate_unknown) > radius
+        return self.clearance(inflate_unknown, hole_max_cells) > radius
 
     # ------------------------------------------------------------------ building
 

@@ -7,13 +7,13 @@ from pathlib import Path
 import numpy as np
 
 from rnr.config import Config
-from rnr.navigation.occupancy import OccupancyMap, safe_radius
+from rnr.navigation.occupancy import OccupancyMap, safe_clearance, safe_radius
 from rnr.reporting.figures import plt, save_figure
 
 
 def occupancy_image(occ: OccupancyMap, cfg: Config) -> tuple[np.ndarray, list[float]]:
     """RGB image (y up, for imshow origin='lower') of the map with its safe region, and its extent."""
-    img = occ.to_rgb(occ.inflate(safe_radius(cfg.navigation), cfg.navigation.inflate_unknown))
+    img = occ.to_rgb(safe_clearance(occ, cfg.navigation) > safe_radius(cfg.navigation))
     x0, y0, x1, y1 = occ.bounds
     return img, [x0, x1, y0, y1]
 

@@ -199,7 +199,8 @@ class SimRobot:
 
     def goal_image(self, landmark: Landmark | str) -> tuple[np.ndarray, np.ndarray]:
         """The goal image taken at a landmark (or its name): RGB [H, W, 3], depth [H, W]; its depth noise
-        comes from the seed and the landmark's name only (the same in every episode)."""
+        comes from the robot's seed and the landmark's name only (the same for every robot built with this
+        seed; ``navigate`` seeds each episode, so each episode's goal photo has its own noise)."""
         m = landmark if isinstance(landmark, Landmark) else self.scene.landmark(landmark)
         rng = np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(3, zlib.crc32(m.name.encode()))))
         return self.render(m.pose, rng)

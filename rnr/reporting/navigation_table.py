@@ -102,7 +102,9 @@ def navigation_markdown(nav: dict[str, Any]) -> str:
                  "mapping drive's keyframes confirm best (same depth, same colour), instead of the heatmap's peak; a "
                  "goal the keyframes do not confirm, or that two places explain alike, is refused; with "
                  "`navigation.track_scan` the particle filter also weighs each frame's depth on the occupancy map's "
-                 "likelihood field.\n")
+                 "likelihood field. With `navigation.start_check` the first frame is located the same way (again "
+                 "every `navigation.start_check_every` steps of the first look-around until found) and the filter "
+                 "starts there, without particle injection afterwards unless `navigation.track_recovery`.\n")
     return text
 
 

@@ -136,6 +136,27 @@ def test_kidnapped_robot_recovers_by_injection():
     assert recovered and recovered[0] <= 30, errors[20:, 0]
 
 
+def test_without_recovery_the_filter_never_injects_and_stays_lost():
+    truths = trajectory(40)
+    truths[20:] += np.array([4.0, 3.0, 2.0])
+    truths[20:, 2] = np.remainder(truths[20:, 2] + math.pi, 2 * math.pi) - math.pi
+    pf = ParticleFilter(small_cfg(), seed=4)
+    pf.recovery = False
+    injected = []
+    update = pf.update
+
+    def counting_update(*args, **kwargs):
+        update(*args, **kwargs)
+        injected.append(pf.last_injected)
+
+    pf.update = counting_update
+    errors = run(pf, truths, np.random.default_rng(4), kidnap_at=20)
+    assert errors[15:20, 0].max() < 0.2
+    assert sum(injected) == 0 and errors[30:, 0].min() > 3.0  # the same run recovers with injection (above)
+    pf.reset()
+    assert pf.recovery is False  # reset keeps the switch
+
+
 def test_seeded_determinism_and_errors():
     truths = trajectory(8)
     a = ParticleFilter(small_cfg(), seed=7)

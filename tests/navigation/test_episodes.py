@@ -19,9 +19,9 @@ from rnr.localization.api import Estimate
 from rnr.localization.localizer import CorrelationLocalizer
 from rnr.localization.net import LocalizationNet
 from rnr.mapping import GlobalMap, MapEncoder, grid_for_scene, register_frames
-from rnr.navigation.episodes import EpisodeRecorder, landmark_pairs, replay_estimates, run_episode
+from rnr.navigation.episodes import EpisodeRecorder, landmark_pairs, replay_estimates, run_episode, start_poses
 from rnr.navigation.methods import heatmap_confidence
-from rnr.navigation.navigator import Navigator
+from rnr.navigation.navigator import GoalNotFound, Navigator
 from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap
 from rnr.navigation.sim import SimRobot
 
@@ -76,7 +76,25 @@ def test_a_goal_that_matches_nothing_ends_the_episode_without_driving(lab):
     assert not result.success and result.reason == "goal_not_found:low_confidence" and result.steps == 0
 
 
-def test_replaying_an_episode_bag_reproduces_the_online_estimates(lab, tmp_path):
+class LateStart:
+    """A goal locator that also locates starts: the goal, then 'ambiguous' until its third start check."""
+
+    locates_start, min_confidence = True, 0.5
+
+    def __init__(self, goal, robot):
+        self.goal, self.robot, self.calls = goal, robot, 0
+
+    def __call__(self, rgb, depth, tilt):
+        self.calls += 1
+        if self.calls == 1:
+            return self.goal.pose, 1.0
+        if self.calls < 4:
+            raise GoalNotFound("two places fit", "ambiguous")
+        return self.robot.pose + np.array([0.05, -0.05, 0.02]), 0.9
+
+
+@pytest.mark.parametrize("late_start", [False, True])
+def test_replaying_an_episode_bag_reproduces_the_online_estimates(lab, tmp_path, late_start):
     scene, occ = lab
     robot = SimRobot(scene, NAV, seed=3)
     start, goal = scene.landmarks[0], scene.landmarks[2]
@@ -102,16 +120,29 @@ def test_replaying_an_episode_bag_reproduces_the_online_estimates(lab, tmp_path)
 
     def localizer():
         return CorrelationLocalizer(encoder, net, gmap, robot.K, loc_cfg, ParticleFilterConfig(particles=200),
-                                    seed=5, tilt=robot.tilt)
+                                    seed=5, tilt=robot.tilt, recovery_at_known_start=False)
 
-    nav = Navigator(localizer(), occ, NavigationConfig(max_steps=6), lambda rgb, depth, tilt: (goal.pose, 1.0))
+    cfg = NavigationConfig(max_steps=8, start_check_every=2)
+    locate = LateStart(goal, robot) if late_start else (lambda rgb, depth, tilt: (goal.pose, 1.0))
+    nav = Navigator(localizer(), occ, cfg, locate)
     recorder = EpisodeRecorder()
-    result = run_episode(robot, nav, "laboratory", "pf", start.name, goal.name, NavigationConfig(max_steps=6),
-                         on_frame=recorder)
+    result = run_episode(robot, nav, "laboratory", "pf", start.name, goal.name, cfg, on_frame=recorder)
     assert result.steps >= 2
+    starts = start_poses(result.events)
+    if late_start:  # checked at frames 0, 2 and 4 of the look-around; found at 4, and the filter restarted there
+        checks = [e for e in result.events if e["kind"] == "start_check"]
+        assert [(e["step"], e["found"]) for e in checks] == [(0, False), (2, False), (4, True)]
+        assert list(starts) == [4] and nav.localizer.filter.recovery is False
+        np.testing.assert_allclose(recorder.estimates[4][:2], starts[4][:2], atol=0.5)
+    else:
+        assert starts == {} and nav.localizer.filter.recovery is True
     recorder.write(tmp_path / "bag", BagsConfig(), robot.tilt)
-    replayed = replay_estimates(tmp_path / "bag", BagsConfig(), localizer(), robot.tilt)
+    replayed = replay_estimates(tmp_path / "bag", BagsConfig(), localizer(), robot.tilt, starts)
     np.testing.assert_allclose(replayed, np.stack(recorder.estimates), atol=1e-6)
+    if late_start:  # without the restart the replay goes its own way from frame 4
+        free = replay_estimates(tmp_path / "bag", BagsConfig(), localizer(), robot.tilt)
+        np.testing.assert_allclose(free[:4], replayed[:4], atol=1e-6)
+        assert not np.allclose(free[4:], replayed[4:], atol=1e-3)
 
 
 def test_heatmap_confidence_is_high_for_a_peak_and_low_for_a_flat_heatmap():

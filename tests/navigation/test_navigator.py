@@ -265,6 +265,23 @@ def test_a_locator_that_locates_starts_sets_the_filters_start_from_the_first_fra
             assert loc.resets == 1 and np.allclose(loc.initial, result) and event[0]["x"] == 1.0
         else:
             assert loc.resets == 0 and event[0]["reason"] == "ambiguous"
+    # not found: tried again every start_check_every look-around steps (0: never), and no more once found
+    for every, checks in ((3, [0, 3, 6]), (0, [0])):
+        loc = Recording((1.0, 1.0, -math.pi / 2))
+        locate = Checked(GoalNotFound("two places", "ambiguous"))
+        cfg = dataclasses.replace(CFG, start_check_every=every, look_around_steps=36)
+        nav = Navigator(loc, room_with_wall(), cfg, locate)
+        nav.set_goal(RGB, DEPTH)
+        for _ in range(8):
+            nav.act(RGB, DEPTH, np.zeros(3) if nav.steps else None)
+        assert [e["step"] for e in nav.events if e["kind"] == "start_check"] == checks and loc.resets == 0
+    loc = Recording((1.0, 1.0, -math.pi / 2))
+    locate = Checked((1.0, 1.1, -1.5))
+    nav = Navigator(loc, room_with_wall(), dataclasses.replace(CFG, start_check_every=3, look_around_steps=36), locate)
+    nav.set_goal(RGB, DEPTH)
+    for _ in range(8):
+        nav.act(RGB, DEPTH, np.zeros(3) if nav.steps else None)
+    assert locate.calls == 2 and loc.resets == 1
     # off by the param, or for a locator that does not locate starts (the paper's heatmap peak)
     for cfg, checked in ((dataclasses.replace(CFG, start_check=False), True), (CFG, False)):
         loc = Recording((1.0, 1.0, -math.pi / 2))

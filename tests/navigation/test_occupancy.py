@@ -14,7 +14,16 @@ from rnr.config import NavigationConfig, SyntheticConfig
 from rnr.data.synthetic import make_scene, poses_from_angles
 from rnr.data.synthetic_geometry import Layout, Obstacle, Room
 from rnr.errors import DataError
-from rnr.navigation.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap, robot_radius, safe_radius
+from rnr.navigation.occupancy import (
+    FREE,
+    OCCUPIED,
+    UNKNOWN,
+    OccupancyMap,
+    hole_cells,
+    robot_radius,
+    safe_clearance,
+    safe_radius,
+)
 
 CFG = NavigationConfig()
 K = np.array([[40.0, 0.0, 39.5], [0.0, 40.0, 29.5], [0.0, 0.0, 1.0]])  # 80 x 60, wide field of view
@@ -134,6 +143,83 @@ def test_inflate_keeps_the_radius_from_obstacles_and_unknown_cells():
     assert (occ.inflate(0.0) == occ.free).all()
     with pytest.raises(ValueError, match="radius"):
         occ.inflate(-1.0)
+
+
+def floor_holes_reference(occ: OccupancyMap, max_cells: int) -> np.ndarray:
+    """Plain flood fill of :meth:`OccupancyMap.floor_holes`: each 8-connected unknown pocket, kept when it is
+    small and every cell next to it lies in the grid and is free."""
+    state = occ.state
+    U, V = state.shape
+    out = np.zeros(state.shape, bool)
+    seen = np.zeros(state.shape, bool)
+    for u0 in range(U):
+        for v0 in range(V):
+            if state[u0, v0] != UNKNOWN or seen[u0, v0]:
+                continue
+            pocket, stack, enclosed = [], [(u0, v0)], True
+            seen[u0, v0] = True
+            while stack:
+                u, v = stack.pop()
+                pocket.append((u, v))
+                for du in (-1, 0, 1):
+                    for dv in (-1, 0, 1):
+                        a, b = u + du, v + dv
+                        if not (0 <= a < U and 0 <= b < V):
+                            enclosed = False
+                        elif state[a, b] == OCCUPIED:
+                            enclosed = False
+                        elif state[a, b] == UNKNOWN and not seen[a, b]:
+                            seen[a, b] = True
+                            stack.append((a, b))
+            if enclosed and len(pocket) <= max_cells:
+                for u, v in pocket:
+                    out[u, v] = True
+    return out
+
+
+def test_floor_holes_are_small_unknown_pockets_enclosed_by_free_cells():
+    state = np.full((30, 30), FREE, np.uint8)
+    state[5, 5] = UNKNOWN                      # a one-cell depth hole: free
+    state[10:12, 10:12] = UNKNOWN              # four cells: free at max 4, not at max 3
+    state[20, 20] = OCCUPIED                   # a pillar with an unseen cell beside it: stays unknown
+    state[20, 21] = UNKNOWN
+    state[0, 15] = UNKNOWN                     # on the grid's edge: stays unknown
+    state[24:29, 5:10] = UNKNOWN               # a large unseen patch: stays unknown
+    state[15, 25], state[16, 26] = UNKNOWN, UNKNOWN  # diagonal neighbours: one pocket of two
+    occ = OccupancyMap(state, (0.0, 0.0), 0.05)
+    holes = occ.floor_holes(4)
+    expected = np.zeros_like(holes)
+    expected[5, 5] = expected[15, 25] = expected[16, 26] = True
+    expected[10:12, 10:12] = True
+    assert (holes == expected).all()
+    assert not occ.floor_holes(3)[10:12, 10:12].any() and occ.floor_holes(3)[5, 5]
+    assert not occ.floor_holes(0).any()
+    for max_cells in (0, 1, 3, 4, 25):
+        assert (occ.floor_holes(max_cells) == floor_holes_reference(occ, max_cells)).all()
+
+
+def test_floor_holes_equal_the_reference_on_random_grids():
+    rng = np.random.default_rng(3)
+    for trial in range(20):
+        state = rng.choice(np.array([FREE, OCCUPIED, UNKNOWN], np.uint8), size=(25, 31), p=[0.8, 0.05, 0.15])
+        occ = OccupancyMap(state, (0.0, 0.0), 0.05)
+        for max_cells in (1, 4, 9):
+            assert (occ.floor_holes(max_cells) == floor_holes_reference(occ, max_cells)).all(), (trial, max_cells)
+
+
+def test_floor_holes_no_longer_cut_the_safe_region():
+    state = np.full((41, 41), FREE, np.uint8)
+    state[20, 20] = UNKNOWN  # a depth hole in the middle of a seen floor
+    occ = OccupancyMap(state, (0.0, 0.0), 0.05)
+    cfg = dataclasses.replace(CFG, unknown_hole_max_m2=0.01)
+    assert hole_cells(cfg, 0.05) == 4
+    r = safe_radius(cfg)
+    assert not occ.inflate(r)[20, 20] and not occ.inflate(r)[20, 25]  # the raw map: the hole blocks a disc
+    safe = safe_clearance(occ, cfg) > r
+    assert safe[20, 20] and safe[20, 25]
+    assert (safe == occ.inflate(r, hole_max_cells=4)).all()
+    off = dataclasses.replace(CFG, unknown_hole_max_m2=0.0)
+    assert (safe_clearance(occ, off) == occ.clearance(True)).all()
 
 
 def test_safe_radius_is_the_circumscribed_footprint_plus_the_margin():
