@@ -8,10 +8,13 @@ multiply-add).  Beside it, the rate of a large float32 matrix product on the sam
 (:func:`matmul_rate`) is the machine's practical peak.  An encoder near that peak can only get faster by
 doing less work: :func:`encoder_widths` times freshly initialised encoders of other widths on the same frame
 (``bench.encoder_widths``), so the cost of a narrower encoder can be read off before training one.
+:func:`fast_paths` times the other way out, the same encoder in bfloat16 with channels-last memory
+(``rnr.mapping.fast_encoder``), for F_reg and a whole localization step, with the latents' agreement.
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 from typing import Any
 
@@ -107,6 +110,45 @@ def encoder_widths(cfg: Config, device: torch.device | str | None = None,
              "gflop": gflop, "gflops": gflop / (timing.median_ms / 1e3),
              "configured": int(width) == cfg.model.encoder.width},
             f"encoder alone, one frame (positional encoding precomputed); {UNTRAINED_NOTE}"))
+    return out
+
+
+def fast_paths(cfg: Config, case: Any, dtype: str = "bfloat16") -> list[ComponentResult]:
+    """F_reg, the encoder alone and the localization step with the filter through
+    ``rnr.mapping.fast_encoder.InferenceEncoder`` (``dtype``, channels-last) on the CPU case of the suite, and
+    the latents' cosine to the float32 encoder's on that frame (min and median over the valid pixels)."""
+    from rnr.bench.tracking import localization_step
+    from rnr.mapping import register_frames
+    from rnr.mapping.fast_encoder import inference_encoder
+
+    dev = case.device
+    fast = inference_encoder(copy.deepcopy(case.encoder), dtype, channels_last=True).eval()
+    inputs = case.inputs
+    rgb, depth, pose, K = inputs.tensors([0], dev)
+    args = _frame_inputs(cfg, case.encoder, dev)
+    with torch.no_grad():
+        ref, _ = case.encoder(*args)
+        lat, _ = fast(*args)
+    valid = (args[1][:, 0] > 0).flatten()
+    cos = (ref * lat).sum(1).flatten()[valid]
+    agreement = {"latent_cos_min": round(float(cos.min()), 5), "latent_cos_median": round(float(cos.median()), 6)}
+    out = []
+    with torch.no_grad():
+        timing = time_call(cfg, lambda: fast(*args), memory=False)
+    out.append(ComponentResult(f"encoder_fast_{dtype}", timing, str(dev),
+                               {"dtype": dtype, "channels_last": True, **agreement},
+                               f"the encoder alone through InferenceEncoder; {UNTRAINED_NOTE}"))
+    gmap = copy.deepcopy(case.gmap)
+
+    @torch.no_grad()
+    def run() -> None:
+        local = register_frames(fast, rgb, depth, K, pose, inputs.grid, cfg.model.map)
+        gmap.add(local.S, local.N)
+
+    out.append(ComponentResult(f"f_reg_fast_{dtype}", time_call(cfg, run, memory=False), str(dev),
+                               {"dtype": dtype, "channels_last": True},
+                               f"F_reg per frame through InferenceEncoder; {UNTRAINED_NOTE}"))
+    out.append(localization_step(cfg, case, particle_filter=True, encoder=fast, suffix=f"_fast_{dtype}"))
     return out
 
 

@@ -16,7 +16,7 @@ from rnr.bench import components as comp
 from rnr.bench.components import ComponentResult
 from rnr.bench.inputs import UNTRAINED_NOTE
 from rnr.bench.localization import localization_case, localization_parts, particle_filter_update
-from rnr.bench.roofline import encoder_widths, matmul_rate, roofline_summary
+from rnr.bench.roofline import encoder_widths, fast_paths, matmul_rate, roofline_summary
 from rnr.bench.scaling import scaling_curves
 from rnr.bench.timing import process_max_rss_mb
 from rnr.bench.tracking import CPU, loc_nerf_step, localization_step, navigation_decision, optim_step
@@ -84,7 +84,15 @@ def run_bench(cfg: Config, device: torch.device | str | None = None,
     add(width_results)
     matmul = matmul_rate(cfg, dev)
     add(matmul)
+    fast = fast_paths(cfg, cpu_case)
+    add(fast)
     roofline = roofline_summary(width_results, matmul, cfg.model.encoder.width)
+    roofline["bfloat16"] = {r.name: round(r.timing.median_ms, 3) for r in fast} | {
+        k: v for k, v in fast[0].sizes.items() if k.startswith("latent_cos")}
+    for key, name in (("f_reg_ms", "f_reg"), ("localization_pf_ms", "localization_pf_step")):
+        slow, quick = results.get(name), results.get(f"{name}_fast_bfloat16")
+        if slow is not None and quick is not None:
+            roofline["bfloat16"][f"{key}_speedup"] = round(slow.timing.median_ms / quick.timing.median_ms, 2)
     scaling = scaling_curves(cfg, dev, case)
     for name, point in scaling["points"].items():
         log(f"{name:<26} {point['median_ms']:12.3f} ms  (n={point['n']})")
@@ -140,6 +148,13 @@ def markdown_table(report: dict[str, Any]) -> str:
             mark = " (configured)" if int(width) == roof.get("encoder_width") else ""
             rows.append(f"| {width}{mark} | {w['gflop']:.3f} | {w['ms']:.3f} | {w['gflops']:.1f} | "
                         f"{w['gflops'] / roof['matmul_gflops']:.2f} |")
+    fast = roof.get("bfloat16") or {}
+    if fast:
+        rows += ["", "bfloat16 + channels-last encoder (rnr.mapping.fast_encoder; not used by the stages): "
+                 f"F_reg {cell(fast.get('f_reg_fast_bfloat16'), 3)} ms (x{cell(fast.get('f_reg_ms_speedup'))} "
+                 f"faster), localization step w/ PF {cell(fast.get('localization_pf_step_fast_bfloat16'), 3)} ms "
+                 f"(x{cell(fast.get('localization_pf_ms_speedup'))}); latent cosine to float32 min "
+                 f"{cell(fast.get('latent_cos_min'), 4)}, median {cell(fast.get('latent_cos_median'), 5)}."]
     s = report["scaling"]
     rows += ["", "| scaling | fit |", "|:--|:--|"]
     ms = s["map_size"]

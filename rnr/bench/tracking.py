@@ -147,24 +147,25 @@ def navigation_decision(cfg: Config, case: LocalizationCase | None = None) -> li
                             f"step with the particle filter, then decide with a fresh A* plan); {UNTRAINED_NOTE}")]
 
 
-def localization_step(cfg: Config, case: LocalizationCase | None = None, particle_filter: bool = True
-                      ) -> ComponentResult:
+def localization_step(cfg: Config, case: LocalizationCase | None = None, particle_filter: bool = True,
+                      encoder: torch.nn.Module | None = None, suffix: str = "") -> ComponentResult:
     """``CorrelationLocalizer.step`` (query map, heatmap, and with ``particle_filter`` the filter's predict +
-    update + estimate, ``particle_filter.particles`` particles) on the query frame."""
+    update + estimate, ``particle_filter.particles`` particles) on the query frame; ``encoder`` (default the
+    case's) e.g. an ``rnr.mapping.fast_encoder.InferenceEncoder``, named with ``suffix``."""
     from rnr.localization.localizer import CorrelationLocalizer
 
     case = case or localization_case(cfg, CPU)
     step = tracking_step(case)
     pf_cfg = cfg.particle_filter if particle_filter else None
-    loc = CorrelationLocalizer(case.encoder, case.net, case.gmap, step.K, cfg.localization, pf_cfg, seed=cfg.seed,
-                               tilt=step.tilt)
+    loc = CorrelationLocalizer(encoder if encoder is not None else case.encoder, case.net, case.gmap, step.K,
+                               cfg.localization, pf_cfg, seed=cfg.seed, tilt=step.tilt)
     u0, v0, h, w = loc.key.box
     sizes = {"map_size": case.gmap.grid.size, "key_box": [h, w], "rotations": cfg.localization.rotations,
              "particles": cfg.particle_filter.particles if particle_filter else 0}
     if particle_filter:
-        return time_localizer(cfg, "localization_pf_step", loc, step, sizes,
+        return time_localizer(cfg, "localization_pf_step" + suffix, loc, step, sizes,
                               "RNR-Nav: query map + heatmap + particle filter predict / update / estimate")
-    return time_localizer(cfg, "localization_corr_step", loc, step, sizes,
+    return time_localizer(cfg, "localization_corr_step" + suffix, loc, step, sizes,
                           "correlation only: query map + heatmap + argmax + heatmap covariance")
 
 

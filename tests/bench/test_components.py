@@ -134,6 +134,10 @@ def test_suite_report_table_and_figures(cfg, tmp_path):
     assert "localization_pf_step" in text
     table = markdown_table(report)
     assert "| f_reg |" in table and "loc_nerf_ratio" in table
+    roof, fast = report["roofline"], report["roofline"]["bfloat16"]
+    assert roof["encoder_gflop"] > 0 and 0 < roof["encoder_fraction_of_matmul"]
+    assert fast["f_reg_ms_speedup"] > 0 and -1 <= fast["latent_cos_min"] <= fast["latent_cos_median"] <= 1 + 1e-6
+    assert "bfloat16 + channels-last encoder" in table and "| encoder width |" in table
     plot_components(report["components"], tmp_path / "c.png", "components")
     plot_scaling(report["scaling"], tmp_path / "s.png", "scaling")
     assert (tmp_path / "c.png").stat().st_size > 0 and (tmp_path / "s.png").stat().st_size > 0

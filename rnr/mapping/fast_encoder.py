@@ -1,0 +1,61 @@
+"""A faster inference path for a trained :class:`~rnr.mapping.encoder.MapEncoder`: channels-last memory and
+bfloat16 autocast of its convolutions.
+
+F_reg and every localization step spend most of their time in the encoder's 3x3 convolutions (see
+``rnr.bench.roofline``).  On CPUs with bfloat16 matrix units (Intel AMX, e.g. Sapphire Rapids, found in
+``/proc/cpuinfo`` as ``amx_bf16``) and on recent GPUs, oneDNN / cuDNN run those convolutions several times
+faster in bfloat16, and a channels-last layout saves the reorders around each one.  The latents come back
+as float32 and are re-normalised per pixel, the weight logits as float32, so everything downstream (the
+weighted projection, the localizer's correlation, the filter) runs as before.
+
+This path changes the encoder's numbers (bfloat16 keeps 8 bits of mantissa: latent cosines to the float32
+path of about 0.995 at worst, see ``tests/mapping/test_fast_encoder.py`` and the bench's
+``encoder_fast_*`` entries); the stages keep the float32 encoder that the reported tables come from.
+Use it in a robot loop: ``CorrelationLocalizer(inference_encoder(model.encoder, "bfloat16"), ...)``.
+"""
+
+from __future__ import annotations
+
+import torch
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+from rnr.mapping.encoder import MapEncoder
+
+DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
+"""The inference precisions :func:`inference_encoder` accepts."""
+
+
+class InferenceEncoder(nn.Module):
+    """``MapEncoder``'s interface (``forward(rgb, depth_m, position)``, ``weight``, ``pe``, ``pe_bands``,
+    ``latent_dim``, ``in_channels``) over a trained encoder run in ``dtype`` with ``channels_last`` memory."""
+
+    def __init__(self, encoder: MapEncoder, dtype: str = "bfloat16", channels_last: bool = True):
+        super().__init__()
+        if dtype not in DTYPES:
+            raise ValueError(f"inference dtype must be one of {sorted(DTYPES)}, got {dtype!r}")
+        self.encoder = encoder.to(memory_format=torch.channels_last) if channels_last else encoder
+        self.dtype, self.channels_last = dtype, channels_last
+        self.weight, self.pe, self.pe_bands = encoder.weight, encoder.pe, encoder.pe_bands
+        self.latent_dim, self.in_channels = encoder.latent_dim, encoder.in_channels
+
+    def forward(self, rgb: Tensor, depth_m: Tensor, position: Tensor | None = None) -> tuple[Tensor, Tensor | None]:
+        """As :meth:`MapEncoder.forward`: latents [B, D, H, W] float32 (unit norm per pixel), logits [B, H, W]
+        float32 or None."""
+        if self.channels_last:
+            rgb = rgb.contiguous(memory_format=torch.channels_last)
+            depth_m = depth_m.contiguous(memory_format=torch.channels_last)
+            position = None if position is None else position.contiguous(memory_format=torch.channels_last)
+        low = self.dtype != "float32"
+        with torch.autocast(device_type=rgb.device.type, dtype=DTYPES[self.dtype], enabled=low):
+            latents, logits = self.encoder(rgb, depth_m, position)
+        latents = F.normalize(latents.float(), dim=1).contiguous()
+        return latents, None if logits is None else logits.float().contiguous()
+
+
+def inference_encoder(encoder: MapEncoder, dtype: str = "float32", channels_last: bool = False) -> nn.Module:
+    """``encoder`` itself for float32 without channels-last (the stages' path, bit for bit), otherwise an
+    :class:`InferenceEncoder` around it (which moves its weights to channels-last memory)."""
+    if dtype == "float32" and not channels_last:
+        return encoder
+    return InferenceEncoder(encoder, dtype, channels_last)

@@ -1,0 +1,65 @@
+"""The encoder's inference path in bfloat16 / channels-last against the float32 encoder."""
+
+import pytest
+import torch
+
+from rnr.config import EncoderConfig
+from rnr.mapping import MapEncoder
+from rnr.mapping.fast_encoder import InferenceEncoder, inference_encoder
+
+
+def _encoder(weight=True, pe=True):
+    torch.manual_seed(0)
+    enc = MapEncoder(EncoderConfig(latent_dim=8, width=16, pe_bands=2), weight=weight, pe=pe).eval()
+    with torch.no_grad():  # non-zero logit head, as after training
+        if weight:
+            enc.logit_head.weight.normal_(0, 0.3)
+    return enc
+
+
+def _inputs(enc, h=29, w=37):
+    g = torch.Generator().manual_seed(1)
+    rgb, depth = torch.rand(2, 3, h, w, generator=g), torch.rand(2, 1, h, w, generator=g) * 5
+    position = torch.rand(2, enc.in_channels - 4, h, w, generator=g) * 2 - 1 if enc.pe else None
+    return rgb, depth, position
+
+
+def test_float32_without_channels_last_is_the_encoder_itself():
+    enc = _encoder()
+    assert inference_encoder(enc) is enc
+
+
+@pytest.mark.parametrize("weight,pe", [(True, True), (False, False)])
+def test_channels_last_float32_equals_the_encoder(weight, pe):
+    enc = _encoder(weight, pe)
+    args = _inputs(enc)
+    with torch.no_grad():
+        ref_lat, ref_log = enc(*args)
+        fast = inference_encoder(_encoder(weight, pe), "float32", channels_last=True)
+        lat, log = fast(*args)
+    assert isinstance(fast, InferenceEncoder) and (fast.weight, fast.pe) == (weight, pe)
+    assert lat.dtype == torch.float32 and lat.is_contiguous()
+    torch.testing.assert_close(lat, ref_lat, rtol=1e-5, atol=1e-5)
+    if weight:
+        torch.testing.assert_close(log, ref_log, rtol=1e-5, atol=1e-5)
+    else:
+        assert log is None and ref_log is None
+
+
+def test_bfloat16_stays_close_to_float32_and_returns_unit_float32_latents():
+    enc = _encoder()
+    args = _inputs(enc)
+    with torch.no_grad():
+        ref_lat, ref_log = enc(*args)
+        lat, log = inference_encoder(_encoder(), "bfloat16", channels_last=True)(*args)
+    assert lat.dtype == log.dtype == torch.float32
+    torch.testing.assert_close(lat.norm(dim=1), torch.ones_like(lat[:, 0]), rtol=1e-5, atol=1e-5)
+    cos = (lat * ref_lat).sum(1)
+    assert float(cos.min()) > 0.97 and float(cos.median()) > 0.999
+    assert float((log - ref_log).abs().max()) < 0.1
+    assert float((lat - ref_lat).abs().max()) > 0  # it did run in lower precision
+
+
+def test_an_unknown_dtype_is_refused():
+    with pytest.raises(ValueError, match="bfloat16"):
+        InferenceEncoder(_encoder(), "float16")
