@@ -328,6 +328,7 @@ stages:
       - stages/bench.py
       - stages/_common.py
       - rnr/bench
+      - rnr/inference
       - rnr/device.py
       - rnr/data/synthetic.py
       - rnr/data/synthetic_geometry.py

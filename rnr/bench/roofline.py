@@ -9,7 +9,7 @@ multiply-add).  Beside it, the rate of a large float32 matrix product on the sam
 doing less work: :func:`encoder_widths` times freshly initialised encoders of other widths on the same frame
 (``bench.encoder_widths``), so the cost of a narrower encoder can be read off before training one.
 :func:`fast_paths` times the other way out, the same encoder in bfloat16 with channels-last memory
-(``rnr.mapping.fast_encoder``), for F_reg and a whole localization step, with the latents' agreement.
+(``rnr.inference.fast_encoder``), for F_reg and a whole localization step, with the latents' agreement.
 """
 
 from __future__ import annotations
@@ -115,11 +115,11 @@ def encoder_widths(cfg: Config, device: torch.device | str | None = None,
 
 def fast_paths(cfg: Config, case: Any, dtype: str = "bfloat16") -> list[ComponentResult]:
     """F_reg, the encoder alone and the localization step with the filter through
-    ``rnr.mapping.fast_encoder.InferenceEncoder`` (``dtype``, channels-last) on the CPU case of the suite, and
+    ``rnr.inference.fast_encoder.InferenceEncoder`` (``dtype``, channels-last) on the CPU case of the suite, and
     the latents' cosine to the float32 encoder's on that frame (min and median over the valid pixels)."""
     from rnr.bench.tracking import localization_step
+    from rnr.inference.fast_encoder import inference_encoder
     from rnr.mapping import register_frames
-    from rnr.mapping.fast_encoder import inference_encoder
 
     dev = case.device
     fast = inference_encoder(copy.deepcopy(case.encoder), dtype, channels_last=True).eval()

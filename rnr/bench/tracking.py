@@ -151,7 +151,7 @@ def localization_step(cfg: Config, case: LocalizationCase | None = None, particl
                       encoder: torch.nn.Module | None = None, suffix: str = "") -> ComponentResult:
     """``CorrelationLocalizer.step`` (query map, heatmap, and with ``particle_filter`` the filter's predict +
     update + estimate, ``particle_filter.particles`` particles) on the query frame; ``encoder`` (default the
-    case's) e.g. an ``rnr.mapping.fast_encoder.InferenceEncoder``, named with ``suffix``."""
+    case's) e.g. an ``rnr.inference.fast_encoder.InferenceEncoder``, named with ``suffix``."""
     from rnr.localization.localizer import CorrelationLocalizer
 
     case = case or localization_case(cfg, CPU)

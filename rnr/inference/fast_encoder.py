@@ -9,7 +9,7 @@ as float32 and are re-normalised per pixel, the weight logits as float32, so eve
 weighted projection, the localizer's correlation, the filter) runs as before.
 
 This path changes the encoder's numbers (bfloat16 keeps 8 bits of mantissa: latent cosines to the float32
-path of about 0.995 at worst, see ``tests/mapping/test_fast_encoder.py`` and the bench's
+path of about 0.995 at worst, see ``tests/inference/test_fast_encoder.py`` and the bench's
 ``encoder_fast_*`` entries); the stages keep the float32 encoder that the reported tables come from.
 Use it in a robot loop: ``CorrelationLocalizer(inference_encoder(model.encoder, "bfloat16"), ...)``.
 """

@@ -4,8 +4,8 @@ import pytest
 import torch
 
 from rnr.config import EncoderConfig
+from rnr.inference.fast_encoder import InferenceEncoder, inference_encoder
 from rnr.mapping import MapEncoder
-from rnr.mapping.fast_encoder import InferenceEncoder, inference_encoder
 
 
 def _encoder(weight=True, pe=True):
