@@ -65,3 +65,24 @@ def test_invariant_to_moving_the_scene_and_origin_together_by_whole_cells():
     # ... but height does count
     lifted = pts + torch.tensor([0.0, 0.0, 0.3], dtype=torch.float64)
     assert (pixel_position_encoding(lifted, (-8.0, 4.0), S, 6) - base).abs().max() > 0.1
+
+
+def test_gamma_runs_its_sin_cos_on_one_thread_and_restores_the_thread_count():
+    """The CPU sin/cos go through one thread (MKL's two-thread vector sin changed last bits between processes);
+    the values are the single-thread ones for any thread count, and the caller's thread count comes back."""
+    g = torch.Generator().manual_seed(0)
+    q = torch.rand(4, 50, 60, 3, generator=g, dtype=torch.float64) * 2 - 1
+    threads = torch.get_num_threads()
+    try:
+        torch.set_num_threads(1)
+        reference = gamma(q, 6)
+        assert torch.get_num_threads() == 1
+        torch.set_num_threads(2)
+        assert torch.equal(gamma(q, 6), reference)
+        assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(threads)
+    freqs = 2.0 ** torch.arange(6, dtype=torch.float64)
+    xf = q.unsqueeze(-2) * freqs.unsqueeze(-1)
+    torch.testing.assert_close(reference, torch.stack((torch.sin(xf), torch.cos(xf)), -2).flatten(-3),
+                               rtol=0, atol=1e-15)
