@@ -25,7 +25,6 @@ from rnr.bench.components import ComponentResult, _device, time_call
 from rnr.bench.inputs import UNTRAINED_NOTE, bench_inputs
 from rnr.config import Config
 from rnr.mapping import MapEncoder, backproject_frames, pixel_position_encoding, registration_mask
-from rnr.mapping.positional import position_channels
 
 
 def conv_macs(module: nn.Module, *inputs: Any) -> int:
@@ -152,6 +151,19 @@ def fast_paths(cfg: Config, case: Any, dtype: str = "bfloat16") -> list[Componen
     return out
 
 
+def fast_summary(fast: list[ComponentResult], results: dict[str, ComponentResult]) -> dict[str, Any]:
+    """The :func:`fast_paths` medians (ms) by name, the latents' agreement, and the speed-ups of F_reg and the
+    localization step over their float32 runs in ``results`` (by component name)."""
+    summary: dict[str, Any] = {r.name: round(r.timing.median_ms, 3) for r in fast}
+    summary |= {k: v for k, v in fast[0].sizes.items() if k.startswith("latent_cos")}
+    dtype = fast[0].sizes["dtype"]
+    for key, name in (("f_reg_ms", "f_reg"), ("localization_pf_ms", "localization_pf_step")):
+        slow, quick = results.get(name), results.get(f"{name}_fast_{dtype}")
+        if slow is not None and quick is not None:
+            summary[f"{key}_speedup"] = round(slow.timing.median_ms / quick.timing.median_ms, 2)
+    return summary
+
+
 def roofline_summary(widths: list[ComponentResult], matmul: ComponentResult, configured_width: int) -> dict[str, Any]:
     """The configured encoder's GFLOP per frame, its rate, the matmul rate and their ratio; ms per width."""
     rate = matmul.sizes["gflops"]
@@ -167,7 +179,3 @@ def roofline_summary(widths: list[ComponentResult], matmul: ComponentResult, con
                        encoder_fraction_of_matmul=round(mine.sizes["gflops"] / rate, 3))
     return summary
 
-
-def in_channels_of(cfg: Config) -> int:
-    """The encoder's input channels under ``cfg``: RGB-D, plus gamma(q) when ``pe``."""
-    return 4 + (position_channels(cfg.model.encoder.pe_bands) if cfg.pe else 0)

@@ -16,7 +16,7 @@ from rnr.bench import components as comp
 from rnr.bench.components import ComponentResult
 from rnr.bench.inputs import UNTRAINED_NOTE
 from rnr.bench.localization import localization_case, localization_parts, particle_filter_update
-from rnr.bench.roofline import encoder_widths, fast_paths, matmul_rate, roofline_summary
+from rnr.bench.roofline import encoder_widths, fast_paths, fast_summary, matmul_rate, roofline_summary
 from rnr.bench.scaling import scaling_curves
 from rnr.bench.timing import process_max_rss_mb
 from rnr.bench.tracking import CPU, loc_nerf_step, localization_step, navigation_decision, optim_step
@@ -87,12 +87,7 @@ def run_bench(cfg: Config, device: torch.device | str | None = None,
     fast = fast_paths(cfg, cpu_case)
     add(fast)
     roofline = roofline_summary(width_results, matmul, cfg.model.encoder.width)
-    roofline["bfloat16"] = {r.name: round(r.timing.median_ms, 3) for r in fast} | {
-        k: v for k, v in fast[0].sizes.items() if k.startswith("latent_cos")}
-    for key, name in (("f_reg_ms", "f_reg"), ("localization_pf_ms", "localization_pf_step")):
-        slow, quick = results.get(name), results.get(f"{name}_fast_bfloat16")
-        if slow is not None and quick is not None:
-            roofline["bfloat16"][f"{key}_speedup"] = round(slow.timing.median_ms / quick.timing.median_ms, 2)
+    roofline["bfloat16"] = fast_summary(fast, results)
     scaling = scaling_curves(cfg, dev, case)
     for name, point in scaling["points"].items():
         log(f"{name:<26} {point['median_ms']:12.3f} ms  (n={point['n']})")

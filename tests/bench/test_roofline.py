@@ -9,7 +9,6 @@ from rnr.bench.roofline import (
     conv_macs,
     encoder_macs_reference,
     encoder_widths,
-    in_channels_of,
     matmul_rate,
     roofline_summary,
 )
@@ -39,8 +38,9 @@ def test_encoder_widths_and_matmul_give_a_roofline_summary():
     widths = encoder_widths(cfg, "cpu", [8, cfg.model.encoder.width])
     assert [r.sizes["width"] for r in widths] == [8, cfg.model.encoder.width]
     assert widths[0].sizes["gflop"] < widths[1].sizes["gflop"]
-    assert widths[1].sizes["in_channels"] == in_channels_of(cfg)
-    expected = 2 * encoder_macs_reference(in_channels_of(cfg), cfg.model.encoder.width, cfg.model.encoder.latent_dim,
+    in_channels = MapEncoder(cfg.model.encoder, weight=cfg.weight, pe=cfg.pe).in_channels
+    assert widths[1].sizes["in_channels"] == in_channels
+    expected = 2 * encoder_macs_reference(in_channels, cfg.model.encoder.width, cfg.model.encoder.latent_dim,
                                           cfg.weight, widths[1].sizes["height"], widths[1].sizes["frame_width"]) / 1e9
     assert widths[1].sizes["gflop"] == pytest.approx(expected)
     mm = matmul_rate(cfg, "cpu", n=256)
