@@ -10,4 +10,8 @@ import os
 # set before any computation (importing torch first is fine).  A value the user set is kept.
 os.environ.setdefault("MKL_CBWR", "AUTO")
 
+from rnr.determinism import warm_up_vector_math  # noqa: E402  (after MKL_CBWR, before any computation)
+
+warm_up_vector_math()
+
 __version__ = "0.1.0"

@@ -108,10 +108,9 @@ def test_two_seeded_smoke_runs_give_the_same_metrics(smoke_project, tmp_path_fac
     assert first["localization"] and first["navigation"] and first["recon"]
     # With MKL's default dispatch the encoder's float results changed when the CPU was loaded, and the particle
     # filters amplified that to ~1e-7 relative; rnr sets MKL_CBWR=AUTO (rnr/__init__.py).  Runs still differed
-    # at 1e-8 now and then: MKL's two-thread vector sin in the positional encoding varied between processes,
-    # fixed on 2026-12-16 (rnr/mapping/positional.py::_sin_cos; a loaded and a forced rerun then agreed in all
-    # 77 metrics).  Floats are still held to 1e-6 relative until more pairs agree exactly: any seeding or
-    # ordering bug moves these metrics by far more.
+    # at 1e-8 now and then: the first MKL vector-math call of a process raced between two threads, fixed on
+    # 2026-12-16 (rnr/determinism.py, and the positional encoding's one-thread sin/cos).  Floats are still held
+    # to 1e-6 relative until more pairs agree exactly: any seeding or ordering bug moves these metrics by far more.
     a, b = _flat(first), _flat(second)
     assert a.keys() == b.keys(), sorted(set(a) ^ set(b))
     differ = {k: (v, b[k]) for k, v in a.items() if not _same(v, b[k])}
