@@ -88,8 +88,10 @@ stages:
       - stages/build_maps.py
       - rnr/evaluation/recon.py
       - rnr/mapping
+      - rnr/inference
     params:
       - model
+      - inference
     outs:
       - data/maps/${item.weight}_${item.pe}
     metrics:
@@ -214,7 +216,8 @@ stages:
       - rnr/rendering
       - rnr/reporting/localization_figures.py
       - rnr/reporting/figures.py
-    params: [seed, weight, pe, model, localization, particle_filter, loc_nerf, optim]
+      - rnr/inference
+    params: [seed, weight, pe, model, localization, particle_filter, loc_nerf, optim, inference]
     outs:
       - data/localization
     metrics:
@@ -276,7 +279,8 @@ stages:
       - rnr/mapping
       - rnr/data/resize.py
       - rnr/data/gravity.py
-    params: [seed, weight, pe, model, resize, localization, particle_filter, navigation, bags]
+      - rnr/inference
+    params: [seed, weight, pe, model, resize, localization, particle_filter, navigation, bags, inference]
     outs:
       - data/jackal
     metrics:
@@ -310,7 +314,8 @@ stages:
       - rnr/data/synthetic_geometry.py
       - rnr/data/raycast.py
       - rnr/data/textures.py
-    params: [seed, weight, pe, model, synthetic, localization, particle_filter, optim, navigation, bags]
+      - rnr/inference
+    params: [seed, weight, pe, model, synthetic, localization, particle_filter, optim, navigation, bags, inference]
     outs:
       - data/episodes
     metrics:

@@ -227,6 +227,10 @@ bags:                          # name a real Jackal's topics here to replay its 
   max_sync_s: 0.02
   compress: true
 
+inference:               # precision of the trained encoders in build_maps, eval_localization, replay, navigate
+  dtype: float32         # float32 | bfloat16 (autocast; about 2x faster F_reg on CPUs with AMX, see bench)
+  channels_last: false
+
 bench:
   warmup: 3
   repeats: 20

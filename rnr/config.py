@@ -340,6 +340,15 @@ class BagsConfig:
 
 
 @dataclass
+class InferenceConfig:
+    """Precision of the trained encoders at inference: F_reg of every map, query maps, goal and start images
+    (``rnr/inference/fast_encoder.py``).  Training always runs in float32."""
+
+    dtype: Literal["float32", "bfloat16"] = param("float32", "float32 (the reported tables) or bfloat16 autocast of the encoder's convolutions (2-3x faster on CPUs with AMX and on recent GPUs; latent cosine to float32 >= 0.99)")
+    channels_last: bool = param(False, "channels-last memory for the encoder (about 1.4x on oneDNN CPUs, latents within 1e-6 of the default layout, not bit-equal)")
+
+
+@dataclass
 class RuntimeConfig:
     """How stages run, not what they compute: no stage lists this section as a DVC param, since changing it
     changes memory and speed, never a result."""
@@ -384,6 +393,7 @@ class Config:
     optim: OptimConfig = section(OptimConfig, "optimisation-based tracking baseline")
     navigation: NavigationConfig = section(NavigationConfig, "RNR-Nav simulation")
     bags: BagsConfig = section(BagsConfig, "ROS 2 bag topics")
+    inference: InferenceConfig = section(InferenceConfig, "inference precision of the trained encoders")
     bench: BenchConfig = section(BenchConfig, "benchmarks")
     runtime: RuntimeConfig = section(RuntimeConfig, "execution settings that do not change results")
 

@@ -7,8 +7,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from rnr.config import Config
+from rnr.config import Config, to_dict
 from rnr.evaluation.recon import build_scene_map
+from rnr.inference.fast_encoder import with_inference_precision
 from rnr.io.atomic import atomic_write_bytes, atomic_write_json
 from rnr.training.autoencoder import load_model, load_split
 from stages._common import run_stage
@@ -22,7 +23,7 @@ METRICS = Path(f"reports/stages/build_maps_{VARIANT.tag}.json")
 
 
 def main(cfg: Config) -> str:
-    model = load_model(MODEL, cfg.model, VARIANT)
+    model = with_inference_precision(load_model(MODEL, cfg.model, VARIANT), cfg.inference)
     scenes = {}
     for scene in load_split(RESIZED, "test"):
         gmap, stats = build_scene_map(model, scene, cfg)
@@ -31,8 +32,8 @@ def main(cfg: Config) -> str:
         atomic_write_bytes(OUT / f"{scene.name}.pt", buf.getvalue())
         scenes[scene.name] = stats
     freg = float(np.median([s["freg_ms_median"] for s in scenes.values()]))
-    metrics = {"variant": VARIANT.tag, "freg_ms_median": round(freg, 3), "scenes": scenes,
-               "empty_frames": sum(s["empty_frames"] for s in scenes.values())}
+    metrics = {"variant": VARIANT.tag, "inference": to_dict(cfg.inference), "freg_ms_median": round(freg, 3),
+               "scenes": scenes, "empty_frames": sum(s["empty_frames"] for s in scenes.values())}
     atomic_write_json(METRICS, metrics)
     return f"{VARIANT.label}: {len(scenes)} maps, F_reg median {freg:.1f} ms/frame"
 

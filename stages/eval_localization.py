@@ -11,9 +11,10 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from rnr.config import Config
+from rnr.config import Config, to_dict
 from rnr.evaluation.localization import LABELS, METHODS
 from rnr.evaluation.localization_suite import assemble, evaluate_scene, load_nets, pooled_errors
+from rnr.inference.fast_encoder import with_inference_precision
 from rnr.io.atomic import atomic_open, atomic_write_json
 from rnr.mapping.fusion import load_map
 from rnr.reporting.localization_figures import plot_error_cdfs, plot_heatmaps, plot_trajectories
@@ -30,7 +31,8 @@ EXAMPLES = 3  # scenes whose mid-sequence heatmap is drawn
 def main(cfg: Config) -> str:
     t0 = time.perf_counter()
     variants = {"rnr_map": Variant(False, False), "proposed": Variant(cfg.weight, cfg.pe)}
-    models = {k: load_model(Path(f"models/autoencoder/{v.tag}.pt"), cfg.model, v) for k, v in variants.items()}
+    models = {k: with_inference_precision(load_model(Path(f"models/autoencoder/{v.tag}.pt"), cfg.model, v),
+                                          cfg.inference) for k, v in variants.items()}
     nets = load_nets(cfg, Path("models/localizer"))
     scenes = load_split(RESIZED, "test")
     results = []
@@ -39,7 +41,8 @@ def main(cfg: Config) -> str:
                             weight=v.weight, pe=v.pe) for k, v in variants.items()}
         results.append(evaluate_scene(cfg, scene, index, models, maps, nets, with_example=index < EXAMPLES))
     out = assemble(cfg, results)
-    out.update({"threads": torch.get_num_threads(), "seconds": round(time.perf_counter() - t0, 1)})
+    out.update({"inference": to_dict(cfg.inference), "threads": torch.get_num_threads(),
+                "seconds": round(time.perf_counter() - t0, 1)})
     tracks = {f"{res.name}/{m}": arrays for res in results for m, arrays in res.tracks.items()}
     with atomic_open(TRACKS, "wb") as fh:
         np.savez_compressed(fh, **{f"{k}/{a}": v for k, arrs in tracks.items() for a, v in arrs.items()})

@@ -10,9 +10,10 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from rnr.config import Config
+from rnr.config import Config, to_dict
 from rnr.data.store import load_scene
 from rnr.data.synthetic import make_scene
+from rnr.inference.fast_encoder import with_inference_precision
 from rnr.io.atomic import atomic_write_json
 from rnr.localization.pose import CameraTilt
 from rnr.mapping.fusion import load_map
@@ -35,7 +36,8 @@ METRICS = Path("reports/navigation.json")
 def main(cfg: Config) -> str:
     t0 = time.perf_counter()
     variants = {"proposed": Variant(cfg.weight, cfg.pe), "rnr_map": Variant(False, False)}
-    models = {k: load_model(Path(f"models/autoencoder/{v.tag}.pt"), cfg.model, v) for k, v in variants.items()}
+    models = {k: with_inference_precision(load_model(Path(f"models/autoencoder/{v.tag}.pt"), cfg.model, v),
+                                          cfg.inference) for k, v in variants.items()}
     results = {m: [] for m in NAV_METHODS}
     occupancies = {}
     for kind in KINDS:
@@ -84,8 +86,8 @@ def main(cfg: Config) -> str:
     plot_episodes(results, occupancies, cfg, Path("reports/figures/navigation_trajectories.png"))
     plot_goal_views(results, {k: make_scene(cfg.synthetic, cfg.seed, k) for k in KINDS}, cfg,
                     Path("reports/figures/navigation_goal_views.png"), method="rnr_nav_check")
-    atomic_write_json(METRICS, {"navigation": table, "outcomes": failures, "episodes": episodes,
-                                "seconds": round(time.perf_counter() - t0, 1)})
+    atomic_write_json(METRICS, {"navigation": table, "inference": to_dict(cfg.inference), "outcomes": failures,
+                                "episodes": episodes, "seconds": round(time.perf_counter() - t0, 1)})
     return "; ".join(f"{LABELS[m]}: {t['total']['k']}/{t['total']['n']} (lab {t['laboratory']['k']}/"
                      f"{t['laboratory']['n']}, corridor {t['corridor']['k']}/{t['corridor']['n']}), "
                      f"loc {_ms(t['loc_ms'])} ms" for m, t in table.items())

@@ -11,10 +11,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from rnr.config import Config
+from rnr.config import Config, to_dict
 from rnr.data.store import save_scene
 from rnr.errors import DataError
 from rnr.evaluation.localization import run_sequence, summarise
+from rnr.inference.fast_encoder import with_inference_precision
 from rnr.io.atomic import atomic_write_bytes, atomic_write_json
 from rnr.localization.localizer import CorrelationLocalizer
 from rnr.navigation.replay import build_maps, occupancy_agreement, occupancy_from_scene, odometry_deltas, scene_from_bag
@@ -32,7 +33,8 @@ METRICS = Path("reports/replay.json")
 def main(cfg: Config) -> str:
     t0 = time.perf_counter()
     variants = {"proposed": Variant(cfg.weight, cfg.pe), "rnr_map": Variant(False, False)}
-    models = {k: load_model(Path(f"models/autoencoder/{v.tag}.pt"), cfg.model, v) for k, v in variants.items()}
+    models = {k: with_inference_precision(load_model(Path(f"models/autoencoder/{v.tag}.pt"), cfg.model, v),
+                                          cfg.inference) for k, v in variants.items()}
     out, panels = {}, []
     for kind in KINDS:
         scene, _ = scene_from_bag(BAGS / f"{kind}_mapping" / "bag", cfg, kind)
@@ -64,7 +66,8 @@ def main(cfg: Config) -> str:
                      "localization_correlation": single_summary}
         panels.append((kind, occ, records))
     plot_replay(panels, cfg, Path("reports/figures/replay_jackal.png"))
-    atomic_write_json(METRICS, {"replay": out, "seconds": round(time.perf_counter() - t0, 1)})
+    atomic_write_json(METRICS, {"replay": out, "inference": to_dict(cfg.inference),
+                                "seconds": round(time.perf_counter() - t0, 1)})
     return "; ".join(f"{k}: {v['drive_frames']} frames, e_dist {v['localization_pf']['e_dist']:.3f} m, "
                      f"RR {100 * v['localization_pf']['rr']:.1f} % (correlation alone "
                      f"{100 * v['localization_correlation']['rr']:.1f} %), {v['localization_pf']['ms']:.1f} ms/frame, "

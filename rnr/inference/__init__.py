@@ -1,1 +1,1 @@
-"""Faster inference paths for trained models (opt-in; the stages run the float32 models)."""
+"""Faster inference paths for trained models (opt-in through the `inference` params; the default is float32)."""

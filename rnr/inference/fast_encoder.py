@@ -10,17 +10,25 @@ weighted projection, the localizer's correlation, the filter) runs as before.
 
 This path changes the encoder's numbers (bfloat16 keeps 8 bits of mantissa: latent cosines to the float32
 path of about 0.995 at worst, see ``tests/inference/test_fast_encoder.py`` and the bench's
-``encoder_fast_*`` entries); the stages keep the float32 encoder that the reported tables come from.
-Use it in a robot loop: ``CorrelationLocalizer(inference_encoder(model.encoder, "bfloat16"), ...)``.
+``encoder_fast_*`` entries).  The stages that use trained encoders (build_maps, eval_localization,
+replay_jackal, navigate) take it from the ``inference`` params through :func:`with_inference_precision`;
+the default, float32 in the default layout, is the encoder itself, bit for bit, and the reported tables
+come from it.  In a robot loop: ``CorrelationLocalizer(inference_encoder(model.encoder, "bfloat16"), ...)``.
 """
 
 from __future__ import annotations
+
+from typing import TYPE_CHECKING
 
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
 from rnr.mapping.encoder import MapEncoder
+
+if TYPE_CHECKING:
+    from rnr.config import InferenceConfig
+    from rnr.training.autoencoder import RNRMapModel
 
 DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
 """The inference precisions :func:`inference_encoder` accepts."""
@@ -59,3 +67,10 @@ def inference_encoder(encoder: MapEncoder, dtype: str = "float32", channels_last
     if dtype == "float32" and not channels_last:
         return encoder
     return InferenceEncoder(encoder, dtype, channels_last)
+
+
+def with_inference_precision(model: RNRMapModel, cfg: InferenceConfig) -> RNRMapModel:
+    """``model`` with its encoder replaced by ``inference_encoder(encoder, cfg.dtype, cfg.channels_last)``
+    (in place; returned for chaining).  The default params leave the model untouched."""
+    model.encoder = inference_encoder(model.encoder, cfg.dtype, cfg.channels_last)
+    return model

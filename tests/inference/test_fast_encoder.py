@@ -4,7 +4,7 @@ import pytest
 import torch
 
 from rnr.config import EncoderConfig
-from rnr.inference.fast_encoder import InferenceEncoder, inference_encoder
+from rnr.inference.fast_encoder import InferenceEncoder, inference_encoder, with_inference_precision
 from rnr.mapping import MapEncoder
 
 
@@ -63,3 +63,46 @@ def test_bfloat16_stays_close_to_float32_and_returns_unit_float32_latents():
 def test_an_unknown_dtype_is_refused():
     with pytest.raises(ValueError, match="bfloat16"):
         InferenceEncoder(_encoder(), "float16")
+
+
+def _tiny_model(inference):
+    from rnr.config import from_dict
+    from rnr.training.autoencoder import RNRMapModel, Variant
+    from tests.reliability.tiny_project import TINY_PARAMS
+
+    cfg = from_dict({**TINY_PARAMS, "inference": inference})
+    torch.manual_seed(0)
+    return cfg, RNRMapModel(cfg.model, Variant(weight=True, pe=True)).eval()
+
+
+def test_the_default_inference_params_leave_the_model_untouched():
+    cfg, model = _tiny_model({})
+    encoder = model.encoder
+    assert (cfg.inference.dtype, cfg.inference.channels_last) == ("float32", False)
+    assert with_inference_precision(model, cfg.inference) is model and model.encoder is encoder
+
+
+def test_a_bfloat16_inference_param_builds_a_map_close_to_the_float32_one():
+    """What build_maps does with ``inference.dtype: bfloat16``: the same cells observed, latents close."""
+    from rnr.evaluation.recon import build_scene_map
+    from tests.reliability.tiny_project import tiny_frames
+
+    scene = tiny_frames(13)
+    cfg32, model32 = _tiny_model({})
+    cfg16, model16 = _tiny_model({"dtype": "bfloat16", "channels_last": True})
+    with_inference_precision(model16, cfg16.inference)
+    assert isinstance(model16.encoder, InferenceEncoder) and model16.encoder.dtype == "bfloat16"
+    with torch.no_grad():
+        ref, _ = build_scene_map(model32, scene, cfg32)
+        fast, _ = build_scene_map(model16, scene, cfg16)
+    seen = ref.N > 0
+    assert torch.equal(seen, fast.N > 0)
+    cos = torch.nn.functional.cosine_similarity(ref.latents()[:, seen], fast.latents()[:, seen], dim=0)
+    assert cos.min() > 0.9 and cos.median() > 0.99
+
+
+def test_an_unknown_inference_dtype_param_is_a_config_error():
+    from rnr.config import ConfigError, from_dict
+
+    with pytest.raises(ConfigError, match="inference.dtype"):
+        from_dict({"inference": {"dtype": "float16"}})
