@@ -198,6 +198,7 @@ navigation:
   goal_scan_points: 400
   goal_scan_sigma_m: 0.1
   goal_scan_kappa: 20.0
+  goal_yaw_sweep: true         # rnr_nav_check: each candidate cell also tried at its best-fitting yaw bin
   goal_refine_m: 0.25
   goal_refine_deg: 10.0
   goal_min_inliers: 0.5

@@ -305,6 +305,7 @@ class NavigationConfig:
     goal_scan_points: int = param(400, "rnr_nav_check: at most this many obstacle-band and this many floor points of the goal depth", ge=1)
     goal_scan_sigma_m: float = param(0.1, "rnr_nav_check: likelihood field std of an obstacle point's distance to the nearest occupied cell, metres", gt=0)
     goal_scan_kappa: float = param(20.0, "rnr_nav_check: the scan log-likelihood is divided by this (neighbouring pixels are not independent)", gt=0)
+    goal_yaw_sweep: bool = param(True, "rnr_nav_check: each candidate's cell is also tried at every heatmap yaw bin, and the one its depth fits best joins the candidates (the heatmap places a goal image's cell far better than its yaw)")
     goal_refine_m: float = param(0.25, "rnr_nav_check: each candidate is refined on a grid within this, then 0.4 x this, metres", ge=0)
     goal_refine_deg: float = param(10.0, "rnr_nav_check: ... and within this yaw, degrees", ge=0)
     goal_min_inliers: float = param(0.5, "rnr_nav_check: GoalNotFound when fewer than this share of the goal depth's points fit the occupancy map at the chosen pose", ge=0, le=1)

@@ -16,6 +16,8 @@ obstacle band land on the occupancy map's obstacles and its floor points on free
    nearest occupied cell centre has ``p = z_hit exp(-d^2 / 2 sigma^2) + z_rand``; a floor point has
    ``z_hit + z_rand`` on a free cell, ``z_rand`` elsewhere; points off the grid ``z_rand``.  The scan's
    log-likelihood is ``sum log p / kappa`` (``kappa`` > 1: neighbouring pixels are not independent).
+   With ``goal_yaw_sweep`` each candidate's cell is also tried at every heatmap yaw bin, and the bin its
+   depth fits best (heatmap log-probability + scan log-likelihood) joins the candidates (:func:`yaw_sweep`).
 4. **Refinement**: each candidate moves to the best of a 5 x 5 x 5 grid of offsets (±``refine_m``,
    ±``refine_deg``), then again at 0.4 x that spacing.
 5. **Choice**: the candidate with the highest ``log_prob + log-likelihood``; its **inlier share** (obstacle
@@ -167,6 +169,37 @@ def heatmap_candidates(hm: Heatmap, k: int, radius_cells: int = 2, radius_bins: 
     return np.array(poses, dtype=np.float64).reshape(-1, 3), np.array(scores, dtype=np.float64)
 
 
+def yaw_sweep(hm: Heatmap, field: LikelihoodField, scan: Scan, poses: np.ndarray, log_prob: np.ndarray
+              ) -> tuple[np.ndarray, np.ndarray]:
+    """``poses`` [k, 3] and ``log_prob`` [k] plus, for each candidate's cell, its best heatmap yaw bin by
+    ``log_prob[r, u, v]`` + scan log-likelihood over all R bins, when that bin is not the candidate's own
+    -> (poses [k', 3], log_prob [k']) with k <= k' <= 2k, the originals first.
+
+    The heatmap places a single goal image's cell far better than its yaw (Laboratory plant_pillar: the
+    peak 0.26 m from the truth at -71 deg, no candidate of that cell within 50 deg), and the scan and the
+    keyframes tell yaws apart sharply (10 deg off: photometric share 0.97 -> 0.25-0.38), so each cell is
+    also tried at the yaw its depth fits best."""
+    poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+    if len(poses) == 0:
+        return poses, np.asarray(log_prob, dtype=np.float64)
+    lp = hm.log_prob.detach().double().numpy()
+    R = lp.shape[0]
+    x0, y0 = hm.origin_xy
+    u = np.floor((poses[:, 0] - x0) / hm.cell_size).astype(int)
+    v = np.floor((poses[:, 1] - y0) / hm.cell_size).astype(int)
+    own = np.round(np.mod(poses[:, 2], 2 * math.pi) / (2 * math.pi / R)).astype(int) % R
+    yaws = 2 * math.pi * np.arange(R) / R
+    sweep = np.repeat(poses[:, None, :], R, axis=1)  # [k, R, 3]
+    sweep[:, :, 2] = yaws[None]
+    total = lp[:, u, v].T + field.log_likelihood(sweep.reshape(-1, 3), scan).reshape(len(poses), R)  # [k, R]
+    total = np.where(np.isfinite(total), total, -np.inf)
+    best = total.argmax(1)
+    new = (best != own) & np.isfinite(total[np.arange(len(poses)), best])
+    extra = sweep[np.arange(len(poses)), best][new]
+    return np.concatenate([poses, extra]), np.concatenate([np.asarray(log_prob, dtype=np.float64),
+                                                           lp[best[new], u[new], v[new]]])
+
+
 def refine_poses(field: LikelihoodField, scan: Scan, poses: np.ndarray, step_m: float, step_deg: float
                  ) -> tuple[np.ndarray, np.ndarray]:
     """Coarse-to-fine grid search of each pose [N, 3] within ±``step_m`` and ±``step_deg`` (5 x 5 x 5 offsets,
@@ -217,6 +250,8 @@ def check_goal(hm: Heatmap, field: LikelihoodField, scan: Scan, cfg: NavigationC
     poses, log_prob = heatmap_candidates(hm, cfg.goal_candidates)
     if len(poses) == 0:
         raise ValueError("check_goal: the heatmap has no finite entry")
+    if cfg.goal_yaw_sweep:
+        poses, log_prob = yaw_sweep(hm, field, scan, poses, log_prob)
     refined, ll = refine_poses(field, scan, poses, cfg.goal_refine_m, cfg.goal_refine_deg)
     total = log_prob + ll
     photo = None

@@ -22,6 +22,7 @@ from rnr.navigation.goal_check import (
     refine_poses,
     scan_from_depth,
     scan_log_likelihood_reference,
+    yaw_sweep,
 )
 from rnr.navigation.navigator import GoalNotFound, Navigator
 from rnr.navigation.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
@@ -128,6 +129,44 @@ def test_the_mode_the_scan_fits_beats_a_stronger_wrong_mode():
     refined, ll = refine_poses(field, scan, start, CFG.goal_refine_m, CFG.goal_refine_deg)
     assert (ll >= field.log_likelihood(start, scan) - 1e-12).all()
     assert np.hypot(*(refined[0, :2] - truth[:2])) < np.hypot(*(start[0, :2] - truth[:2]))
+
+
+def _right_cell_wrong_yaw():
+    """The L room, the box-corner scan at 40 deg, and a heatmap whose only mode in the truth's cell is 70 deg
+    off (the 40 deg bin there is far weaker), beside a stronger wrong mode elsewhere."""
+    truth = np.array([3.6, 2.9, math.radians(40.0)])
+    lp = torch.full((36, 32, 24), -math.inf)
+    lp[30, 8, 18] = -0.5  # (2.1, 4.6) facing 300 deg: nothing there fits
+    lp[:, 14, 11] = -12.0  # every yaw of the truth's cell is possible ...
+    lp[11, 14, 11] = -3.0  # ... but the heatmap prefers 110 deg there
+    return LikelihoodField(l_room(), CFG.goal_scan_sigma_m, CFG.goal_scan_kappa), box_corner_scan(truth), \
+        Heatmap(lp, (0.0, 0.0), 0.25), truth
+
+
+def test_yaw_sweep_adds_each_cells_best_fitting_yaw_after_the_candidates():
+    field, scan, hm, truth = _right_cell_wrong_yaw()
+    poses, lp = heatmap_candidates(hm, 2, radius_bins=3)
+    swept, swept_lp = yaw_sweep(hm, field, scan, poses, lp)
+    np.testing.assert_array_equal(swept[:2], poses)  # the originals first, unchanged
+    np.testing.assert_array_equal(swept_lp[:2], lp)
+    assert len(swept) == 3  # the wrong mode's cell has only its own bin; the truth's cell gets its best one
+    assert abs(math.remainder(swept[2, 2] - truth[2], 2 * math.pi)) <= math.radians(5.0)  # the 40 deg bin
+    np.testing.assert_array_equal(swept[2, :2], poses[1, :2])
+    assert swept_lp[2] == -12.0
+    # a candidate already at its best yaw adds nothing
+    again, _ = yaw_sweep(hm, field, scan, swept[2:], swept_lp[2:])
+    assert len(again) == 1
+
+
+def test_the_yaw_sweep_finds_a_goal_whose_heatmap_yaw_is_70_degrees_off():
+    field, scan, hm, truth = _right_cell_wrong_yaw()
+    cfg = NavigationConfig(look_around_steps=0, goal_candidates=2)
+    found = check_goal(hm, field, scan, cfg)
+    assert abs(math.remainder(found.xya[2] - truth[2], 2 * math.pi)) < math.radians(4.0)
+    assert np.hypot(*(found.xya[:2] - truth[:2])) < 0.15 and found.inliers > 0.9
+    off = NavigationConfig(look_around_steps=0, goal_candidates=2, goal_yaw_sweep=False)
+    without = check_goal(hm, field, scan, off)
+    assert abs(math.remainder(without.xya[2] - truth[2], 2 * math.pi)) > math.radians(40.0)  # refinement: +-10 deg
 
 
 def test_navigator_refuses_a_goal_below_the_locators_own_threshold():
