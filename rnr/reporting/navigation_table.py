@@ -97,7 +97,8 @@ def navigation_markdown(nav: dict[str, Any]) -> str:
             "UGV with a Kinect v1.\n")
     if "rnr_nav_check" in nav:
         text += ("\nRNR-Nav + goal check (beyond the paper, rnr/navigation/goal_check.py and keyframes.py): the goal "
-                 "pose is the correlation heatmap mode (of the first `navigation.goal_candidates`, refined) that the "
+                 "pose is the correlation heatmap mode (of the first `navigation.goal_candidates`, each cell also at "
+                 "the yaw its depth fits best with `navigation.goal_yaw_sweep`, refined) that the "
                  "goal image's depth fits best on the occupancy map and, with `navigation.goal_photo`, that the "
                  "mapping drive's keyframes confirm best (same depth, same colour), instead of the heatmap's peak; a "
                  "goal the keyframes do not confirm, or that two places explain alike, is refused; with "
