@@ -106,11 +106,10 @@ def test_two_seeded_smoke_runs_give_the_same_metrics(smoke_project, tmp_path_fac
     first = without_timings(json.loads((project / "reports/metrics.json").read_text()))
     second = without_timings(json.loads((again / "reports/metrics.json").read_text()))
     assert first["localization"] and first["navigation"] and first["recon"]
-    # With MKL's default dispatch the encoder's float results changed when the CPU was loaded, and the particle
-    # filters amplified that to ~1e-7 relative; rnr sets MKL_CBWR=AUTO (rnr/__init__.py).  Runs still differed
-    # at 1e-8 now and then: the first MKL vector-math call of a process raced between two threads, fixed on
-    # 2026-12-16 (rnr/determinism.py, and the positional encoding's one-thread sin/cos).  Floats are still held
-    # to 1e-6 relative until more pairs agree exactly: any seeding or ordering bug moves these metrics by far more.
+    # Exact: with MKL's default dispatch the encoder's float results changed when the CPU was loaded (rnr sets
+    # MKL_CBWR=AUTO, rnr/__init__.py), and the first MKL vector-math call of a process raced between two threads
+    # (rnr/determinism.py warms it up on one thread).  Before those fixes runs differed at 1e-8 to 1e-7 relative;
+    # after them three pairs of whole smoke runs, each with one run under load, agreed in all 77 metrics.
     a, b = _flat(first), _flat(second)
     assert a.keys() == b.keys(), sorted(set(a) ^ set(b))
     differ = {k: (v, b[k]) for k, v in a.items() if not _same(v, b[k])}
@@ -118,8 +117,9 @@ def test_two_seeded_smoke_runs_give_the_same_metrics(smoke_project, tmp_path_fac
 
 
 def _same(x, y) -> bool:
-    if isinstance(x, float) and isinstance(y, float):
-        return math.isclose(x, y, rel_tol=1e-6, abs_tol=1e-9) or (math.isnan(x) and math.isnan(y))
+    """Equal, with NaN equal to NaN (a method that never localizes has NaN errors in both runs)."""
+    if isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y):
+        return True
     return x == y
 
 
