@@ -2,13 +2,15 @@
 
 MKL's vector math (torch's CPU sin, cos, exp, ... hand each thread's chunk to it) initialises itself on
 its first call in a process.  When that first call is split across two threads, the two threads race
-through the initialisation, and in about one process in four or five (measured: 7 of 24 for a float64
-sin, 5 of 24 for a float32 sin, 2 of 20 for an exp) some elements of that one result come out with
-different last bits.  Every later call in the process, of any function and dtype, gave the same bits
-(24 of 24 and 20 of 20), as did any first call made after a one-thread call (20 of 20).  Those bits
-are the ones of the usual run, so warming the library up once on one thread changes no normal
-result; it only removes the rare odd one.  A stage's first sin is the positional encoding's or the
-renderer's, so before this the odd bits reached trained models and maps now and then.
+through the initialisation, and in some fresh processes (measured: 7 of 24 for a float64 sin, 5 of 24 for
+a float32 sin, 2 of 20 for an exp, 2 of 24 for a sin of an array read from disk) one thread's half of that
+one result comes out less accurate (errors up to 7e-9 in float64).  Every later call in the process, of
+any function and dtype, gave the usual bits (24 of 24 and 20 of 20), as did a first two-thread call made
+after a one-thread call (24 of 24).  So warming the library up once on one thread changes no normal
+result; it only removes the odd one.  A stage's first sin is the positional encoding's or the renderer's,
+so before this the odd bits reached trained models and maps now and then.  (The positional encoding's
+one-thread sin/cos in ``rnr/mapping/positional.py`` was the first fix for this symptom; this one covers
+every function.)
 """
 
 from __future__ import annotations

@@ -37,8 +37,9 @@ def test_importing_rnr_runs_one_sin_small_enough_for_one_thread():
 
 
 def test_the_first_two_thread_sin_of_fresh_processes_gives_one_result(tmp_path):
-    """Without the warm-up about one fresh process in twelve gave this first sin different bits over one
-    thread's half of the tensor (errors up to 7e-9); 16 processes then disagree about three times in four."""
+    """Without the warm-up 2 of 24 fresh processes gave this first sin different bits over one thread's half
+    of the tensor (errors up to 7e-9); at that rate 16 processes would disagree about three times in four
+    (the test failed in 1 of 2 runs with the warm-up removed)."""
     x = np.random.default_rng(0).uniform(-32.0, 32.0, 2_500_000)
     np.save(tmp_path / "x.npy", x)
     hashes = set()
