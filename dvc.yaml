@@ -68,7 +68,6 @@ stages:
     outs:
       - models/autoencoder/${item.weight}_${item.pe}.pt
       - checkpoints/autoencoder/${item.weight}_${item.pe}.ckpt:
-          cache: false
           persist: true
     metrics:
       - reports/stages/train_autoencoder_${item.weight}_${item.pe}.json:
@@ -184,7 +183,6 @@ stages:
     outs:
       - models/localizer/${item.method}.pt
       - checkpoints/localizer/${item.method}.ckpt:
-          cache: false
           persist: true
     metrics:
       - reports/stages/train_localizer_${item.method}.json:
