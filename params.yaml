@@ -127,6 +127,9 @@ particle_filter:
   alpha_fast: 0.1
   log_floor: -20.0
   converged_m: 0.5
+  estimate: mean               # mean (eq. 9, the paper) | cluster (eq. 9 over the heaviest cluster, as AMCL)
+  cluster_cell_m: 0.25
+  cluster_yaw_bins: 12
 
 loc_nerf:
   max_particles: 500           # the paper's cap

@@ -222,6 +222,9 @@ class ParticleFilterConfig:
     alpha_fast: float = param(0.1, "rate of the fast running mean of the likelihood (AMCL)", gt=0, lt=1)
     log_floor: float = param(-20.0, "log-likelihood of particles off the map or on unobserved cells", lt=0)
     converged_m: float = param(0.5, "the filter is converged when the particles' positional spread is below this", gt=0)
+    estimate: Literal["mean", "cluster"] = param("mean", "read-out: mean = eq. 9 over all particles (the paper); cluster = eq. 9 over the heaviest cluster (AMCL's pose), robust while the particles are multimodal")
+    cluster_cell_m: float = param(0.25, "cluster read-out: position bin size, metres (the heaviest 3x3x3 block of bins is the cluster)", gt=0)
+    cluster_yaw_bins: int = param(12, "cluster read-out: yaw bins over 360 degrees", ge=3)
 
 
 @dataclass

@@ -8,9 +8,8 @@ one result comes out less accurate (errors up to 7e-9 in float64).  Every later 
 any function and dtype, gave the usual bits (24 of 24 and 20 of 20), as did a first two-thread call made
 after a one-thread call (24 of 24).  So warming the library up once on one thread changes no normal
 result; it only removes the odd one.  A stage's first sin is the positional encoding's or the renderer's,
-so before this the odd bits reached trained models and maps now and then.  (The positional encoding's
-one-thread sin/cos in ``rnr/mapping/positional.py`` was the first fix for this symptom; this one covers
-every function.)
+so before this the odd bits reached trained models and maps now and then.  (A first fix ran only the
+positional encoding's sin/cos on one thread; this one covers every function and replaced it.)
 """
 
 from __future__ import annotations

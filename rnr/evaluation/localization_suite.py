@@ -4,8 +4,10 @@ Methods (:data:`rnr.evaluation.localization.METHODS`): ``rnr_map`` / ``rnr_map_p
 (unweighted, PE-less maps, plain rotation) without / with the particle filter; ``rnr_map_pp`` /
 ``rnr_map_pp_pf`` the proposed model chosen by the top-level ``weight`` / ``pe``; ``loc_nerf`` the
 Loc-NeRF reimplementation rendering the proposed model's maps.  ``rnr_map_optim`` (RNR-Map's
-optimisation-based tracking started from its correlation estimate of the first frame) is run beside
-them.  The rendering baselines run on the first ``localization.baseline_max_frames`` frames of a
+optimisation-based tracking started from its correlation estimate of the first frame) and
+``rnr_map_pp_pf_cluster`` (the proposed filter read out as its heaviest cluster, ``particle_filter.estimate:
+cluster``, beyond the paper; same seed, so the same particles as ``rnr_map_pp_pf`` under the default) are run
+beside them.  The rendering baselines run on the first ``localization.baseline_max_frames`` frames of a
 scene only, so :func:`assemble` also summarises every method on exactly those frames.  Per scene there
 is a kidnapping run of the proposed filter (teleport half way, odometry does not see the jump).
 """
@@ -13,7 +15,7 @@ is a kidnapping run of the proposed filter (teleport half way, odometry does not
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -40,10 +42,14 @@ from rnr.localization.pose import camera_tilt, planar_pose
 from rnr.mapping.fusion import GlobalMap
 from rnr.training.autoencoder import RNRMapModel
 
-ALL_METHODS = (*METHODS, "rnr_map_optim")
+EXTRA_METHODS = ("rnr_map_optim", "rnr_map_pp_pf_cluster")
+ALL_METHODS = (*METHODS, *EXTRA_METHODS)
 CORRELATION_METHODS = {"rnr_map": ("rnr_map", False), "rnr_map_pf": ("rnr_map", True),
-                       "rnr_map_pp": ("proposed", False), "rnr_map_pp_pf": ("proposed", True)}
+                       "rnr_map_pp": ("proposed", False), "rnr_map_pp_pf": ("proposed", True),
+                       "rnr_map_pp_pf_cluster": ("proposed", True)}
 """Table II row -> (localizer / autoencoder key, with the particle filter)."""
+CLUSTER_READ_OUT = "rnr_map_pp_pf_cluster"
+"""The extra row whose filter reports its heaviest cluster (``particle_filter.estimate: cluster``)."""
 
 
 @dataclass
@@ -75,8 +81,10 @@ def evaluate_scene(cfg: Config, scene: SceneFrames, index: int, models: dict[str
                          np.random.default_rng([cfg.seed, index]))
     n_base = len(frames) if lc.baseline_max_frames == 0 else min(len(frames), lc.baseline_max_frames)
     seed = cfg.seed + index
+    pf_cfgs = {method: (replace(cfg.particle_filter, estimate="cluster") if method == CLUSTER_READ_OUT
+                        else cfg.particle_filter) if pf else None for method, (_, pf) in CORRELATION_METHODS.items()}
     localizers = {method: CorrelationLocalizer(models[key].encoder, nets[key], maps[key], scene.K, lc,
-                                               cfg.particle_filter if pf else None, seed=seed)
+                                               pf_cfgs[method], seed=seed)
                   for method, (key, pf) in CORRELATION_METHODS.items()}
     records: dict[str, list[FrameRecord]] = {}
     for method, localizer in localizers.items():
@@ -128,7 +136,8 @@ def assemble(cfg: Config, results: list[SceneResult]) -> dict[str, Any]:
     per_scene = {res.name: {m: summarise(res.records[m], lc.success_m) for m in ALL_METHODS} for res in results}
     kidnap = {res.name: res.kidnap for res in results}
     recov = [v["recovery_frames"] for v in kidnap.values()]
-    out = {"localization": {m: {k: table[m][k] for k in ("e_dist", "e_ori", "rr", "ms")} for m in METHODS},
+    out = {"localization": {m: {k: table[m][k] for k in ("e_dist", "e_ori", "rr", "ms")}
+                            for m in (*METHODS, CLUSTER_READ_OUT)},
            "extra": {"rnr_map_optim": table["rnr_map_optim"]},
            "details": table, "same_frames_as_baselines": same, "per_scene": per_scene,
            "kidnapping": {"scenes": kidnap, "recovered": sum(r is not None for r in recov),

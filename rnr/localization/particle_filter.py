@@ -13,7 +13,10 @@ position (u, v) is the same thing in cells).  Per frame:
   ``recovery`` off it never injects (ROS AMCL's default, ``recovery_alpha_slow = recovery_alpha_fast = 0``:
   for a robot whose start is known and that is not carried off);
 * :meth:`ParticleFilter.estimate` is eq. 9: the weighted mean position and
-  ``alpha = atan2(sum w sin alpha, sum w cos alpha)``, with a covariance.
+  ``alpha = atan2(sum w sin alpha, sum w cos alpha)``, with a covariance.  With ``estimate: cluster``
+  eq. 9 runs over the heaviest cluster only (:func:`heaviest_cluster`), as ROS AMCL publishes the mean of
+  its heaviest cluster: while the particles still hold several modes (the first frames, after an
+  injection) the mean of all of them lies between the modes, in a place none of them supports.
 
 Everything runs in float64 on the CPU with one seeded ``torch.Generator``: a filter built with the same
 seed and fed the same inputs gives the same particles.
@@ -82,6 +85,75 @@ def weighted_pose_stats(particles: Tensor, weights: Tensor) -> tuple[np.ndarray,
     resultant = min(max(math.hypot(s, c), 1e-300), 1.0)
     cov[2, 2] = -2.0 * math.log(resultant)
     return np.array([mx, my, ma]), cov
+
+
+def _cluster_bins(particles: Tensor, cell_m: float, yaw_bins: int) -> Tensor:
+    """Integer bins [N, 3] (floor(x / cell), floor(y / cell), yaw bin in [0, yaw_bins)) of particles [N, 3]."""
+    p = particles.double()
+    ia = torch.floor(torch.remainder(p[:, 2], 2 * math.pi) / (2 * math.pi / yaw_bins)).long() % yaw_bins
+    return torch.stack([torch.floor(p[:, 0] / cell_m).long(), torch.floor(p[:, 1] / cell_m).long(), ia], dim=1)
+
+
+def heaviest_cluster(particles: Tensor, weights: Tensor, cell_m: float, yaw_bins: int) -> Tensor:
+    """Mask [N] bool of the particles in the heaviest 3 x 3 x 3 block of (x, y, yaw) bins.
+
+    Particles [N, 3] fall into bins of ``cell_m`` metres and ``2 pi / yaw_bins`` (circular); every bin is
+    the centre of a block of its 26 neighbours and itself, the block holding the largest sum of
+    ``weights`` [N] wins (ties: the smallest (x, y, yaw) bin).  A block is 3 cells and 3 yaw bins wide, so
+    one mode of the pose distribution falls into one block and separate modes into separate ones.
+    """
+    b = _cluster_bins(particles, cell_m, yaw_bins)
+    lo = b[:, :2].min(dim=0).values - 1
+    ixy = b[:, :2] - lo  # >= 1: one empty bin of padding below, one above, so rolls wrap zeros
+    size = (int(ixy[:, 0].max()) + 2, int(ixy[:, 1].max()) + 2, yaw_bins)
+    mass = torch.zeros(size, dtype=torch.float64)
+    mass.index_put_((ixy[:, 0], ixy[:, 1], b[:, 2]), weights.double(), accumulate=True)
+    for dim in range(3):  # separable 3-wide box sum, circular in yaw
+        mass = mass + torch.roll(mass, 1, dim) + torch.roll(mass, -1, dim)
+    cx, cy, ca = np.unravel_index(int(torch.argmax(mass)), size)
+    dyaw = (b[:, 2] - int(ca)) % yaw_bins
+    return ((ixy[:, 0] - int(cx)).abs() <= 1) & ((ixy[:, 1] - int(cy)).abs() <= 1) & \
+        (torch.minimum(dyaw, yaw_bins - dyaw) <= 1)
+
+
+def heaviest_cluster_reference(particles: Tensor, weights: Tensor, cell_m: float, yaw_bins: int) -> Tensor:
+    """Plain loop reference of :func:`heaviest_cluster` (dictionary of bins, every candidate block summed)."""
+    bins = [tuple(int(v) for v in row) for row in _cluster_bins(particles, cell_m, yaw_bins)]
+    w = weights.double().tolist()
+    per_bin: dict[tuple[int, int, int], float] = {}
+    for key, wi in zip(bins, w, strict=True):
+        per_bin[key] = per_bin.get(key, 0.0) + wi
+
+    def block(centre: tuple[int, int, int]) -> list[tuple[int, int, int]]:
+        x, y, a = centre
+        return [(x + dx, y + dy, (a + da) % yaw_bins) for dx in (-1, 0, 1) for dy in (-1, 0, 1) for da in (-1, 0, 1)]
+
+    candidates = sorted({c for key in per_bin for c in block(key)})
+    best, best_mass = candidates[0], -1.0
+    for c in candidates:
+        m = sum(per_bin.get(k, 0.0) for k in block(c))
+        if m > best_mass:
+            best, best_mass = c, m
+    members = set(block(best))
+    return torch.tensor([key in members for key in bins], dtype=torch.bool)
+
+
+def cluster_pose_stats(particles: Tensor, weights: Tensor, cell_m: float, yaw_bins: int
+                       ) -> tuple[np.ndarray, np.ndarray, float]:
+    """Eq. 9 over the heaviest cluster -> (pose (x, y, alpha) [3], covariance [3, 3], cluster mass).
+
+    The pose is the weighted mean of the cluster's particles (circular mean yaw).  The covariance is that of
+    *all* particles about this pose, ``sum w d d^T`` with the yaw deviations wrapped, so mass left in other
+    modes still shows as uncertainty (and keeps ``converged`` false while the filter is multimodal).
+    """
+    w = weights.double()
+    mask = heaviest_cluster(particles, w, cell_m, yaw_bins)
+    mass = float(w[mask].sum())
+    pose, _ = weighted_pose_stats(particles[mask], w[mask] / mass)
+    p = particles.double()
+    d = torch.stack([p[:, 0] - pose[0], p[:, 1] - pose[1], wrap_angle(p[:, 2] - pose[2])], dim=1)
+    cov = ((d * w.unsqueeze(1)).T @ d).numpy()
+    return pose, cov, mass
 
 
 class ParticleFilter:
@@ -192,10 +264,16 @@ class ParticleFilter:
             self.particles[inject] = heatmap.sample(k, self.generator)
 
     def estimate(self) -> Estimate:
-        """Eq. 9: weighted mean (x, y), circular-mean yaw, covariance; converged: sqrt(var x + var y) < converged_m."""
+        """Eq. 9: weighted mean (x, y), circular-mean yaw, covariance; converged: sqrt(var x + var y) < converged_m.
+
+        With ``cfg.estimate == "cluster"`` the pose is the heaviest cluster's (:func:`cluster_pose_stats`)."""
         if not self.initialised:
             raise RuntimeError("ParticleFilter.estimate: the filter has no particles (call initialise or update first)")
-        mean, cov = weighted_pose_stats(self.particles, self.weights)
+        if self.cfg.estimate == "cluster":
+            mean, cov, _ = cluster_pose_stats(self.particles, self.weights, self.cfg.cluster_cell_m,
+                                              self.cfg.cluster_yaw_bins)
+        else:
+            mean, cov = weighted_pose_stats(self.particles, self.weights)
         spread = math.sqrt(max(cov[0, 0] + cov[1, 1], 0.0))
         return Estimate(x=float(mean[0]), y=float(mean[1]), yaw=float(mean[2]), covariance=cov,
                         converged=spread < self.cfg.converged_m)

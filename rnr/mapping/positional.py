@@ -40,25 +40,7 @@ def gamma(x: Tensor, bands: int) -> Tensor:
     """
     freqs = 2.0 ** torch.arange(bands, dtype=x.dtype, device=x.device)  # [L]
     xf = x.unsqueeze(-2) * freqs.unsqueeze(-1)  # [..., L, C]
-    return torch.stack(_sin_cos(xf), dim=-2).flatten(-3)  # [..., L, 2, C] -> [..., 2LC]
-
-
-def _sin_cos(x: Tensor) -> tuple[Tensor, Tensor]:
-    """``(sin x, cos x)``; on the CPU computed on one thread, then the thread count is restored.
-
-    torch's CPU sin hands each thread's chunk to MKL's vector math (vmdSin / vmsSin).  With two threads the
-    float64 sin of the same tensor came out with different last bits in about one process in six (measured:
-    3 distinct hashes in 8 fresh processes, loaded or not; 1 hash in 12 on one thread), which changed the maps
-    of the PE variants and, through them, the smoke run's particle-filter metrics at 1e-8.  One thread gives
-    the bits of the usual two-thread run, so trained models and maps are unchanged."""
-    if x.device.type != "cpu" or torch.get_num_threads() == 1:
-        return torch.sin(x), torch.cos(x)
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    try:
-        return torch.sin(x), torch.cos(x)
-    finally:
-        torch.set_num_threads(threads)
+    return torch.stack((torch.sin(xf), torch.cos(xf)), dim=-2).flatten(-3)  # [..., L, 2, C] -> [..., 2LC]
 
 
 def pixel_position_encoding(points_world: Tensor, origin_xy: Tensor | tuple[float, float], cell_size: float,

@@ -14,8 +14,11 @@ from rnr.errors import DataError
 from rnr.reporting.inputs import fmt, hz, mapping, number, numeric_extras, section
 
 METHODS = ("loc_nerf", "rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf")  # the paper's row order
+OPTIONAL_METHODS = ("rnr_map_pp_pf_cluster",)  # beyond the paper: a row when localization.json has it
 METHOD_LABELS = {"loc_nerf": "Loc-NeRF", "rnr_map": "RNR-Map", "rnr_map_pf": "RNR-Map w/ PF",
-                 "rnr_map_pp": "RNR-Map++", "rnr_map_pp_pf": "RNR-Map++ w/ PF"}
+                 "rnr_map_pp": "RNR-Map++", "rnr_map_pp_pf": "RNR-Map++ w/ PF",
+                 "rnr_map_pp_pf_cluster": "RNR-Map++ w/ PF, cluster read-out (beyond the paper)"}
+LATEX_LABELS = METHOD_LABELS | {"rnr_map_pp_pf_cluster": "RNR-Map++ w/ PF (cluster)"}
 KEYS = ("e_dist", "e_ori", "rr", "ms")
 # Table II of the paper (ScanNet test scenes): e_dist [m], e_ori [deg], RR [fraction], time [ms];
 # the paper quotes times only for RNR-Map++ w/ PF (33.8 ms) and Loc-NeRF (2340 ms), in its text.
@@ -33,12 +36,13 @@ def localization_metrics(data: Any, path: Path | str) -> tuple[dict[str, Any], d
     """Checked ``{method: {e_dist, e_ori, rr, ms, extras...}, extras...}`` and the per-method notes.
 
     ``data`` is the parsed ``reports/localization.json`` (``{"localization": {...}}`` or the bare
-    object). Every method of :data:`METHODS` must be there with the four keys (``null`` = not run).
+    object). Every method of :data:`METHODS` must be there with the four keys (``null`` = not run); the
+    :data:`OPTIONAL_METHODS` are checked the same way when present.
     """
     loc = section(data, "localization", path)
     out: dict[str, Any] = {}
     notes: dict[str, str] = {}
-    for method in METHODS:
+    for method in (*METHODS, *(m for m in OPTIONAL_METHODS if m in loc)):
         entry = mapping(loc, method, path, "localization")
         row = {k: number(entry, k, path, f"localization.{method}", nullable=True, lo=_BOUNDS[k][0], hi=_BOUNDS[k][1])
                for k in KEYS}
@@ -48,8 +52,13 @@ def localization_metrics(data: Any, path: Path | str) -> tuple[dict[str, Any], d
                 raise DataError(f"{path}: `localization.{method}.note` must be a string")
             notes[method] = entry["note"]
         out[method] = row
-    out.update(numeric_extras(loc, set(METHODS)))
+    out.update(numeric_extras(loc, set(METHODS) | set(OPTIONAL_METHODS)))
     return out, notes
+
+
+def shown_methods(loc: dict[str, Any]) -> list[str]:
+    """The rows of the table: the paper's methods, then the optional ones that were run."""
+    return [m for m in (*METHODS, *OPTIONAL_METHODS) if m in loc]
 
 
 def _cell(value: float | None, paper: float | None, digits: int, scale: float = 1.0) -> str:
@@ -60,8 +69,8 @@ def localization_markdown(loc: dict[str, Any], notes: dict[str, str] | None = No
     """Table II in Markdown, each cell 'ours (paper)'; a time column and its rate in Hz."""
     rows = ["| Method | e_dist (m) ↓ | e_ori (°) ↓ | RR (%) ↑ | time (ms) ↓ | rate (Hz) ↑ |",
             "|:--|--:|--:|--:|--:|--:|"]
-    for method in METHODS:
-        r, p = loc[method], PAPER_TABLE_II[method]
+    for method in shown_methods(loc):
+        r, p = loc[method], PAPER_TABLE_II.get(method, dict.fromkeys(KEYS))
         label = METHOD_LABELS[method] + (" ¹" if notes and method in notes else "")
         rate, paper_rate = hz(r["ms"]), hz(p["ms"])
         rows.append(f"| {label} | {_cell(r['e_dist'], p['e_dist'], 3)} | {_cell(r['e_ori'], p['e_ori'], 3)} | "
@@ -78,20 +87,20 @@ def localization_latex(loc: dict[str, Any]) -> str:
     lower = {"e_dist": True, "e_ori": True, "rr": False, "ms": True}
     best = {}
     for k in KEYS:
-        values = [loc[m][k] for m in METHODS if loc[m][k] is not None]
+        values = [loc[m][k] for m in shown_methods(loc) if loc[m][k] is not None]
         best[k] = (min if lower[k] else max)(values) if values else None
     lines = [r"\begin{tabular}{l|cccc}", r"\toprule",
              r"\textbf{Method} & $\boldsymbol{e_{dist}(m)}$ $\downarrow$ & "
              r"$\boldsymbol{e_{ori}(^{\circ})}$ $\downarrow$ & \textbf{RR(\%)} $\uparrow$ & "
              r"\textbf{Time(ms)} $\downarrow$ \\", r"\midrule"]
-    for method in METHODS:
-        if method in ("rnr_map", "rnr_map_pp"):
+    for method in shown_methods(loc):
+        if method in ("rnr_map", "rnr_map_pp", *OPTIONAL_METHODS):
             lines.append(r"\midrule")
         cells = []
         for k, digits, scale in (("e_dist", 3, 1.0), ("e_ori", 3, 1.0), ("rr", 1, 100.0), ("ms", 1, 1.0)):
             v = loc[method][k]
             text = fmt(v, digits, scale)
             cells.append(rf"\textbf{{{text}}}" if v is not None and v == best[k] else text)
-        lines.append(f"{METHOD_LABELS[method]} & " + " & ".join(cells) + r" \\")
+        lines.append(f"{LATEX_LABELS[method]} & " + " & ".join(cells) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}"]
     return "\n".join(lines) + "\n"

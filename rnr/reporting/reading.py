@@ -232,6 +232,11 @@ def _loc_paragraph(loc: dict[str, Any]) -> str:
     if ln["ms"] and b["ms"]:
         parts.append(f"Loc-NeRF takes {ln['ms']:.0f} ms, {ln['ms'] / b['ms']:.1f}× ours (paper: "
                      f"{p['loc_nerf']['ms'] / p['rnr_map_pp_pf']['ms']:.1f}×)")
+    cl = loc.get("rnr_map_pp_pf_cluster")
+    if cl and cl["rr"] is not None and b["rr"] is not None:
+        parts.append(f"beyond the paper, reading the same filter out as its heaviest cluster (as ROS AMCL does) "
+                     f"instead of eq. 9's mean of all particles gives e_dist {cl['e_dist']:.3f} m and RR "
+                     f"{100 * cl['rr']:.1f} % (mean: {b['e_dist']:.3f} m, {100 * b['rr']:.1f} %)")
     return ("Localization: " + "; ".join(parts) + ".") if parts else ""
 
 

@@ -8,9 +8,12 @@ import pytest
 import torch
 
 from rnr.config import from_dict
-from rnr.evaluation.localization import METHODS, summarise
+from rnr.evaluation.localization import METHODS, evaluation_frames, noisy_odometry, summarise
 from rnr.evaluation.localization_suite import ALL_METHODS, assemble, evaluate_scene
+from rnr.localization.localizer import CorrelationLocalizer
 from rnr.localization.net import LocalizationNet
+from rnr.localization.particle_filter import cluster_pose_stats
+from rnr.localization.pose import camera_tilt, planar_pose
 from rnr.mapping import GlobalMap, grid_for_scene, register_frames
 from rnr.training.autoencoder import RNRMapModel, Variant, frames_to_tensors
 from tests.conftest import tiny_room
@@ -56,7 +59,7 @@ def test_every_method_runs_on_the_scene_frames_and_the_baselines_on_their_share(
     res = evaluate_scene(cfg, scenes[0], 0, models, maps[0], nets, with_example=True)
     assert set(res.records) == set(ALL_METHODS)
     n = len(range(0, len(scenes[0]), cfg.localization.frame_stride))
-    for m in ("rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf"):
+    for m in ("rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf", "rnr_map_pp_pf_cluster"):
         assert [r.frame for r in res.records[m]] == list(range(0, len(scenes[0]), 2))
     assert len(res.records["loc_nerf"]) == len(res.records["rnr_map_optim"]) == res.baseline_frames == min(n, 3)
     assert res.example is not None and res.example["heatmap"].log_prob.ndim == 3
@@ -86,3 +89,28 @@ def test_the_same_seeded_scene_evaluates_identically_twice(setup):
     b = evaluate_scene(cfg, scenes[1], 1, models, maps[1], nets)
     for m in ALL_METHODS:
         assert [r.estimate.tolist() for r in a.records[m]] == [r.estimate.tolist() for r in b.records[m]]
+
+
+def test_the_cluster_row_reads_out_the_same_filter_as_the_mean_row(setup):
+    """rnr_map_pp_pf_cluster runs the proposed filter with the same seed and odometry; only the read-out
+    differs: each of its estimates is the heaviest cluster of the default filter's particles at that frame."""
+    cfg, scenes, models, nets, maps = setup
+    assert cfg.particle_filter.estimate == "mean"
+    scene, lc, pf = scenes[0], cfg.localization, cfg.particle_filter
+    res = evaluate_scene(cfg, scene, 0, models, maps[0], nets)
+    frames = evaluation_frames(scene, lc.frame_stride, lc.max_frames)
+    odo = noisy_odometry(planar_pose(scene.poses[frames]), lc.odometry_noise_xy, lc.odometry_noise_yaw_deg,
+                         np.random.default_rng([cfg.seed, 0]))
+    loc = CorrelationLocalizer(models["proposed"].encoder, nets["proposed"], maps[0]["proposed"], scene.K, lc, pf,
+                               seed=cfg.seed)
+    loc.reset(None)
+    for k, (i, mean_rec, cluster_rec) in enumerate(zip(frames, res.records["rnr_map_pp_pf"],
+                                                       res.records["rnr_map_pp_pf_cluster"], strict=True)):
+        est = loc.step(scene.rgb[i], scene.depth[i].astype(np.float32) / 1000.0, None if k == 0 else odo[k],
+                       tilt=camera_tilt(scene.poses[i]))
+        np.testing.assert_allclose(est.xya, mean_rec.estimate, atol=1e-9)
+        pose, _, _ = cluster_pose_stats(loc.filter.particles, loc.filter.weights, pf.cluster_cell_m,
+                                        pf.cluster_yaw_bins)
+        np.testing.assert_allclose(pose, cluster_rec.estimate, atol=1e-9)
+    out = assemble(cfg, [res])
+    assert set(out["localization"]["rnr_map_pp_pf_cluster"]) == {"e_dist", "e_ori", "rr", "ms"}

@@ -10,6 +10,9 @@ from rnr.config import ParticleFilterConfig
 from rnr.localization.heatmap import Heatmap
 from rnr.localization.particle_filter import (
     ParticleFilter,
+    cluster_pose_stats,
+    heaviest_cluster,
+    heaviest_cluster_reference,
     systematic_resample,
     systematic_resample_reference,
     weighted_pose_stats,
@@ -207,3 +210,71 @@ def test_an_extra_likelihood_settles_an_ambiguous_heatmap():
     pf.update(bump_heatmap(torch.tensor([0.0, 0.0, 0.0])))
     with pytest.raises(ValueError, match="extra_log_likelihood"):
         pf.update(bump_heatmap(torch.tensor([0.0, 0.0, 0.0])), lambda p: torch.zeros(3))
+
+
+def two_modes(n_a=600, n_b=400, seed=0):
+    """Particles [n_a + n_b, 3] in two modes 3 m apart, equal weights: mode a at (1, 1, 170 deg), b at (4, 1, 0)."""
+    g = torch.Generator().manual_seed(seed)
+    a = torch.tensor([1.0, 1.0, math.radians(170)]) + torch.randn(n_a, 3, generator=g, dtype=torch.float64) * \
+        torch.tensor([0.08, 0.08, math.radians(5)])
+    b = torch.tensor([4.0, 1.0, 0.0]) + torch.randn(n_b, 3, generator=g, dtype=torch.float64) * \
+        torch.tensor([0.08, 0.08, math.radians(5)])
+    p = torch.cat([a, b]).double()
+    p[:, 2] = torch.remainder(p[:, 2] + math.pi, 2 * math.pi) - math.pi  # mode a straddles the yaw wrap
+    return p, torch.full((n_a + n_b,), 1.0 / (n_a + n_b), dtype=torch.float64)
+
+
+def test_heaviest_cluster_equals_reference():
+    for seed in range(4):
+        g = torch.Generator().manual_seed(seed)
+        p = torch.rand(300, 3, generator=g, dtype=torch.float64) * torch.tensor([3.0, 2.0, 2 * math.pi]) - \
+            torch.tensor([1.0, 1.0, math.pi])
+        w = torch.rand(300, generator=g, dtype=torch.float64)
+        w = w / w.sum()
+        for cell, bins in ((0.25, 12), (0.5, 36), (1.0, 3)):
+            assert torch.equal(heaviest_cluster(p, w, cell, bins), heaviest_cluster_reference(p, w, cell, bins))
+    p, w = two_modes()
+    assert torch.equal(heaviest_cluster(p, w, 0.25, 12), heaviest_cluster_reference(p, w, 0.25, 12))
+
+
+def test_cluster_read_out_takes_the_heavier_mode_where_the_mean_lies_between():
+    p, w = two_modes()
+    mean, _ = weighted_pose_stats(p, w)
+    assert abs(mean[0] - 2.2) < 0.1  # between the modes, where no particle is
+    pose, cov, mass = cluster_pose_stats(p, w, 0.25, 12)
+    assert math.hypot(pose[0] - 1.0, pose[1] - 1.0) < 0.05 and angle_error_deg(pose[2], math.radians(170)) < 2.0
+    assert mass == pytest.approx(0.6, abs=0.03)
+    assert cov[0, 0] > 0.4 * 3.0 ** 2 * 0.9  # the other mode's 40 % of the mass shows as uncertainty
+    # the heavier mode wins when it is the second one, too
+    pose_b, _, _ = cluster_pose_stats(*two_modes(n_a=300, n_b=700), 0.25, 12)
+    assert math.hypot(pose_b[0] - 4.0, pose_b[1] - 1.0) < 0.05
+
+
+def test_cluster_read_out_equals_the_mean_for_one_compact_mode():
+    g = torch.Generator().manual_seed(1)
+    p = torch.tensor([2.0, -1.0, 0.5]) + torch.randn(500, 3, generator=g, dtype=torch.float64) * 0.03
+    w = torch.full((500,), 1 / 500, dtype=torch.float64)
+    pose, cov, mass = cluster_pose_stats(p, w, 0.25, 12)
+    mean, cov_mean = weighted_pose_stats(p, w)
+    assert mass == pytest.approx(1.0)
+    np.testing.assert_allclose(pose, mean, atol=1e-12)
+    np.testing.assert_allclose(cov[:2, :2], cov_mean[:2, :2], atol=1e-12)
+
+
+def test_filter_with_cluster_estimate_beats_the_mean_on_an_ambiguous_start():
+    """Two equal heatmap modes 4 m apart at the first frame; the mean reports the empty middle,
+    the cluster read-out one of the modes; once odometry has settled it, both agree on the truth."""
+    truths = trajectory(12)
+    ghost = truths[0] + np.array([4.0, 0.0, 0.0])
+    hm = bump_heatmap(torch.as_tensor(truths[0]), ghost=torch.as_tensor(ghost))
+    first = {}
+    for kind in ("mean", "cluster"):
+        pf = ParticleFilter(small_cfg(estimate=kind), seed=3)
+        pf.update(hm)
+        first[kind] = pf.estimate()
+    # the ghost is weaker (scale -1), so the truth's mode holds most particles
+    assert math.hypot(first["cluster"].x - truths[0][0], first["cluster"].y - truths[0][1]) < 0.2
+    assert math.hypot(first["mean"].x - truths[0][0], first["mean"].y - truths[0][1]) > 0.5
+    assert not first["cluster"].converged
+    errors = run(ParticleFilter(small_cfg(estimate="cluster"), seed=3), truths, np.random.default_rng(3))
+    assert errors[4:, 0].max() < 0.2

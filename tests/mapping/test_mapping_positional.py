@@ -67,19 +67,17 @@ def test_invariant_to_moving_the_scene_and_origin_together_by_whole_cells():
     assert (pixel_position_encoding(lifted, (-8.0, 4.0), S, 6) - base).abs().max() > 0.1
 
 
-def test_gamma_runs_its_sin_cos_on_one_thread_and_restores_the_thread_count():
-    """The CPU sin/cos go through one thread (MKL's two-thread vector sin changed last bits between processes);
-    the values are the single-thread ones for any thread count, and the caller's thread count comes back."""
+def test_gamma_gives_the_same_bits_on_one_and_two_threads():
+    """gamma's values do not depend on the thread count (MKL's vector math is warmed up at import,
+    rnr/determinism.py), and they are eq. 5's plain sin/cos."""
     g = torch.Generator().manual_seed(0)
     q = torch.rand(4, 50, 60, 3, generator=g, dtype=torch.float64) * 2 - 1
     threads = torch.get_num_threads()
     try:
         torch.set_num_threads(1)
         reference = gamma(q, 6)
-        assert torch.get_num_threads() == 1
         torch.set_num_threads(2)
         assert torch.equal(gamma(q, 6), reference)
-        assert torch.get_num_threads() == 2
     finally:
         torch.set_num_threads(threads)
     freqs = 2.0 ** torch.arange(6, dtype=torch.float64)

@@ -291,3 +291,20 @@ def test_the_occupancy_check_row_appears_when_navigation_json_has_it(tmp_path):
     write_inputs(tmp_path)
     build(tmp_path)
     assert "goal check" not in (tables / "navigation.md").read_text()
+
+
+def test_the_cluster_read_out_row_appears_when_localization_json_has_it(tmp_path):
+    loc = localization_json()
+    loc["localization"]["rnr_map_pp_pf_cluster"] = {"e_dist": 0.101, "e_ori": 3.9, "rr": 0.99, "ms": 29.0}
+    write_inputs(tmp_path, **{"reports/localization.json": loc})
+    report, readme = build(tmp_path)
+    tables = tmp_path / "reports/tables"
+    md = (tables / "localization.md").read_text()
+    assert ("| RNR-Map++ w/ PF, cluster read-out (beyond the paper) | 0.101 (–) | 3.900 (–) | 99.0 (–) | "
+            "29.0 (–) |") in md
+    tex = (tables / "localization.tex").read_text()
+    assert r"RNR-Map++ w/ PF (cluster) & \textbf{0.101}" in tex and tex.count(r"\midrule") == 4
+    assert "heaviest cluster" in readme and "RR 99.0 % (mean: 0.131 m, 98.2 %)" in readme
+    write_inputs(tmp_path)
+    build(tmp_path)
+    assert "cluster" not in (tables / "localization.md").read_text()
