@@ -94,26 +94,39 @@ def _cluster_bins(particles: Tensor, cell_m: float, yaw_bins: int) -> Tensor:
     return torch.stack([torch.floor(p[:, 0] / cell_m).long(), torch.floor(p[:, 1] / cell_m).long(), ia], dim=1)
 
 
+_BLOCK_OFFSETS = torch.tensor([(dx, dy, da) for dx in (-1, 0, 1) for dy in (-1, 0, 1) for da in (-1, 0, 1)])
+"""The 27 (dx, dy, dyaw) bin offsets of a block [27, 3], in the order the block sums run."""
+
+
 def heaviest_cluster(particles: Tensor, weights: Tensor, cell_m: float, yaw_bins: int) -> Tensor:
     """Mask [N] bool of the particles in the heaviest 3 x 3 x 3 block of (x, y, yaw) bins.
 
-    Particles [N, 3] fall into bins of ``cell_m`` metres and ``2 pi / yaw_bins`` (circular); every bin is
-    the centre of a block of its 26 neighbours and itself, the block holding the largest sum of
+    Particles [N, 3] fall into bins of ``cell_m`` metres and ``2 pi / yaw_bins`` (circular); every occupied
+    bin is the centre of a block of itself and its 26 neighbours, and the block holding the largest sum of
     ``weights`` [N] wins (ties: the smallest (x, y, yaw) bin).  A block is 3 cells and 3 yaw bins wide, so
-    one mode of the pose distribution falls into one block and separate modes into separate ones.
+    one mode of the pose distribution falls into one block and separate modes into separate ones.  Only
+    the occupied bins are touched (sorted keys and ``searchsorted``), so the cost does not grow with the
+    particles' spread.
     """
     b = _cluster_bins(particles, cell_m, yaw_bins)
-    lo = b[:, :2].min(dim=0).values - 1
-    ixy = b[:, :2] - lo  # >= 1: one empty bin of padding below, one above, so rolls wrap zeros
-    size = (int(ixy[:, 0].max()) + 2, int(ixy[:, 1].max()) + 2, yaw_bins)
-    mass = torch.zeros(size, dtype=torch.float64)
-    mass.index_put_((ixy[:, 0], ixy[:, 1], b[:, 2]), weights.double(), accumulate=True)
-    for dim in range(3):  # separable 3-wide box sum, circular in yaw
-        mass = mass + torch.roll(mass, 1, dim) + torch.roll(mass, -1, dim)
-    cx, cy, ca = np.unravel_index(int(torch.argmax(mass)), size)
-    dyaw = (b[:, 2] - int(ca)) % yaw_bins
-    return ((ixy[:, 0] - int(cx)).abs() <= 1) & ((ixy[:, 1] - int(cy)).abs() <= 1) & \
-        (torch.minimum(dyaw, yaw_bins - dyaw) <= 1)
+    ixy = b[:, :2] - (b[:, :2].min(dim=0).values - 1)  # >= 1, so a neighbour's y never wraps into the next x
+    ny = int(ixy[:, 1].max()) + 2
+
+    def key(x: Tensor, y: Tensor, a: Tensor) -> Tensor:  # increases with (x, y, a) lexicographically
+        return (x * ny + y) * yaw_bins + a
+
+    bins, inverse = torch.unique(key(ixy[:, 0], ixy[:, 1], b[:, 2]), return_inverse=True)  # sorted [K]
+    mass = torch.zeros(bins.shape[0], dtype=torch.float64).index_add_(0, inverse, weights.double())
+    bx, by, ba = bins // (ny * yaw_bins), (bins // yaw_bins) % ny, bins % yaw_bins
+    d = _BLOCK_OFFSETS.unsqueeze(-1)  # [27, 3, 1]
+    neighbour = key(bx + d[:, 0], by + d[:, 1], (ba + d[:, 2]) % yaw_bins)  # [27, K]
+    at = torch.searchsorted(bins, neighbour.reshape(-1)).clamp_max(bins.shape[0] - 1).reshape(neighbour.shape)
+    terms = torch.where(bins[at] == neighbour, mass[at], torch.zeros_like(mass[at]))  # [27, K]
+    block = torch.cumsum(terms, dim=0)[-1]  # summed in offset order, as the reference does
+    best = int(torch.argmax(block))
+    cx, cy, ca = int(bx[best]), int(by[best]), int(ba[best])
+    dyaw = (b[:, 2] - ca) % yaw_bins
+    return ((ixy[:, 0] - cx).abs() <= 1) & ((ixy[:, 1] - cy).abs() <= 1) & (torch.minimum(dyaw, yaw_bins - dyaw) <= 1)
 
 
 def heaviest_cluster_reference(particles: Tensor, weights: Tensor, cell_m: float, yaw_bins: int) -> Tensor:
@@ -128,10 +141,11 @@ def heaviest_cluster_reference(particles: Tensor, weights: Tensor, cell_m: float
         x, y, a = centre
         return [(x + dx, y + dy, (a + da) % yaw_bins) for dx in (-1, 0, 1) for dy in (-1, 0, 1) for da in (-1, 0, 1)]
 
-    candidates = sorted({c for key in per_bin for c in block(key)})
-    best, best_mass = candidates[0], -1.0
-    for c in candidates:
-        m = sum(per_bin.get(k, 0.0) for k in block(c))
+    best, best_mass = None, -1.0
+    for c in sorted(per_bin):
+        m = 0.0
+        for k in block(c):
+            m += per_bin.get(k, 0.0)
         if m > best_mass:
             best, best_mass = c, m
     members = set(block(best))
