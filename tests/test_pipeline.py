@@ -86,6 +86,24 @@ def test_second_repro_has_nothing_to_do(smoke_project):
     assert status.returncode == 0 and json.loads(status.stdout or "{}") == {}, status.stdout
 
 
+def test_a_pulled_workspace_without_checkpoints_retrains_nothing(smoke_project):
+    """Training checkpoints are cached outputs: a workspace that lacks them (a clone after `dvc pull`, the
+    copy `dvc exp run --temp` runs in) gets them back from the cache, and no training stage is stale.
+    (Uncached, their absence made DVC retrain all six training stages.)"""
+    project, _ = smoke_project
+    checkpoints = sorted((project / "checkpoints").rglob("*.ckpt"))
+    assert len(checkpoints) == 6, checkpoints
+    before = {c: c.read_bytes() for c in checkpoints}
+    shutil.rmtree(project / "checkpoints")
+    status = dvc(project, "status", "--json")
+    assert status.returncode == 0 and any(k.startswith("train_") for k in json.loads(status.stdout or "{}"))
+    checkout = dvc(project, "checkout")
+    assert checkout.returncode == 0, checkout.stderr
+    assert {c: c.read_bytes() for c in checkpoints} == before
+    status = dvc(project, "status", "--json")
+    assert status.returncode == 0 and json.loads(status.stdout or "{}") == {}, status.stdout
+
+
 TIMING_KEY = re.compile(r"(^|_)(ms|seconds|hz)$|^bench$|_ms_|threads")
 """Metrics that are wall times (or derived from them, like the whole bench section): not reproducible."""
 

@@ -145,7 +145,8 @@ def markdown_table(report: dict[str, Any]) -> str:
                         f"{w['gflops'] / roof['matmul_gflops']:.2f} |")
     fast = roof.get("bfloat16") or {}
     if fast:
-        rows += ["", "bfloat16 + channels-last encoder (rnr.inference.fast_encoder; not used by the stages): "
+        rows += ["", "bfloat16 + channels-last encoder (rnr.inference.fast_encoder; the stages use it with "
+                 "`inference.dtype: bfloat16, channels_last: true`): "
                  f"F_reg {cell(fast.get('f_reg_fast_bfloat16'), 3)} ms (x{cell(fast.get('f_reg_ms_speedup'))} "
                  f"faster), localization step w/ PF {cell(fast.get('localization_pf_step_fast_bfloat16'), 3)} ms "
                  f"(x{cell(fast.get('localization_pf_ms_speedup'))}); latent cosine to float32 min "
