@@ -130,7 +130,7 @@ def heaviest_cluster(particles: Tensor, weights: Tensor, cell_m: float, yaw_bins
 
 
 def heaviest_cluster_reference(particles: Tensor, weights: Tensor, cell_m: float, yaw_bins: int) -> Tensor:
-    """Plain loop reference of :func:`heaviest_cluster` (dictionary of bins, every candidate block summed)."""
+    """Plain loop reference of :func:`heaviest_cluster` (a dictionary of bins; each occupied bin's block summed)."""
     bins = [tuple(int(v) for v in row) for row in _cluster_bins(particles, cell_m, yaw_bins)]
     w = weights.double().tolist()
     per_bin: dict[tuple[int, int, int], float] = {}
