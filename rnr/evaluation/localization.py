@@ -14,12 +14,14 @@ median wall time per frame (ms).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from rnr.data.store import SceneFrames
-from rnr.localization.api import Localizer
+from rnr.localization.api import Estimate, Localizer
 from rnr.localization.pose import angle_error_deg, body_delta, camera_tilt, planar_pose
 
 
@@ -35,6 +37,8 @@ class FrameRecord:
     ms: float
     predict_only: bool
     converged: bool
+    read_outs: dict[str, FrameRecord] = field(default_factory=dict)
+    """The same frame read out otherwise (see :func:`run_sequence`), by name."""
 
 
 def evaluation_frames(scene: SceneFrames, stride: int, max_frames: int = 0) -> np.ndarray:
@@ -55,20 +59,36 @@ def noisy_odometry(truth: np.ndarray, noise_xy: float, noise_yaw_deg: float, rng
     return odo
 
 
+def _record(frame: int, est: Estimate, truth: np.ndarray, ms: float, predict_only: bool) -> FrameRecord:
+    xya = est.xya
+    return FrameRecord(frame=int(frame), estimate=xya, truth=truth, e_dist=float(np.hypot(*(xya[:2] - truth[:2]))),
+                       e_ori=float(angle_error_deg(xya[2], truth[2])), ms=float(ms), predict_only=bool(predict_only),
+                       converged=bool(est.converged))
+
+
 def run_sequence(localizer: Localizer, scene: SceneFrames, frames: np.ndarray, odometry: np.ndarray,
-                 initial: np.ndarray | None = None) -> list[FrameRecord]:
-    """Reset ``localizer`` (with ``initial`` (x, y, alpha) if given) and step it through ``frames``."""
+                 initial: np.ndarray | None = None,
+                 read_outs: dict[str, Callable[[], Estimate | None]] | None = None) -> list[FrameRecord]:
+    """Reset ``localizer`` (with ``initial`` (x, y, alpha) if given) and step it through ``frames``.
+
+    Each of ``read_outs`` (name -> a call that reads the localizer's state out another way, e.g. its filter's
+    heaviest cluster) runs after every step; its record, timed as the step plus the call, lands in
+    ``FrameRecord.read_outs[name]`` (a call that gives None, e.g. before a filter has particles, records the
+    step's own estimate).  One pass thus gives several read-outs of the same state.
+    """
     truth = planar_pose(scene.poses[frames])
     localizer.reset(initial)
     records = []
     for k, i in enumerate(frames):
         rgb, depth = scene.rgb[i], scene.depth[i].astype(np.float32) / 1000.0
         est = localizer.step(rgb, depth, None if k == 0 else odometry[k], tilt=camera_tilt(scene.poses[i]))
-        xya = est.xya
-        records.append(FrameRecord(frame=int(i), estimate=xya, truth=truth[k],
-                                   e_dist=float(np.hypot(*(xya[:2] - truth[k, :2]))),
-                                   e_ori=float(angle_error_deg(xya[2], truth[k, 2])), ms=float(est.ms),
-                                   predict_only=bool(est.predict_only), converged=bool(est.converged)))
+        record = _record(i, est, truth[k], est.ms, est.predict_only)
+        for name, read_out in (read_outs or {}).items():
+            t0 = time.perf_counter()
+            other = read_out() or est
+            ms = est.ms + 1000.0 * (time.perf_counter() - t0)
+            record.read_outs[name] = _record(i, other, truth[k], ms, est.predict_only)
+        records.append(record)
     return records
 
 

@@ -2,20 +2,21 @@
 
 Methods (:data:`rnr.evaluation.localization.METHODS`): ``rnr_map`` / ``rnr_map_pf`` the original RNR-Map
 (unweighted, PE-less maps, plain rotation) without / with the particle filter; ``rnr_map_pp`` /
-``rnr_map_pp_pf`` the proposed model chosen by the top-level ``weight`` / ``pe``; ``loc_nerf`` the
-Loc-NeRF reimplementation rendering the proposed model's maps.  ``rnr_map_optim`` (RNR-Map's
-optimisation-based tracking started from its correlation estimate of the first frame) and
-``rnr_map_pp_pf_cluster`` (the proposed filter read out as its heaviest cluster, ``particle_filter.estimate:
-cluster``, beyond the paper; same seed, so the same particles as ``rnr_map_pp_pf`` under the default) are run
-beside them.  The rendering baselines run on the first ``localization.baseline_max_frames`` frames of a
-scene only, so :func:`assemble` also summarises every method on exactly those frames.  Per scene there
-is a kidnapping run of the proposed filter (teleport half way, odometry does not see the jump).
+``rnr_map_pp_pf`` the proposed model chosen by the top-level ``weight`` / ``pe``; ``loc_nerf`` the Loc-NeRF
+reimplementation rendering the proposed model's maps. ``rnr_map_optim`` (RNR-Map's optimisation-based tracking
+started from its correlation estimate of the first frame) and ``rnr_map_pp_pf_cluster`` (beyond the paper:
+``rnr_map_pp_pf``'s own filter read out as its heaviest cluster after every step of the same pass,
+``ParticleFilter.estimate("cluster")``) are run beside them. The rendering baselines run on the first
+``localization.baseline_max_frames`` frames of a scene only, so :func:`assemble` also summarises every method
+on exactly those frames. Per scene there is a kidnapping run of the proposed filter (teleport half way,
+odometry does not see the jump).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +36,7 @@ from rnr.evaluation.localization import (
     run_sequence,
     summarise,
 )
+from rnr.localization.api import Estimate
 from rnr.localization.heatmap import Heatmap
 from rnr.localization.localizer import CorrelationLocalizer
 from rnr.localization.net import LocalizationNet
@@ -45,11 +47,10 @@ from rnr.training.autoencoder import RNRMapModel
 EXTRA_METHODS = ("rnr_map_optim", "rnr_map_pp_pf_cluster")
 ALL_METHODS = (*METHODS, *EXTRA_METHODS)
 CORRELATION_METHODS = {"rnr_map": ("rnr_map", False), "rnr_map_pf": ("rnr_map", True),
-                       "rnr_map_pp": ("proposed", False), "rnr_map_pp_pf": ("proposed", True),
-                       "rnr_map_pp_pf_cluster": ("proposed", True)}
+                       "rnr_map_pp": ("proposed", False), "rnr_map_pp_pf": ("proposed", True)}
 """Table II row -> (localizer / autoencoder key, with the particle filter)."""
 CLUSTER_READ_OUT = "rnr_map_pp_pf_cluster"
-"""The extra row whose filter reports its heaviest cluster (``particle_filter.estimate: cluster``)."""
+"""The extra row: ``rnr_map_pp_pf``'s filter read out as its heaviest cluster (as ``estimate: cluster`` reports)."""
 
 
 @dataclass
@@ -64,6 +65,12 @@ class SceneResult:
     tracks: dict[str, dict[str, np.ndarray]]
     observed: tuple[np.ndarray, tuple[float, float], float]
     example: dict[str, Any] | None = field(default=None)
+
+
+def _cluster_read_out(localizer: CorrelationLocalizer) -> Estimate | None:
+    """The heaviest cluster of ``localizer``'s filter (None before the filter has particles)."""
+    f = localizer.filter
+    return f.estimate("cluster") if f.initialised else None
 
 
 def evaluate_scene(cfg: Config, scene: SceneFrames, index: int, models: dict[str, RNRMapModel],
@@ -81,14 +88,14 @@ def evaluate_scene(cfg: Config, scene: SceneFrames, index: int, models: dict[str
                          np.random.default_rng([cfg.seed, index]))
     n_base = len(frames) if lc.baseline_max_frames == 0 else min(len(frames), lc.baseline_max_frames)
     seed = cfg.seed + index
-    pf_cfgs = {method: (replace(cfg.particle_filter, estimate="cluster") if method == CLUSTER_READ_OUT
-                        else cfg.particle_filter) if pf else None for method, (_, pf) in CORRELATION_METHODS.items()}
     localizers = {method: CorrelationLocalizer(models[key].encoder, nets[key], maps[key], scene.K, lc,
-                                               pf_cfgs[method], seed=seed)
+                                               cfg.particle_filter if pf else None, seed=seed)
                   for method, (key, pf) in CORRELATION_METHODS.items()}
     records: dict[str, list[FrameRecord]] = {}
     for method, localizer in localizers.items():
-        records[method] = run_sequence(localizer, scene, frames, odo)
+        read_outs = {"cluster": partial(_cluster_read_out, localizer)} if method == "rnr_map_pp_pf" else None
+        records[method] = run_sequence(localizer, scene, frames, odo, read_outs=read_outs)
+    records[CLUSTER_READ_OUT] = [r.read_outs["cluster"] for r in records["rnr_map_pp_pf"]]
     render_map = RenderMap.from_global_map(models["proposed"].renderer, maps["proposed"])
     records["loc_nerf"] = run_sequence(LocNerf(cfg.loc_nerf, render_map, scene.K, None, seed=seed), scene,
                                        frames[:n_base], odo[:n_base])

@@ -277,13 +277,17 @@ class ParticleFilter:
         if k > 0:  # AMCL injects during resampling; drawn from the current heatmap ("sensor resetting")
             self.particles[inject] = heatmap.sample(k, self.generator)
 
-    def estimate(self) -> Estimate:
+    def estimate(self, read_out: str | None = None) -> Estimate:
         """Eq. 9: weighted mean (x, y), circular-mean yaw, covariance; converged: sqrt(var x + var y) < converged_m.
 
-        With ``cfg.estimate == "cluster"`` the pose is the heaviest cluster's (:func:`cluster_pose_stats`)."""
+        ``read_out`` (default ``cfg.estimate``): ``"mean"`` over all particles, or ``"cluster"``, the heaviest
+        cluster's pose (:func:`cluster_pose_stats`).  Reading the filter out does not change it."""
         if not self.initialised:
             raise RuntimeError("ParticleFilter.estimate: the filter has no particles (call initialise or update first)")
-        if self.cfg.estimate == "cluster":
+        read_out = self.cfg.estimate if read_out is None else read_out
+        if read_out not in ("mean", "cluster"):
+            raise ValueError(f"ParticleFilter.estimate: read_out must be 'mean' or 'cluster', got {read_out!r}")
+        if read_out == "cluster":
             mean, cov, _ = cluster_pose_stats(self.particles, self.weights, self.cfg.cluster_cell_m,
                                               self.cfg.cluster_yaw_bins)
         else:

@@ -82,3 +82,24 @@ def test_orientation_error_wraps_around_pi():
 def test_summarise_refuses_an_empty_run():
     with pytest.raises(ValueError, match="no frames"):
         summarise([], 0.5)
+
+
+def test_read_outs_record_the_same_pass_another_way_and_fall_back_to_the_step():
+    scene = _scene()
+    frames = evaluation_frames(scene, 3)
+    truth = planar_pose(scene.poses[frames])
+    loc = DeadReckoning()
+    shifted = {"calls": 0}
+
+    def one_metre_east():  # another read-out of the localizer's state; none for the first two frames
+        shifted["calls"] += 1
+        return None if shifted["calls"] <= 2 else Estimate(loc.pose[0] + 1.0, loc.pose[1], loc.pose[2])
+
+    records = run_sequence(loc, scene, frames, noisy_odometry(truth, 0, 0, np.random.default_rng(0)),
+                           initial=truth[0], read_outs={"east": one_metre_east})
+    assert shifted["calls"] == len(frames)
+    other = [r.read_outs["east"] for r in records]
+    assert [r.frame for r in other] == [r.frame for r in records]
+    assert all(o.e_dist < 1e-9 for o in other[:2]) and all(abs(o.e_dist - 1.0) < 1e-9 for o in other[2:])
+    assert all(o.ms >= r.ms == 1.0 for o, r in zip(other, records, strict=True))
+    assert summarise(records, 0.5)["rr"] == 1.0 and summarise(other, 0.5)["rr"] == pytest.approx(0.2)

@@ -92,8 +92,8 @@ def test_the_same_seeded_scene_evaluates_identically_twice(setup):
 
 
 def test_the_cluster_row_reads_out_the_same_filter_as_the_mean_row(setup):
-    """rnr_map_pp_pf_cluster runs the proposed filter with the same seed and odometry; only the read-out
-    differs: each of its estimates is the heaviest cluster of the default filter's particles at that frame."""
+    """rnr_map_pp_pf_cluster reads rnr_map_pp_pf's own filter out as its heaviest cluster: each of its estimates
+    is the heaviest cluster of a default filter's particles, stepped beside it, at that frame."""
     cfg, scenes, models, nets, maps = setup
     assert cfg.particle_filter.estimate == "mean"
     scene, lc, pf = scenes[0], cfg.localization, cfg.particle_filter

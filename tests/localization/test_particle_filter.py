@@ -278,3 +278,17 @@ def test_filter_with_cluster_estimate_beats_the_mean_on_an_ambiguous_start():
     assert not first["cluster"].converged
     errors = run(ParticleFilter(small_cfg(estimate="cluster"), seed=3), truths, np.random.default_rng(3))
     assert errors[4:, 0].max() < 0.2
+
+
+def test_estimate_reads_the_filter_out_either_way_without_changing_it():
+    truths = trajectory(3)
+    pf = ParticleFilter(small_cfg(), seed=4)  # estimate: mean by default
+    pf.update(bump_heatmap(torch.as_tensor(truths[0]), ghost=torch.as_tensor(truths[0] + np.array([4.0, 0, 0]))))
+    particles = pf.particles.clone()
+    mean, cluster = pf.estimate(), pf.estimate("cluster")
+    assert torch.equal(pf.particles, particles)
+    pose, _, _ = cluster_pose_stats(pf.particles, pf.weights, 0.25, 12)
+    np.testing.assert_allclose(cluster.xya, pose, atol=0)
+    np.testing.assert_allclose(pf.estimate("mean").xya, mean.xya, atol=0)
+    with pytest.raises(ValueError, match="read_out"):
+        pf.estimate("median")
