@@ -106,6 +106,7 @@ localization:
   batch: 8
   target_sigma_cells: 1.0
   origin_shift_cells: 8
+  key_rotations: 4       # key maps per training scene: as recorded + the world turned by 90, 180, 270 deg
   checkpoint_every: 100
   validate_every: 250    # held-out top-1 into the training history
   query_pool: 96         # training frames per scene with precomputed query maps

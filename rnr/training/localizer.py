@@ -9,6 +9,10 @@ Data, computed once before the loop with the frozen encoder:
   a random whole number of cells (up to ``origin_shift_cells``) with zero fill: exactly the map that
   registering into a grid with that shifted origin gives (whole-cell shifts keep every in-cell position,
   so the positional encoding is unchanged), without re-encoding the frames;
+* ``key_rotations`` - 1 more key maps per scene (:func:`rotated_scene`): the map frames registered again in
+  the world turned about the vertical by k * 360 / ``key_rotations`` degrees, on the grid centred there.  The
+  net sees the scene's layout in other headings (the synthetic rooms are axis-aligned, so 90 degree turns keep
+  them so); a step draws among all of them, the held-out accuracy uses the scene as recorded;
 * the query maps of ``query_pool`` random frames per scene (egocentric, ``rnr.localization.query``);
 * ``eval_queries`` further held-out frames per scene (neither map nor pool frames) for the accuracy.
 
@@ -30,6 +34,7 @@ depend on the number of processes (up to float summation order).  Only rank 0 wr
 
 from __future__ import annotations
 
+import dataclasses
 import io
 import math
 import time
@@ -124,22 +129,48 @@ def _device_of(module: torch.nn.Module) -> torch.device:
     return next(module.parameters()).device
 
 
+def _key_map(encoder: MapEncoder, scene: SceneFrames, poses: np.ndarray, map_cfg: MapConfig,
+             map_frames: np.ndarray) -> tuple[Tensor, Tensor, tuple[float, float], float]:
+    """The key map of ``map_frames`` registered at ``poses`` [N, 4, 4] on the grid centred on them:
+    (latents [D, U, V], N [U, V], origin, cell size), on the encoder's device."""
+    device = _device_of(encoder)
+    grid = grid_for_scene(poses, map_cfg)
+    gmap = GlobalMap.empty(grid, map_cfg, encoder.latent_dim, weight=encoder.weight, pe=encoder.pe)
+    K = torch.from_numpy(scene.K.astype(np.float32)).to(device)
+    for start in range(0, len(map_frames), 16):
+        part = map_frames[start:start + 16]
+        rgb, depth, _ = (t.to(device) for t in frames_to_tensors(scene, part))
+        T = torch.from_numpy(poses[part].astype(np.float32)).to(device)
+        local = register_frames(encoder, rgb, depth, K, T, grid, map_cfg)
+        gmap.add(local.S.cpu(), local.N.cpu())
+    if not (gmap.N > 0).any():
+        raise DataError(f"scene {scene.name}: its map frames register nothing (no key map to localize against)")
+    return gmap.latents().to(device), gmap.N.clone().to(device), grid.origin_xy, grid.cell_size
+
+
+def world_yaw(theta: float) -> np.ndarray:
+    """[4, 4] rotation by ``theta`` (rad) about the world's vertical axis through its origin."""
+    c, s = math.cos(theta), math.sin(theta)
+    T = np.eye(4)
+    T[:2, :2] = [[c, -s], [s, c]]
+    return T
+
+
+def rotate_xya(xya: np.ndarray, theta: float) -> np.ndarray:
+    """Planar poses [Q, 3] of :func:`world_yaw` (``theta``) applied to the world: positions turned about the
+    origin, yaw plus ``theta`` wrapped to (-pi, pi]."""
+    c, s = math.cos(theta), math.sin(theta)
+    x, y, a = xya[:, 0], xya[:, 1], xya[:, 2] + theta
+    return np.stack([c * x - s * y, s * x + c * y, np.arctan2(np.sin(a), np.cos(a))], axis=1)
+
+
 @torch.no_grad()
 def prepare_scene(encoder: MapEncoder, scene: SceneFrames, cfg: Config, rng: np.random.Generator) -> SceneData:
     """Key map, query pool and held-out queries of one scene (frozen encoder; tensors on its device)."""
     lc, map_cfg = cfg.localization, cfg.model.map
-    device = _device_of(encoder)
-    grid = grid_for_scene(scene.poses, map_cfg)
-    gmap = GlobalMap.empty(grid, map_cfg, encoder.latent_dim, weight=encoder.weight, pe=encoder.pe)
-    K = torch.from_numpy(scene.K.astype(np.float32)).to(device)
     map_frames = np.asarray(scene.map_frames)
     map_frames = map_frames[np.isfinite(scene.poses[map_frames]).all(axis=(1, 2))]
-    for start in range(0, len(map_frames), 16):
-        rgb, depth, poses = (t.to(device) for t in frames_to_tensors(scene, map_frames[start:start + 16]))
-        local = register_frames(encoder, rgb, depth, K, poses, grid, map_cfg)
-        gmap.add(local.S.cpu(), local.N.cpu())
-    if not (gmap.N > 0).any():
-        raise DataError(f"scene {scene.name}: its map frames register nothing (no key map to localize against)")
+    key_M, key_N, origin_xy, cell_size = _key_map(encoder, scene, scene.poses, map_cfg, map_frames)
     candidates = np.setdiff1d(usable_frames(scene, map_cfg.max_depth_m), map_frames)
     candidates = rng.permutation(candidates)
     n_eval = min(lc.eval_queries, len(candidates) // 2)
@@ -149,8 +180,23 @@ def prepare_scene(encoder: MapEncoder, scene: SceneFrames, cfg: Config, rng: np.
         raise DataError(f"scene {scene.name}: no frame with a pose and depth left for training queries")
     qM, qN = _query_maps(encoder, scene, pool, lc.window, map_cfg)
     eM, eN = _query_maps(encoder, scene, np.sort(held_out), lc.window, map_cfg)
-    return SceneData(gmap.latents().to(device), gmap.N.clone().to(device), grid.origin_xy, grid.cell_size, qM, qN,
+    return SceneData(key_M, key_N, origin_xy, cell_size, qM, qN,
                      planar_pose(scene.poses[pool]), eM, eN, planar_pose(scene.poses[np.sort(held_out)]))
+
+
+@torch.no_grad()
+def rotated_scene(encoder: MapEncoder, scene: SceneFrames, data: SceneData, theta: float,
+                  map_cfg: MapConfig) -> SceneData:
+    """``data`` in the scene's world turned by ``theta`` about the vertical (:func:`world_yaw`): the key map is
+    the map frames registered again at the turned poses (an exact map of that world, positional encoding
+    included, not a resampled image of the old one); the egocentric query maps are shared, their true poses
+    turned (:func:`rotate_xya`)."""
+    map_frames = np.asarray(scene.map_frames)
+    map_frames = map_frames[np.isfinite(scene.poses[map_frames]).all(axis=(1, 2))]
+    poses = world_yaw(theta)[None] @ scene.poses
+    key_M, key_N, origin_xy, cell_size = _key_map(encoder, scene, poses, map_cfg, map_frames)
+    return dataclasses.replace(data, key_M=key_M, key_N=key_N, origin_xy=origin_xy, cell_size=cell_size,
+                               query_xya=rotate_xya(data.query_xya, theta), eval_xya=rotate_xya(data.eval_xya, theta))
 
 
 def shift_map(M: Tensor, N: Tensor, du: int, dv: int) -> tuple[Tensor, Tensor]:
@@ -333,8 +379,11 @@ def train_localizer(cfg: Config, method: str, scenes: Sequence[SceneFrames], enc
     encoder = encoder.to(device).eval().requires_grad_(False)
     t_prep = time.perf_counter()
     prep_rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 4, 0]))
-    data = [prepare_scene(encoder, s, cfg, prep_rng)
-            for s in tqdm(scenes, desc=f"prepare {method}", unit="scene", disable=not ctx.is_main)]
+    data, train_data = [], []
+    for s in tqdm(scenes, desc=f"prepare {method}", unit="scene", disable=not ctx.is_main):
+        data.append(prepare_scene(encoder, s, cfg, prep_rng))
+        turns = [2 * math.pi * k / lc.key_rotations for k in range(1, lc.key_rotations)]
+        train_data += [data[-1]] + [rotated_scene(encoder, s, data[-1], t, cfg.model.map) for t in turns]
     prep_seconds = time.perf_counter() - t_prep
     torch.manual_seed(cfg.seed)
     net = LocalizationNet(lc, encoder.latent_dim, rotation).to(device)
@@ -362,7 +411,7 @@ def train_localizer(cfg: Config, method: str, scenes: Sequence[SceneFrames], enc
                disable=not ctx.is_main)
     for step in bar:
         net.train()
-        loss, stats = training_step(net, data, lc, cfg.seed, step, ctx, forward)
+        loss, stats = training_step(net, train_data, lc, cfg.seed, step, ctx, forward)
         if not torch.isfinite(loss):
             raise FloatingPointError(f"train_localizer[{method}]: loss is {float(loss)} at step {step}")
         lr = lc.lr * warmup_cosine(step, lc.steps, warmup, lc.lr_final_ratio)

@@ -10,8 +10,18 @@ import torch
 from rnr.config import from_dict
 from rnr.data.store import SceneFrames
 from rnr.errors import DataError
+from rnr.localization.pose import planar_pose
 from rnr.mapping import MapEncoder
-from rnr.training.localizer import load_localization_net, method_variant, pose_target, shift_map, train_localizer
+from rnr.training.localizer import (
+    load_localization_net,
+    method_variant,
+    pose_target,
+    prepare_scene,
+    rotated_scene,
+    shift_map,
+    train_localizer,
+    world_yaw,
+)
 from tests.conftest import tiny_room
 
 TINY = {
@@ -90,3 +100,47 @@ def test_shifting_the_map_equals_moving_the_grid_origin():
     M2, N2 = shift_map(M, N, 2, -1)  # origin moved +2 cells in x, -1 in y: cell (u, v) is old (u + 2, v - 1)
     assert torch.equal(M2[:, 0, 1], M[:, 2, 0]) and torch.equal(M2[:, 3, 5], M[:, 5, 4])
     assert float(N2[4:].sum()) == 0 and float(N2[:, 0].sum()) == 0 and float(N2.sum()) == 20
+
+
+def _cell_centres(N: torch.Tensor, origin: tuple[float, float], s: float) -> tuple[np.ndarray, np.ndarray]:
+    iu, iv = np.nonzero(N.numpy() > 0)
+    return np.stack([origin[0] + (iu + 0.5) * s, origin[1] + (iv + 0.5) * s], 1), np.stack([iu, iv], 1)
+
+
+@pytest.mark.parametrize("method", ["rnr_map", "proposed"])
+def test_a_rotated_key_map_is_the_scene_registered_in_the_turned_world(tiny_scene, method):
+    cfg = from_dict(TINY)
+    enc = _encoder(cfg, method).eval()
+    base = prepare_scene(enc, tiny_scene, cfg, np.random.default_rng(0))
+    theta = math.pi / 2  # whole cells map onto whole cells, so cell by cell comparable
+    turned = rotated_scene(enc, tiny_scene, base, theta, cfg.model.map)
+    s = base.cell_size
+    centres, cells = _cell_centres(base.key_N, base.origin_xy, s)
+    c, sn = math.cos(theta), math.sin(theta)
+    moved = centres @ np.array([[c, sn], [-sn, c]])  # R @ p for each row
+    idx = np.floor((moved - np.asarray(turned.origin_xy)) / s).astype(int)
+    assert float(turned.key_N.sum()) == pytest.approx(float(base.key_N.sum()), rel=1e-5)
+    assert torch.allclose(turned.key_N[idx[:, 0], idx[:, 1]], base.key_N[cells[:, 0], cells[:, 1]], atol=1e-5)
+    same_latents = torch.allclose(turned.key_M[:, idx[:, 0], idx[:, 1]], base.key_M[:, cells[:, 0], cells[:, 1]],
+                                  atol=1e-5)
+    assert same_latents == (method == "rnr_map")  # the positional encoding sees the turned in-cell positions
+    assert base.query_M is turned.query_M  # egocentric queries are shared
+    truth = planar_pose(world_yaw(theta)[None] @ tiny_scene.poses)
+    assert np.allclose(turned.query_xya[:, :2], truth[np.isin(planar_pose(tiny_scene.poses)[:, 0],
+                                                                base.query_xya[:, 0])][:, :2])
+    dyaw = np.angle(np.exp(1j * (turned.query_xya[:, 2] - base.query_xya[:, 2])))
+    assert np.allclose(dyaw, theta)
+
+
+def test_training_on_turned_key_maps_runs_resumes_and_learns(tiny_scene, tmp_path):
+    cfg = from_dict({**TINY, "localization": {**TINY["localization"], "key_rotations": 3}})
+    enc = _encoder(cfg, "proposed")
+    full = train_localizer(cfg, "proposed", [tiny_scene], enc, tmp_path / "a.pt", tmp_path / "a.ckpt")
+    train_localizer(cfg, "proposed", [tiny_scene], enc, tmp_path / "b.pt", tmp_path / "b.ckpt", stop_after=5)
+    resumed = train_localizer(cfg, "proposed", [tiny_scene], enc, tmp_path / "b.pt", tmp_path / "b.ckpt")
+    assert resumed["history"] == full["history"]
+    as_recorded = {**TINY, "localization": {**TINY["localization"], "key_rotations": 1}}
+    plain = train_localizer(from_dict(as_recorded), "proposed", [tiny_scene], enc, tmp_path / "c.pt",
+                            tmp_path / "c.ckpt")
+    assert [h["loss"] for h in plain["history"]] != [h["loss"] for h in full["history"]]
+    assert full["heldout_queries"] == 3  # evaluated on the scene as recorded only
