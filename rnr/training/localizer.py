@@ -129,6 +129,12 @@ def _device_of(module: torch.nn.Module) -> torch.device:
     return next(module.parameters()).device
 
 
+def _map_frames(scene: SceneFrames) -> np.ndarray:
+    """The scene's map frames with a finite pose (the frames its key maps are built from)."""
+    map_frames = np.asarray(scene.map_frames)
+    return map_frames[np.isfinite(scene.poses[map_frames]).all(axis=(1, 2))]
+
+
 def _key_map(encoder: MapEncoder, scene: SceneFrames, poses: np.ndarray, map_cfg: MapConfig,
              map_frames: np.ndarray) -> tuple[Tensor, Tensor, tuple[float, float], float]:
     """The key map of ``map_frames`` registered at ``poses`` [N, 4, 4] on the grid centred on them:
@@ -168,8 +174,7 @@ def rotate_xya(xya: np.ndarray, theta: float) -> np.ndarray:
 def prepare_scene(encoder: MapEncoder, scene: SceneFrames, cfg: Config, rng: np.random.Generator) -> SceneData:
     """Key map, query pool and held-out queries of one scene (frozen encoder; tensors on its device)."""
     lc, map_cfg = cfg.localization, cfg.model.map
-    map_frames = np.asarray(scene.map_frames)
-    map_frames = map_frames[np.isfinite(scene.poses[map_frames]).all(axis=(1, 2))]
+    map_frames = _map_frames(scene)
     key_M, key_N, origin_xy, cell_size = _key_map(encoder, scene, scene.poses, map_cfg, map_frames)
     candidates = np.setdiff1d(usable_frames(scene, map_cfg.max_depth_m), map_frames)
     candidates = rng.permutation(candidates)
@@ -191,10 +196,8 @@ def rotated_scene(encoder: MapEncoder, scene: SceneFrames, data: SceneData, thet
     the map frames registered again at the turned poses (an exact map of that world, positional encoding
     included, not a resampled image of the old one); the egocentric query maps are shared, their true poses
     turned (:func:`rotate_xya`)."""
-    map_frames = np.asarray(scene.map_frames)
-    map_frames = map_frames[np.isfinite(scene.poses[map_frames]).all(axis=(1, 2))]
     poses = world_yaw(theta)[None] @ scene.poses
-    key_M, key_N, origin_xy, cell_size = _key_map(encoder, scene, poses, map_cfg, map_frames)
+    key_M, key_N, origin_xy, cell_size = _key_map(encoder, scene, poses, map_cfg, _map_frames(scene))
     return dataclasses.replace(data, key_M=key_M, key_N=key_N, origin_xy=origin_xy, cell_size=cell_size,
                                query_xya=rotate_xya(data.query_xya, theta), eval_xya=rotate_xya(data.eval_xya, theta))
 
@@ -379,10 +382,10 @@ def train_localizer(cfg: Config, method: str, scenes: Sequence[SceneFrames], enc
     encoder = encoder.to(device).eval().requires_grad_(False)
     t_prep = time.perf_counter()
     prep_rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 4, 0]))
+    turns = [2 * math.pi * k / lc.key_rotations for k in range(1, lc.key_rotations)]
     data, train_data = [], []
     for s in tqdm(scenes, desc=f"prepare {method}", unit="scene", disable=not ctx.is_main):
         data.append(prepare_scene(encoder, s, cfg, prep_rng))
-        turns = [2 * math.pi * k / lc.key_rotations for k in range(1, lc.key_rotations)]
         train_data += [data[-1]] + [rotated_scene(encoder, s, data[-1], t, cfg.model.map) for t in turns]
     prep_seconds = time.perf_counter() - t_prep
     torch.manual_seed(cfg.seed)
