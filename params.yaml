@@ -10,7 +10,7 @@ data:
   train:
     source: synthetic    # synthetic | scannet
     root: ''             # ScanNet root (<scene>/<scene>.sens or <scene>/color ...); unused for synthetic
-    scenes: 24           # a count, or a list of ScanNet scene names
+    scenes: 32           # a count, or a list of ScanNet scene names (synthetic: 24 hand-held + 8 robot-mounted, below)
     split_list: train    # ScanNet list a count is drawn from
     up: z                # z (world already z-up) | auto (estimate gravity)
     max_frames: 0        # 0 = all frames
@@ -36,6 +36,9 @@ synthetic:
   step_m: 0.12
   camera_height_min: 1.0
   camera_height_max: 1.7
+  robot_camera_share: 0.25       # the last 8 of the 32 training scenes: camera at a robot's height (the Jackal's is 0.45 m)
+  robot_camera_height_min: 0.35
+  robot_camera_height_max: 0.55
   tilt_jitter_deg: 4.0
   max_depth_m: 6.0
   depth_noise: 0.0019

@@ -68,7 +68,7 @@ class SplitConfig:
 class DataConfig:
     """Scene selection for the training and test splits."""
 
-    train: SplitConfig = section(lambda: SplitConfig(scenes=24, split_list="train"), "training scenes")
+    train: SplitConfig = section(lambda: SplitConfig(scenes=32, split_list="train"), "training scenes")
     test: SplitConfig = section(lambda: SplitConfig(scenes=6, split_list="test"), "test scenes")
     skip_bad_frames: bool = param(False, "count and skip frames whose files are missing or corrupt instead of stopping with an error")
 
@@ -89,6 +89,9 @@ class SyntheticConfig:
     step_m: float = param(0.12, "camera travel between consecutive frames in metres", gt=0)
     camera_height_min: float = param(1.0, "lowest camera height above the floor in metres", gt=0)
     camera_height_max: float = param(1.7, "highest camera height above the floor in metres", gt=0)
+    robot_camera_share: float = param(0.25, "share of the synthetic training scenes recorded from a robot-mounted camera instead (height robot_camera_height_min..max): the last round(share x scenes) of the train split; test scenes stay hand-held like ScanNet's", ge=0, le=1)
+    robot_camera_height_min: float = param(0.35, "lowest robot-mounted camera height above the floor in metres (a Jackal's Kinect: 0.45)", gt=0)
+    robot_camera_height_max: float = param(0.55, "highest robot-mounted camera height above the floor in metres", gt=0)
     tilt_jitter_deg: float = param(4.0, "standard deviation of roll and pitch jitter in degrees", ge=0)
     max_depth_m: float = param(6.0, "sensor range: depth beyond it reads 0 (invalid)", gt=0)
     depth_noise: float = param(0.0019, "depth noise std is depth_noise * z^2 (metres), Kinect-like", ge=0)
@@ -408,6 +411,8 @@ class Config:
             raise ConfigError(f"synthetic.min_rooms ({s.min_rooms}) exceeds synthetic.max_rooms ({s.max_rooms})")
         if s.camera_height_min > s.camera_height_max:
             raise ConfigError("synthetic.camera_height_min exceeds synthetic.camera_height_max")
+        if s.robot_camera_height_min > s.robot_camera_height_max:
+            raise ConfigError("synthetic.robot_camera_height_min exceeds synthetic.robot_camera_height_max")
         n = self.navigation
         if n.obstacle_max_height < n.robot_height:
             raise ConfigError(f"navigation.obstacle_max_height ({n.obstacle_max_height}) is below navigation.robot_height "

@@ -7,7 +7,7 @@ image without a single valid pixel, drops the frame, with the reason counted in 
 
 The manifest (``<out>/manifest.json``)::
 
-    {"splits": {"train": {"source", "root", "up", "scenes": [
+    {"splits": {"train": {"source", "root", "up", "robot_camera_scenes": [names], "scenes": [
         {"name", "root", "format", "frames": [ids kept], "dropped": {"invalid_pose": [...], ...},
          "num_frames", "intrinsics": {...}}]}}, "summary": {...}}
 """
@@ -15,6 +15,7 @@ The manifest (``<out>/manifest.json``)::
 from __future__ import annotations
 
 import dataclasses
+import math
 import random
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -80,11 +81,30 @@ def _generate_one(args: tuple[SyntheticConfig, int, Path]) -> dict[str, Any]:
     return generate_scene(cfg, seed, out_dir)
 
 
+def robot_camera_scenes(cfg: Config, split_name: str) -> int:
+    """How many of a synthetic split's scenes, its last ones, are recorded from a robot-mounted camera:
+    round(``synthetic.robot_camera_share`` x scenes) (halves up) of the train split, none of the test split."""
+    if split_name != "train":
+        return 0
+    return int(math.floor(cfg.synthetic.robot_camera_share * cfg.data.train.scenes + 0.5))
+
+
+def scene_camera_config(cfg: Config, robot_camera: bool) -> SyntheticConfig:
+    """The generator settings of one scene: ``cfg.synthetic``, with the robot-mount height range if
+    ``robot_camera``.  Layouts stay drawn from the same seed stream; only the camera height changes."""
+    s = cfg.synthetic
+    if not robot_camera:
+        return s
+    return dataclasses.replace(s, camera_height_min=s.robot_camera_height_min,
+                               camera_height_max=s.robot_camera_height_max)
+
+
 def generate_synthetic_split(cfg: Config, split_name: str, out_root: Path) -> tuple[list[str], list[dict]]:
     """Generate the synthetic scenes of one split under ``out_root``; returns names and stats."""
     split: SplitConfig = getattr(cfg.data, split_name)
     names = [f"synth_{split_name}_{i:03d}" for i in range(split.scenes)]
-    jobs = [(cfg.synthetic, synthetic_scene_seed(cfg.seed, split_name, i), out_root / name)
+    first_robot = split.scenes - robot_camera_scenes(cfg, split_name)
+    jobs = [(scene_camera_config(cfg, i >= first_robot), synthetic_scene_seed(cfg.seed, split_name, i), out_root / name)
             for i, name in enumerate(names)]
     workers = min(cfg.synthetic.workers, len(jobs))
     desc = f"generate {split_name}"
@@ -175,8 +195,10 @@ def prepare_data(cfg: Config, out_dir: Path) -> dict[str, Any]:
             names = select_scannet_scenes(split, cfg.seed, split_name)
         scenes = [scene_entry(open_scene(root, name), root, split.max_frames, cfg.data.skip_bad_frames)
                   for name in names]
+        robot = names[len(names) - robot_camera_scenes(cfg, split_name):] if split.source == "synthetic" else []
         manifest["splits"][split_name] = {
             "source": split.source,
+            "robot_camera_scenes": robot,
             "up": split.up,
             "scenes": scenes,
             "config": dataclasses.asdict(split),

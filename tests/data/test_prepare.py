@@ -1,9 +1,10 @@
 import dataclasses
+import json
 import shutil
 
 import pytest
 
-from rnr.config import from_dict
+from rnr.config import ConfigError, from_dict
 from rnr.data.prepare import prepare_data, read_split_list, select_scannet_scenes
 from rnr.errors import DataError
 
@@ -80,3 +81,36 @@ def test_corrupt_frame_is_an_error_or_a_counted_skip(tmp_path, fixture_dir):
     (scene,) = manifest["splits"]["test"]["scenes"]
     assert scene["dropped"] == {"invalid_pose": [17], "unreadable": [3]}
     assert manifest["summary"]["test"]["frames_dropped"] == {"invalid_pose": 1, "unreadable": 1}
+
+
+def test_robot_camera_share_records_the_last_training_scenes_from_a_robot_mount(tmp_path):
+    cfg = from_dict({
+        "data": {"train": {"scenes": 3}, "test": {"scenes": 1}},
+        "synthetic": {"frames_per_scene": 4, "width": 80, "height": 60, "fx": 72.2, "fy": 72.2,
+                      "cx": 39.9, "cy": 30.3, "max_rooms": 1, "workers": 1,
+                      "robot_camera_share": 0.5, "robot_camera_height_min": 0.4, "robot_camera_height_max": 0.5},
+    })
+    manifest = prepare_data(cfg, tmp_path / "prepared")
+    train, test = manifest["splits"]["train"], manifest["splits"]["test"]
+    assert train["robot_camera_scenes"] == ["synth_train_001", "synth_train_002"]  # round(1.5) halves up
+    assert test["robot_camera_scenes"] == []
+
+    def height(split, name, root="prepared"):
+        scene = json.loads((tmp_path / root / split / name / "scene.json").read_text())
+        return scene["metadata"]["camera_height"]
+
+    assert 1.0 <= height("train", "synth_train_000") <= 1.7
+    assert all(0.4 <= height("train", f"synth_train_00{i}") <= 0.5 for i in (1, 2))
+    assert 1.0 <= height("test", "synth_test_000") <= 1.7
+    # the hand-held scenes are the ones a run without robot scenes generates, seed for seed
+    plain = prepare_data(dataclasses.replace(cfg, synthetic=dataclasses.replace(cfg.synthetic, robot_camera_share=0.0)),
+                         tmp_path / "plain")
+    assert plain["splits"]["train"]["robot_camera_scenes"] == []
+    assert height("train", "synth_train_000") == height("train", "synth_train_000", root="plain")
+    assert (tmp_path / "plain" / "train" / "synth_train_000" / "color" / "0.jpg").read_bytes() == \
+        (tmp_path / "prepared" / "train" / "synth_train_000" / "color" / "0.jpg").read_bytes()
+
+
+def test_robot_camera_heights_must_be_ordered():
+    with pytest.raises(ConfigError, match="robot_camera_height_min exceeds"):
+        from_dict({"synthetic": {"robot_camera_height_min": 0.6, "robot_camera_height_max": 0.5}})
