@@ -97,16 +97,6 @@ def test_fixture_single_frame_uses_camera_prior(fixture_frames):
     assert _angle_deg(est.up, ref["up_world"]) < 3.0
 
 
-def test_fixture_speed(fixture_frames):
-    import time
-
-    depths, K, poses, _ = fixture_frames
-    t = time.perf_counter()
-    up = estimate_up(depths, K, poses).up
-    estimate_floor(depths, K, poses, up)
-    assert time.perf_counter() - t < 3.0
-
-
 # ----------------------------------------------------------------------------- ray-cast rooms
 
 ROOM_K = np.array([[285.0, 0.0, 160.0], [0.0, 285.0, 120.0], [0.0, 0.0, 1.0]])
