@@ -10,7 +10,7 @@ data:
   train:
     source: synthetic    # synthetic | scannet
     root: ''             # ScanNet root (<scene>/<scene>.sens or <scene>/color ...); unused for synthetic
-    scenes: 32           # a count, or a list of ScanNet scene names (synthetic: 24 hand-held + 8 robot-mounted, below)
+    scenes: 24           # a count, or a list of ScanNet scene names
     split_list: train    # ScanNet list a count is drawn from
     up: z                # z (world already z-up) | auto (estimate gravity)
     max_frames: 0        # 0 = all frames
@@ -36,7 +36,7 @@ synthetic:
   step_m: 0.12
   camera_height_min: 1.0
   camera_height_max: 1.7
-  robot_camera_share: 0.25       # the last 8 of the 32 training scenes: camera at a robot's height (the Jackal's is 0.45 m)
+  robot_camera_share: 0.0        # e.g. 0.25: the last quarter of the training scenes with the camera at a robot's height (README: measured, not adopted)
   robot_camera_height_min: 0.35
   robot_camera_height_max: 0.55
   tilt_jitter_deg: 4.0
@@ -101,7 +101,7 @@ localization:
   unet_levels: 2
   head_width: 16
   rotate_features: true   # F_q once, then rotate its features (one U-Net pass instead of R)
-  steps: 3000
+  steps: 1500
   lr: 0.001
   warmup_steps: 50       # then a half cosine down to lr_final_ratio * lr
   lr_final_ratio: 0.05

@@ -68,7 +68,7 @@ class SplitConfig:
 class DataConfig:
     """Scene selection for the training and test splits."""
 
-    train: SplitConfig = section(lambda: SplitConfig(scenes=32, split_list="train"), "training scenes")
+    train: SplitConfig = section(lambda: SplitConfig(scenes=24, split_list="train"), "training scenes")
     test: SplitConfig = section(lambda: SplitConfig(scenes=6, split_list="test"), "test scenes")
     skip_bad_frames: bool = param(False, "count and skip frames whose files are missing or corrupt instead of stopping with an error")
 
@@ -89,7 +89,7 @@ class SyntheticConfig:
     step_m: float = param(0.12, "camera travel between consecutive frames in metres", gt=0)
     camera_height_min: float = param(1.0, "lowest camera height above the floor in metres", gt=0)
     camera_height_max: float = param(1.7, "highest camera height above the floor in metres", gt=0)
-    robot_camera_share: float = param(0.25, "share of the synthetic training scenes recorded from a robot-mounted camera instead (height robot_camera_height_min..max): the last round(share x scenes) of the train split; test scenes stay hand-held like ScanNet's", ge=0, le=1)
+    robot_camera_share: float = param(0.0, "share of the synthetic training scenes recorded from a robot-mounted camera instead (height robot_camera_height_min..max): the last round(share x scenes) of the train split; test scenes stay hand-held like ScanNet's", ge=0, le=1)
     robot_camera_height_min: float = param(0.35, "lowest robot-mounted camera height above the floor in metres (a Jackal's Kinect: 0.45)", gt=0)
     robot_camera_height_max: float = param(0.55, "highest robot-mounted camera height above the floor in metres", gt=0)
     tilt_jitter_deg: float = param(4.0, "standard deviation of roll and pitch jitter in degrees", ge=0)
@@ -192,7 +192,7 @@ class LocalizationConfig:
     unet_levels: int = param(2, "down-sampling levels of the F_k / F_q U-Nets", ge=1, le=4)
     head_width: int = param(16, "channels of the F_E head over the R x U x V correlation volume", ge=1)
     rotate_features: bool = param(True, "run F_q once and rotate its features (same plain / weighted rule) instead of running F_q on R rotated query maps")
-    steps: int = param(3000, "training steps of each localizer", ge=1)
+    steps: int = param(1500, "training steps of each localizer", ge=1)
     lr: float = param(1e-3, "Adam learning rate (the peak of the schedule)", gt=0)
     warmup_steps: int = param(50, "linear learning-rate warm-up over the first steps (at most a quarter of them)", ge=0)
     lr_final_ratio: float = param(0.05, "the learning rate decays by a half cosine to this fraction of lr at the last step (1 = constant)", ge=0, le=1)

@@ -257,7 +257,7 @@ def test_profile_detection_and_param_diffs():
     profile = detect_profile(run, overlays)
     assert profile.name == "smoke"
     assert profile.label == "smoke + 2 override(s): weight, train_autoencoder.steps"
-    assert param_diffs(run) == [("weight", True, False), ("data.train.scenes", 32, 2),
+    assert param_diffs(run) == [("weight", True, False), ("data.train.scenes", 24, 2),
                                 ("train_autoencoder.steps", 600, 9), ("train_autoencoder.rays", 1024, 128)]
     paper = to_dict(from_dict(deep_merge(defaults, paper_overlay)))
     assert detect_profile(paper, overlays).label == "paper"
