@@ -81,12 +81,20 @@ def _generate_one(args: tuple[SyntheticConfig, int, Path]) -> dict[str, Any]:
     return generate_scene(cfg, seed, out_dir)
 
 
-def robot_camera_scenes(cfg: Config, split_name: str) -> int:
-    """How many of a synthetic split's scenes, its last ones, are recorded from a robot-mounted camera:
-    round(``synthetic.robot_camera_share`` x scenes) (halves up) of the train split, none of the test split."""
-    if split_name != "train":
-        return 0
-    return int(math.floor(cfg.synthetic.robot_camera_share * cfg.data.train.scenes + 0.5))
+def synthetic_scene_names(split_name: str, count: int) -> list[str]:
+    """Names of a synthetic split's ``count`` generated scenes, in order."""
+    return [f"synth_{split_name}_{i:03d}" for i in range(count)]
+
+
+def robot_camera_names(cfg: Config, split_name: str) -> list[str]:
+    """The synthetic scenes of a split recorded from a robot-mounted camera: the last
+    round(``synthetic.robot_camera_share`` x scenes) (halves up) of the train split; none of the test
+    split, nor of a ScanNet split."""
+    split: SplitConfig = getattr(cfg.data, split_name)
+    if split_name != "train" or split.source != "synthetic":
+        return []
+    count = int(math.floor(cfg.synthetic.robot_camera_share * split.scenes + 0.5))
+    return synthetic_scene_names(split_name, split.scenes)[split.scenes - count:]
 
 
 def scene_camera_config(cfg: Config, robot_camera: bool) -> SyntheticConfig:
@@ -102,9 +110,9 @@ def scene_camera_config(cfg: Config, robot_camera: bool) -> SyntheticConfig:
 def generate_synthetic_split(cfg: Config, split_name: str, out_root: Path) -> tuple[list[str], list[dict]]:
     """Generate the synthetic scenes of one split under ``out_root``; returns names and stats."""
     split: SplitConfig = getattr(cfg.data, split_name)
-    names = [f"synth_{split_name}_{i:03d}" for i in range(split.scenes)]
-    first_robot = split.scenes - robot_camera_scenes(cfg, split_name)
-    jobs = [(scene_camera_config(cfg, i >= first_robot), synthetic_scene_seed(cfg.seed, split_name, i), out_root / name)
+    names = synthetic_scene_names(split_name, split.scenes)
+    robot = set(robot_camera_names(cfg, split_name))
+    jobs = [(scene_camera_config(cfg, name in robot), synthetic_scene_seed(cfg.seed, split_name, i), out_root / name)
             for i, name in enumerate(names)]
     workers = min(cfg.synthetic.workers, len(jobs))
     desc = f"generate {split_name}"
@@ -195,10 +203,9 @@ def prepare_data(cfg: Config, out_dir: Path) -> dict[str, Any]:
             names = select_scannet_scenes(split, cfg.seed, split_name)
         scenes = [scene_entry(open_scene(root, name), root, split.max_frames, cfg.data.skip_bad_frames)
                   for name in names]
-        robot = names[len(names) - robot_camera_scenes(cfg, split_name):] if split.source == "synthetic" else []
         manifest["splits"][split_name] = {
             "source": split.source,
-            "robot_camera_scenes": robot,
+            "robot_camera_scenes": robot_camera_names(cfg, split_name),
             "up": split.up,
             "scenes": scenes,
             "config": dataclasses.asdict(split),
