@@ -75,6 +75,7 @@ model:
     samples: 24          # GSN: 64
     near: 0.1
     far: 6.0
+    latent_rms: 1.0      # latents x latent_rms sqrt(D) before FiLM (unit-norm latents are 1/sqrt(D) per dimension)
 
 train_autoencoder:
   steps: 600
@@ -83,7 +84,7 @@ train_autoencoder:
   clip_stride: 3
   context_every: 2
   rays: 1024             # per step, half seen / half unseen
-  depth_weight: 0.1      # L1(rgb) + 0.1 L1(depth)
+  depth_weight: 1.0      # L1(rgb) + 1.0 L1(depth in metres); 0.1 learned almost no geometry (README)
   grad_clip: 1.0
   checkpoint_every: 100
   clips_per_step: 1      # torchrun processes share a step's clips and rays

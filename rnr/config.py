@@ -145,6 +145,8 @@ class RendererConfig:
     samples: int = param(24, "samples per ray (GSN: 64)", ge=2)
     near: float = param(0.1, "nearest sample along a ray, metres", ge=0)
     far: float = param(6.0, "farthest sample along a ray, metres", gt=0)
+    latent_rms: float = param(1.0, "map latents are rescaled to this RMS per dimension before the FiLM layers "
+                                   "(the encoder's unit-norm latents have 1/sqrt(D))", gt=0)
 
 
 @dataclass
@@ -166,7 +168,8 @@ class TrainAutoencoderConfig:
     clip_stride: int = param(3, "frames skipped between consecutive clip frames", ge=1)
     context_every: int = param(2, "every n-th clip frame is a context frame (seen by the map)", ge=1)
     rays: int = param(1024, "rays rendered per step, half from seen and half from unseen frames", ge=16)
-    depth_weight: float = param(0.1, "weight of the L1 depth loss (the original's L1(depth)/10)", ge=0)
+    depth_weight: float = param(1.0, "weight of the L1 depth loss, depth in metres (0.1, the original tracking's "
+                                     "L1(depth)/10, left the 600-step model's geometry unlearned)", ge=0)
     grad_clip: float = param(1.0, "clip the gradient norm to this before each Adam step (0 = off)", ge=0)
     checkpoint_every: int = param(100, "steps between checkpoints (a killed run resumes from the last one)", ge=1)
     clips_per_step: int = param(1, "clips per step (each rays rays); torchrun processes share them, the result does not depend on their number", ge=1)

@@ -8,7 +8,11 @@ because the floor is at z = 0 in every map.
 
 Conditioning: FiLM, not GSN's StyleGAN2 modulation + demodulation. Each layer has an affine map
 latent -> (``gamma``, ``beta``) and computes ``y = gamma * (W h) + beta`` (``gamma`` starts at 1,
-``beta`` at 0). Measured on the 2-core CPU: on the overfit scene of ``tests/rendering`` both reach
+``beta`` at 0). The latent enters the FiLM maps multiplied by ``latent_rms * sqrt(D)``: the encoder's
+latents have unit L2 norm, i.e. an RMS of 1/sqrt(D) = 0.18 per dimension at D = 32, while
+``nn.Linear``'s initialisation expects inputs of RMS about 1. Unscaled, the 600-step default
+training learned almost no geometry from the map (test depth L1 0.72 m, the renders a grey
+average room); scaled, 0.30 m (README, "Autoencoder: what the map is used for"). Measured on the 2-core CPU: on the overfit scene of ``tests/rendering`` both reach
 the same PSNR (29-30 dB after 300 steps), while demodulation (``y = ((h s) W^T) / sqrt(s^2 (W^2)^T)``
 per point: an extra matmul and four more full-size element-wise ops per layer) costs 25-40 % more
 time per training step.
@@ -65,6 +69,7 @@ class RadianceField(nn.Module):
     def __init__(self, cfg: RendererConfig, latent_dim: int):
         super().__init__()
         self.bands = cfg.pe_bands
+        self.latent_gain = cfg.latent_rms * math.sqrt(latent_dim)
         self.skip = cfg.layers // 2 if cfg.layers >= 4 else None
         enc = 3 * (1 + 2 * cfg.pe_bands)
         ins = [enc] + [cfg.width + (enc if i == self.skip else 0) for i in range(1, cfg.layers)]
@@ -80,10 +85,11 @@ class RadianceField(nn.Module):
 
     def forward(self, latent: torch.Tensor, cell_xy: torch.Tensor,
                 z: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """``latent`` [N, D], ``cell_xy`` [N, 2] = (xy - origin) / cell_size, ``z`` [N] metres.
+        """``latent`` [N, D] (map latents, unit norm or less), ``cell_xy`` [N, 2] = (xy - origin) / cell_size, ``z`` [N] metres.
 
         Returns (``sigma`` [N] density per metre, ``rgb`` [N, 3] in [0, 1]).
         """
+        latent = latent * self.latent_gain
         x = self.encode(cell_xy, z)
         h = x
         for i, layer in enumerate(self.layers):

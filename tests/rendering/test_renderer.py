@@ -122,3 +122,25 @@ def test_chunking_z_depth_and_render_image_agree():
     assert torch.allclose(rgb.reshape(-1, 3), whole["rgb"], atol=1e-6)
     assert torch.allclose(depth.reshape(-1), chunked["depth"], atol=1e-5)
     assert ((rgb >= 0) & (rgb <= 1)).all() and not rgb.requires_grad
+
+
+def test_latent_rms_scales_the_latent_that_reaches_the_film_layers():
+    """latent_rms r: the field sees latent * r sqrt(D), so a unit-norm latent has RMS r per dimension."""
+    from dataclasses import replace
+
+    from rnr.rendering.field import RadianceField
+
+    torch.manual_seed(0)
+    field = RadianceField(CFG, D)
+    quarter = RadianceField(replace(CFG, latent_rms=0.25), D)
+    quarter.load_state_dict(field.state_dict())
+    latent = torch.nn.functional.normalize(torch.randn(50, D), dim=1)
+    cell_xy, z = torch.rand(50, 2) * 16, torch.rand(50) * 2.5
+    sigma, rgb = field(latent * 0.25, cell_xy, z)
+    sigma_q, rgb_q = quarter(latent, cell_xy, z)
+    assert torch.allclose(sigma, sigma_q, atol=1e-6) and torch.allclose(rgb, rgb_q, atol=1e-6)
+    assert field.latent_gain == pytest.approx(math.sqrt(D))
+    film_input = []
+    field.layers[0].film.register_forward_hook(lambda _m, args, _out: film_input.append(args[0]))
+    field(latent, cell_xy, z)
+    assert film_input[0].pow(2).mean().sqrt().item() == pytest.approx(1.0, rel=1e-4)
