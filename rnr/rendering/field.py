@@ -8,14 +8,17 @@ because the floor is at z = 0 in every map.
 
 Conditioning: FiLM, not GSN's StyleGAN2 modulation + demodulation. Each layer has an affine map
 latent -> (``gamma``, ``beta``) and computes ``y = gamma * (W h) + beta`` (``gamma`` starts at 1,
-``beta`` at 0). The latent enters the FiLM maps multiplied by ``latent_rms * sqrt(D)``: the encoder's
-latents have unit L2 norm, i.e. an RMS of 1/sqrt(D) = 0.18 per dimension at D = 32, while
-``nn.Linear``'s initialisation expects inputs of RMS about 1. Unscaled, the 600-step default
-training learned almost no geometry from the map (test depth L1 0.72 m, the renders a grey
-average room); scaled, 0.30 m (README, "Autoencoder: what the map is used for"). Measured on the 2-core CPU: on the overfit scene of ``tests/rendering`` both reach
+``beta`` at 0). Measured on the 2-core CPU: on the overfit scene of ``tests/rendering`` both reach
 the same PSNR (29-30 dB after 300 steps), while demodulation (``y = ((h s) W^T) / sqrt(s^2 (W^2)^T)``
 per point: an extra matmul and four more full-size element-wise ops per layer) costs 25-40 % more
 time per training step.
+
+The latent enters the FiLM maps multiplied by ``latent_rms * sqrt(D)``. The encoder's latents have
+unit L2 norm, an RMS of 1/sqrt(D) = 0.18 per dimension at D = 32, while ``nn.Linear``'s
+initialisation expects inputs of RMS about 1. Unscaled, the 600-step default autoencoder (with the
+earlier depth weight 0.1) learned almost no geometry from the map: test depth L1 0.72 m, renders of
+a grey average room. Scaling alone fixed that for one training seed of three (0.30 m; 0.84 and
+0.71 m for the others); with ``train_autoencoder.depth_weight`` 1.0 as well, 0.25-0.29 m for all three.
 """
 
 from __future__ import annotations
@@ -85,7 +88,7 @@ class RadianceField(nn.Module):
 
     def forward(self, latent: torch.Tensor, cell_xy: torch.Tensor,
                 z: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """``latent`` [N, D] (map latents, unit norm or less), ``cell_xy`` [N, 2] = (xy - origin) / cell_size, ``z`` [N] metres.
+        """``latent`` [N, D] map latents (norm <= 1), ``cell_xy`` [N, 2] = (xy - origin) / cell_size, ``z`` [N] m.
 
         Returns (``sigma`` [N] density per metre, ``rgb`` [N, 3] in [0, 1]).
         """
