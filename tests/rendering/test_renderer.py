@@ -1,10 +1,12 @@
 import math
+from dataclasses import replace
 
 import pytest
 import torch
 
 from rnr.config import RendererConfig
 from rnr.rendering import MapRenderer, camera_rays
+from rnr.rendering.field import RadianceField
 
 # the synthetic ground truth: the inside of a box (floor, four walls, ceiling) in a 4 m x 4 m map
 LO, HI = torch.tensor([0.5, 0.5, 0.0]), torch.tensor([3.5, 3.5, 2.5])
@@ -126,10 +128,6 @@ def test_chunking_z_depth_and_render_image_agree():
 
 def test_latent_rms_scales_the_latent_that_reaches_the_film_layers():
     """latent_rms r: the field sees latent * r sqrt(D), so a unit-norm latent has RMS r per dimension."""
-    from dataclasses import replace
-
-    from rnr.rendering.field import RadianceField
-
     torch.manual_seed(0)
     field = RadianceField(CFG, D)
     quarter = RadianceField(replace(CFG, latent_rms=0.25), D)
