@@ -68,6 +68,7 @@ model:
     width: 64
     pe_bands: 6          # L in eq. 5
     logit_bound: 5.0     # weight logits bounded to +-5 (beta ratios <= e^10)
+    center_logits: false # true: subtract each image's mean raw logit (softmax ignores it; README: weight head)
   renderer:
     layers: 4            # GSN: 8 (configs/paper.yaml)
     width: 64            # GSN: 128
@@ -86,6 +87,7 @@ train_autoencoder:
   rays: 1024             # per step, half seen / half unseen
   depth_weight: 1.0      # L1(rgb) + 1.0 L1(depth in metres); 0.1 learned almost no geometry (README)
   grad_clip: 1.0
+  logit_lr_scale: 1.0    # weight-logit head's lr / lr; 0.1 keeps it off the tanh bound (README: weight head)
   checkpoint_every: 100
   clips_per_step: 1      # torchrun processes share a step's clips and rays
 

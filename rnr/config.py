@@ -133,6 +133,8 @@ class EncoderConfig:
     width: int = param(64, "channels of the convolutional layers", ge=4)
     pe_bands: int = param(6, "frequency bands L of the positional encoding gamma(q) (eq. 5)", ge=1, le=16)
     logit_bound: float = param(5.0, "weight logits are bound * tanh(raw / bound): beta ratios stay within exp(2 bound)", gt=0)
+    center_logits: bool = param(False, "subtract each image's mean raw logit before the bound: softmax ignores the "
+                                       "common mode, which otherwise drifts into the tanh bound and leaves beta uniform")
 
 
 @dataclass
@@ -171,6 +173,8 @@ class TrainAutoencoderConfig:
     depth_weight: float = param(1.0, "weight of the L1 depth loss, depth in metres (0.1, the original tracking's "
                                      "L1(depth)/10, left the 600-step model's geometry unlearned)", ge=0)
     grad_clip: float = param(1.0, "clip the gradient norm to this before each Adam step (0 = off)", ge=0)
+    logit_lr_scale: float = param(1.0, "learning rate of the weight-logit head as a multiple of lr (Adam moves every "
+                                       "parameter by about lr a step, however small its gradient)", gt=0)
     checkpoint_every: int = param(100, "steps between checkpoints (a killed run resumes from the last one)", ge=1)
     clips_per_step: int = param(1, "clips per step (each rays rays); torchrun processes share them, the result does not depend on their number", ge=1)
 

@@ -36,7 +36,9 @@ def main(cfg: Config) -> str:
     atomic_write_json(METRICS, summary)
     return (f"{VARIANT.label} ({VARIANT.tag}): {summary['steps']} steps in {summary['seconds']} s "
             f"({summary['seconds_per_step']} s/step) on {ctx.world_size} x {ctx.device.type}, "
-            f"final loss {summary['final_loss']}, batch PSNR {summary['final_psnr']} dB")
+            f"final loss {summary['final_loss']}, batch PSNR {summary['final_psnr']} dB"
+            + (f", weight logit std {summary['logit_std']} ({summary['logit_saturated']:.0%} at the bound)"
+               if "logit_std" in summary else ""))
 
 
 if __name__ == "__main__":

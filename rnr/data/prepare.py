@@ -10,6 +10,9 @@ The manifest (``<out>/manifest.json``)::
     {"splits": {"train": {"source", "root", "up", "robot_camera_scenes": [names], "scenes": [
         {"name", "root", "format", "frames": [ids kept], "dropped": {"invalid_pose": [...], ...},
          "num_frames", "intrinsics": {...}}]}}, "summary": {...}}
+
+The file holds no wall times (:data:`TIMING_KEYS` go to the stage's metrics only), so generating
+the same scenes again writes the same bytes and DVC sees unchanged data.
 """
 
 from __future__ import annotations
@@ -211,8 +214,14 @@ def prepare_data(cfg: Config, out_dir: Path) -> dict[str, Any]:
             "config": dataclasses.asdict(split),
         }
     manifest["summary"] = summarize(manifest, time.perf_counter() - t0, gen_frames, gen_seconds)
-    atomic_write_json(out_dir / "manifest.json", manifest)
+    # a DVC output: the same scenes give the same bytes, so its hash (and every stage after it) holds
+    timeless = {k: v for k, v in manifest["summary"].items() if k not in TIMING_KEYS}
+    atomic_write_json(out_dir / "manifest.json", dict(manifest, summary=timeless))
     return manifest
+
+
+TIMING_KEYS = ("seconds", "synthetic_frames_per_s")
+"""Summary entries that are wall times: in the returned manifest (the stage's metrics), not in the file."""
 
 
 def summarize(manifest: dict[str, Any], seconds: float, gen_frames: int, gen_seconds: float) -> dict[str, Any]:

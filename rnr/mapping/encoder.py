@@ -58,7 +58,7 @@ class MapEncoder(nn.Module):
         self.coarse = ResidualBlock(w, w)
         self.latent_head = nn.Conv2d(w, cfg.latent_dim, 1)
         self.logit_head = nn.Conv2d(w, 1, 1) if weight else None
-        self.logit_bound = cfg.logit_bound
+        self.logit_bound, self.center_logits = cfg.logit_bound, cfg.center_logits
         if self.logit_head is not None:
             nn.init.zeros_(self.logit_head.weight)
             nn.init.zeros_(self.logit_head.bias)
@@ -86,7 +86,13 @@ class MapEncoder(nn.Module):
         if self.logit_head is not None:
             # bounded logits: beta of any registered pixel stays >= exp(-2 bound) / (H W), so the
             # softmax cannot collapse onto a few pixels and leave most cells with a weight that
-            # underflows to 0 (seen with unbounded logits: 17 observed cells per map instead of 455)
+            # underflows to 0 (seen with unbounded logits: 17 observed cells per map instead of 455).
+            # Softmax ignores a per-image constant, so nothing in the loss holds the raw logits'
+            # common mode; ``center_logits`` removes it before the bound, where it would otherwise
+            # drift into the flat part of tanh and leave every pixel at +bound (beta uniform)
+            raw = self.logit_head(feats)[:, 0]
+            if self.center_logits:
+                raw = raw - raw.mean(dim=(1, 2), keepdim=True)
             bound = self.logit_bound
-            logits = bound * torch.tanh(self.logit_head(feats)[:, 0] / bound)
+            logits = bound * torch.tanh(raw / bound)
         return latents, logits

@@ -160,11 +160,15 @@ def register_reference(latents: Tensor, beta: Tensor, points_world: Tensor, dept
 
 @dataclass
 class LocalMaps:
-    """Per-frame output of F_reg: S [B, D, U, V], N [B, U, V] and ``count`` [B] registered pixels."""
+    """Per-frame output of F_reg: S [B, D, U, V], N [B, U, V] and ``count`` [B] registered pixels;
+    ``logits`` [B, H, W] (None without ``weight``) and ``mask`` [B, H, W] bool (the registered
+    pixels) for diagnostics such as :func:`rnr.mapping.weights.logit_spread`."""
 
     S: Tensor
     N: Tensor
     count: Tensor
+    logits: Tensor | None = None
+    mask: Tensor | None = None
 
 
 def register_frames(encoder: MapEncoder, rgb: Tensor, depth: Tensor, K: Tensor, T_wc: Tensor, grid: MapGrid,
@@ -187,4 +191,4 @@ def register_frames(encoder: MapEncoder, rgb: Tensor, depth: Tensor, K: Tensor, 
                 if encoder.pe else None)
     latents, logits = encoder(rgb, depth.unsqueeze(1), position)
     S, N = register(latents, pixel_weights(logits, mask), points, depth, grid, cfg)
-    return LocalMaps(S=S, N=N, count=mask.sum(dim=(1, 2)))
+    return LocalMaps(S=S, N=N, count=mask.sum(dim=(1, 2)), logits=logits, mask=mask)

@@ -23,3 +23,25 @@ def pixel_weights(logits: Tensor | None, valid: Tensor) -> Tensor:
     masked = flat.masked_fill(~keep, float("-inf"))
     masked = torch.where(keep.any(dim=1, keepdim=True), masked, torch.zeros_like(masked))  # empty image: no -inf row
     return (torch.softmax(masked, dim=1) * keep).view_as(logits)
+
+
+@torch.no_grad()
+def logit_spread(logits: Tensor, valid: Tensor, bound: float) -> dict[str, float]:
+    """How much the weight head discriminates: ``logits`` [B, H, W] (bounded), ``valid`` [B, H, W] bool.
+
+    ``logit_std``: the spread of the logits over each image's valid pixels, averaged over the images
+    (0 = beta uniform); ``logit_saturated``: the share of valid pixels within 1 % of +-``bound``,
+    where tanh passes almost no gradient (1 with ``logit_std`` 0 = a dead head stuck at the bound).
+    Images without a valid pixel are left out; with none at all both are NaN.
+    """
+    stds, saturated, total = [], 0, 0
+    for lg, keep in zip(logits.detach(), valid, strict=True):
+        values = lg[keep]
+        if values.numel() == 0:
+            continue
+        stds.append(float(values.std(unbiased=False)))
+        saturated += int((values.abs() >= 0.99 * bound).sum())
+        total += values.numel()
+    if not total:
+        return {"logit_std": float("nan"), "logit_saturated": float("nan")}
+    return {"logit_std": sum(stds) / len(stds), "logit_saturated": saturated / total}

@@ -32,10 +32,14 @@ def _smooth(values: np.ndarray, window: int) -> np.ndarray:
 
 
 def plot_loss_curve(history: list[dict[str, float]], path: Path, title: str) -> None:
-    """Training loss and batch PSNR against the step (raw and a moving average)."""
+    """Training loss and batch PSNR against the step (raw and a moving average), and the weight
+    head's logit spread when the history has it (a flat 0 there means beta stayed uniform)."""
     steps = np.array([h["step"] for h in history])
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.4))
-    for ax, key, label in ((axes[0], "loss", "loss (L1 rgb + w L1 depth)"), (axes[1], "psnr", "batch PSNR [dB]")):
+    panels = [("loss", "loss (L1 rgb + w L1 depth)"), ("psnr", "batch PSNR [dB]")]
+    if history and "logit_std" in history[0]:
+        panels.append(("logit_std", "weight logit std over valid pixels"))
+    fig, axes = plt.subplots(1, len(panels), figsize=(5 * len(panels), 3.4))
+    for ax, (key, label) in zip(axes, panels, strict=True):
         values = np.array([h[key] for h in history])
         window = max(1, len(values) // 25)
         ax.plot(steps, values, color="#bbbbbb", lw=0.8, label="per step")

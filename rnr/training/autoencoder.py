@@ -31,7 +31,7 @@ from rnr.config import Config, ModelConfig, TrainAutoencoderConfig, to_dict
 from rnr.data.store import LazyScenes, SceneFrames, load_scene
 from rnr.errors import DataError
 from rnr.io.atomic import atomic_write_bytes
-from rnr.mapping import MapEncoder, MapGrid, grid_for_scene, register_frames, weighted_map
+from rnr.mapping import LocalMaps, MapEncoder, MapGrid, grid_for_scene, logit_spread, register_frames, weighted_map
 from rnr.rendering import MapRenderer, camera_rays
 from rnr.training.checkpoint import load_checkpoint, restore, save_checkpoint, step_rng
 from rnr.training.distributed import DistContext, all_reduce_sum, barrier, shard_clips
@@ -69,12 +69,12 @@ class RNRMapModel(nn.Module):
         self.renderer = MapRenderer(cfg.renderer, cfg.encoder.latent_dim)
 
     def build_map(self, rgb: torch.Tensor, depth: torch.Tensor, K: torch.Tensor, T_wc: torch.Tensor,
-                  grid: MapGrid) -> tuple[torch.Tensor, torch.Tensor]:
+                  grid: MapGrid) -> tuple[torch.Tensor, torch.Tensor, LocalMaps]:
         """Map of a batch of frames: rgb [B, 3, H, W] in [0, 1], depth [B, H, W] m, T_wc [B, 4, 4]
-        -> (M [D, U, V], N [U, V])."""
+        -> (M [D, U, V], N [U, V], the frames' :class:`LocalMaps`)."""
         local = register_frames(self.encoder, rgb, depth, K, T_wc, grid, self.cfg.map)
         S, N = local.S.sum(0), local.N.sum(0)
-        return weighted_map(S, N), N
+        return weighted_map(S, N), N, local
 
 
 def frames_to_tensors(scene: SceneFrames, idx: np.ndarray) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
@@ -188,25 +188,31 @@ def _piece_generator(draw: ClipDraw, first: int, samples: int, device: torch.dev
 class ClipPieces(nn.Module):
     """One process's forward pass of a step: for each piece (a clip and a range of its rays), build
     the clip's map from its context frames and render that range of rays.  It wraps the model so
-    that DistributedDataParallel sees one forward per step."""
+    that DistributedDataParallel sees one forward per step.  After a forward, :attr:`logit_stats`
+    holds the weight head's :func:`~rnr.mapping.logit_spread` over this process's context frames
+    (empty without ``weight``)."""
 
     def __init__(self, model: RNRMapModel):
         super().__init__()
         self.model = model
+        self.logit_stats: dict[str, float] = {}
 
     def forward(self, draws: dict[int, ClipDraw], pieces: list[tuple[int, int, int]],
                 device: torch.device) -> list[dict[str, torch.Tensor]]:
-        model, preds = self.model, []
+        model, preds, spreads = self.model, [], []
         for c, first, stop in pieces:
             draw = draws[c]
             rgb, depth, poses = (t.to(device) for t in frames_to_tensors(draw.scene, draw.context))
             K = torch.from_numpy(draw.scene.K.astype(np.float32)).to(device)
-            M, _ = model.build_map(rgb, depth, K, poses, draw.grid)
+            M, _, local = model.build_map(rgb, depth, K, poses, draw.grid)
+            if local.logits is not None:
+                spreads.append(logit_spread(local.logits, local.mask, model.encoder.logit_bound))
             rays = {k: v[first:stop].to(device) for k, v in draw.rays.items()}
             gen = _piece_generator(draw, first, model.renderer.cfg.samples, device)
             preds.append(model.renderer.render_rays(M, draw.grid.origin_xy, draw.grid.cell_size, rays["origins"],
                                                     rays["dirs"], rays["z_scale"], stratified=True, generator=gen,
                                                     chunk=stop - first))
+        self.logit_stats = {k: float(np.mean([sp[k] for sp in spreads])) for k in spreads[0]} if spreads else {}
         return preds
 
 
@@ -289,6 +295,19 @@ def checkpoint_config(cfg: Config, variant: Variant) -> dict[str, Any]:
             "train": to_dict(cfg.train_autoencoder), "data": to_dict(cfg.data), "synthetic": to_dict(cfg.synthetic)}
 
 
+def parameter_groups(model: RNRMapModel, cfg: TrainAutoencoderConfig) -> list[dict[str, Any]]:
+    """Adam's parameter groups: the weight-logit head at ``cfg.logit_lr_scale`` x lr, the rest at lr.
+
+    Adam moves each parameter by about lr a step whatever its gradient's size, and the head's
+    common mode and contrast are free under softmax, so at the full lr they run into the tanh bound."""
+    head = model.encoder.logit_head
+    head_ids = {id(p) for p in head.parameters()} if head is not None else set()
+    groups = [{"params": [p for p in model.parameters() if id(p) not in head_ids]}]
+    if head is not None:
+        groups.append({"params": list(head.parameters()), "lr": cfg.lr * cfg.logit_lr_scale})
+    return groups
+
+
 def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrames], model_path: Path,
                       checkpoint_path: Path, stop_after: int | None = None,
                       ctx: DistContext | None = None) -> dict[str, Any]:
@@ -306,7 +325,7 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
     tcfg = cfg.train_autoencoder
     torch.manual_seed(cfg.seed)  # initial weights
     model = RNRMapModel(cfg.model, variant).to(ctx.device)
-    optimizer = torch.optim.Adam(model.parameters(), lr=tcfg.lr)
+    optimizer = torch.optim.Adam(parameter_groups(model, tcfg), lr=tcfg.lr)
     modules = {"model": model}
     ck_cfg = checkpoint_config(cfg, variant)
     history: list[dict[str, float]] = []
@@ -321,9 +340,10 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
             restore(blob, modules, optimizer)
             start, history = blob["step"], blob["history"]
             say(f"train_autoencoder[{variant.tag}]: resuming from step {start} ({checkpoint_path})")
-    forward: nn.Module = ClipPieces(model)
+    pieces = ClipPieces(model)
+    forward: nn.Module = pieces
     if ctx.is_distributed:
-        forward = DistributedDataParallel(forward, device_ids=None)
+        forward = DistributedDataParallel(pieces, device_ids=None)
     t0 = time.perf_counter()
     end = tcfg.steps if stop_after is None else min(tcfg.steps, start + stop_after)
     bar = tqdm(range(start, end), desc=f"train {variant.tag}", unit="step", initial=start, total=tcfg.steps,
@@ -337,7 +357,7 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
         if tcfg.grad_clip > 0:
             torch.nn.utils.clip_grad_norm_(model.parameters(), tcfg.grad_clip)
         optimizer.step()
-        history.append({"step": step, **stats})
+        history.append({"step": step, **stats, **pieces.logit_stats})  # logit stats: this process's clips
         if step % 10 == 0:
             bar.set_postfix(loss=f"{stats['loss']:.4f}", psnr=f"{stats['psnr']:.2f}")
         if ctx.is_main and ((step + 1) % tcfg.checkpoint_every == 0 or step + 1 == end):
@@ -353,6 +373,8 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
         "seconds_per_step": round(seconds / max(done, 1), 4),
         "final_loss": round(float(np.mean([h["loss"] for h in tail])), 5),
         "final_psnr": round(float(np.mean([h["psnr"] for h in tail])), 3),
+        **({k: round(float(np.nanmean([h[k] for h in tail])), 4) for k in ("logit_std", "logit_saturated")}
+           if variant.weight and tail and "logit_std" in tail[0] else {}),
         "processes": ctx.world_size,
         "threads": torch.get_num_threads(),  # CPU reductions (conv / matmul backward) differ in the last bits per count
         "history": history,

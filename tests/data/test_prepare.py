@@ -114,3 +114,18 @@ def test_robot_camera_share_records_the_last_training_scenes_from_a_robot_mount(
 def test_robot_camera_heights_must_be_ordered():
     with pytest.raises(ConfigError, match="robot_camera_height_min exceeds"):
         from_dict({"synthetic": {"robot_camera_height_min": 0.6, "robot_camera_height_max": 0.5}})
+
+
+def test_the_manifest_file_is_the_same_bytes_when_the_same_scenes_are_generated_again(tmp_path):
+    """No wall time in the DVC output: a re-run must not change its hash (and re-run every later stage)."""
+    cfg = from_dict({
+        "data": {"train": {"scenes": 1}, "test": {"scenes": 1}},
+        "synthetic": {"frames_per_scene": 3, "width": 80, "height": 60, "fx": 72.2, "fy": 72.2,
+                      "cx": 39.9, "cy": 30.3, "max_rooms": 1, "workers": 1},
+    })
+    first = prepare_data(cfg, tmp_path / "a")
+    prepare_data(cfg, tmp_path / "b")
+    assert "seconds" in first["summary"] and "synthetic_frames_per_s" in first["summary"]
+    written = (tmp_path / "a" / "manifest.json").read_text()
+    assert "seconds" not in json.loads(written)["summary"]
+    assert written.replace("/a/", "/b/") == (tmp_path / "b" / "manifest.json").read_text()

@@ -57,3 +57,23 @@ def test_bounded_logits_keep_every_registered_pixel_in_the_weighted_map():
     beta = pixel_weights(logits, torch.ones(1, 40, 50, dtype=torch.bool))
     bound = torch.exp(torch.tensor(-2 * CFG.logit_bound)) / (40 * 50)
     assert beta.min() >= bound * (1 - 1e-4) and (beta > 0).all()
+
+
+def test_centred_logits_ignore_the_heads_common_mode():
+    """With center_logits a constant added to every raw logit of an image changes nothing, so the
+    common mode that softmax ignores cannot drift into the tanh bound; without it the bound flattens
+    the logits as the constant grows (the dead head: every pixel at +bound, beta uniform)."""
+    torch.manual_seed(0)
+    rgb, depth = torch.rand(2, 3, 9, 11), 1 + torch.rand(2, 1, 9, 11)
+    for center in (True, False):
+        enc = MapEncoder(EncoderConfig(latent_dim=4, width=8, pe_bands=2, center_logits=center), weight=True, pe=False)
+        torch.nn.init.normal_(enc.logit_head.weight, std=1.0)
+        with torch.no_grad():
+            _, before = enc(rgb, depth)
+            enc.logit_head.bias.fill_(40.0)
+            _, after = enc(rgb, depth)
+        if center:
+            torch.testing.assert_close(after, before, atol=1e-5, rtol=0)
+            torch.testing.assert_close(before.mean(dim=(1, 2)), torch.zeros(2), atol=0.5, rtol=0)
+        else:
+            assert after.std() < 0.1 * before.std() and after.min() > 0.99 * CFG.logit_bound

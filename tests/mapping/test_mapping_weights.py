@@ -1,6 +1,9 @@
+import math
+
+import pytest
 import torch
 
-from rnr.mapping.weights import pixel_weights
+from rnr.mapping.weights import logit_spread, pixel_weights
 
 
 def test_beta_is_a_softmax_over_the_valid_pixels_of_each_image():
@@ -28,3 +31,19 @@ def test_without_logits_every_valid_pixel_weighs_one():
     beta = pixel_weights(None, valid)
     assert beta.dtype == torch.float32
     assert torch.equal(beta, valid.float())
+
+
+def test_logit_spread_tells_a_live_head_from_one_stuck_at_the_bound():
+    valid = torch.ones(2, 3, 4, dtype=torch.bool)
+    valid[1, 0] = False  # excluded pixels do not count
+    stuck = torch.full((2, 3, 4), 5.0)
+    stuck[1, 0] = -5.0
+    assert logit_spread(stuck, valid, 5.0) == {"logit_std": 0.0, "logit_saturated": 1.0}
+    live = torch.tensor([-1.0, 1.0]).repeat(12).view(2, 3, 4)
+    live[0, 0, 0] = 4.96  # within 1 % of the bound
+    spread = logit_spread(live, valid, 5.0)
+    assert spread["logit_saturated"] == pytest.approx(1 / 20)
+    expected = (live[0].std(unbiased=False) + live[1][valid[1]].std(unbiased=False)) / 2
+    assert spread["logit_std"] == pytest.approx(float(expected))
+    empty = logit_spread(live, torch.zeros_like(valid), 5.0)
+    assert math.isnan(empty["logit_std"]) and math.isnan(empty["logit_saturated"])

@@ -9,7 +9,14 @@ import torch
 from rnr.config import from_dict
 from rnr.data.store import SceneFrames
 from rnr.errors import DataError
-from rnr.training.autoencoder import Variant, load_model, sample_clip, train_autoencoder
+from rnr.training.autoencoder import (
+    RNRMapModel,
+    Variant,
+    load_model,
+    parameter_groups,
+    sample_clip,
+    train_autoencoder,
+)
 from tests.conftest import tiny_room
 
 TINY = {
@@ -75,3 +82,20 @@ def test_training_reduces_the_loss(tiny_scene, tmp_path):
     result = train_autoencoder(cfg, Variant(True, True), [tiny_scene], tmp_path / "m.pt", tmp_path / "m.ckpt")
     losses = [h["loss"] for h in result["history"]]
     assert np.mean(losses[-10:]) < 0.8 * np.mean(losses[:10])
+
+
+def test_the_logit_head_has_its_own_learning_rate_and_the_history_its_spread(tiny_scene, tmp_path):
+    cfg = from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "logit_lr_scale": 0.1}})
+    model = RNRMapModel(cfg.model, Variant(True, True))
+    groups = parameter_groups(model, cfg.train_autoencoder)
+    head = [id(p) for p in model.encoder.logit_head.parameters()]
+    assert [id(p) for p in groups[1]["params"]] == head
+    assert groups[1]["lr"] == pytest.approx(0.1 * cfg.train_autoencoder.lr) and "lr" not in groups[0]
+    assert sorted(id(p) for g in groups for p in g["params"]) == sorted(id(p) for p in model.parameters())
+    assert len(parameter_groups(RNRMapModel(cfg.model, Variant(False, True)), cfg.train_autoencoder)) == 1
+    result = train_autoencoder(cfg, Variant(True, False), [tiny_scene], tmp_path / "m.pt", tmp_path / "m.ckpt")
+    assert all(h["logit_std"] >= 0 and 0 <= h["logit_saturated"] <= 1 for h in result["history"])
+    assert result["history"][0]["logit_std"] == 0.0  # the head starts at zero: beta uniform
+    assert result["history"][-1]["logit_std"] > 0.0 and "logit_std" in result
+    plain = train_autoencoder(cfg, Variant(False, False), [tiny_scene], tmp_path / "p.pt", tmp_path / "p.ckpt")
+    assert "logit_std" not in plain["history"][0] and "logit_std" not in plain
