@@ -49,6 +49,10 @@ def main(cfg: Config) -> str:
     for tag, result in results.items():
         maps = json.loads(Path(f"reports/stages/build_maps_{tag}.json").read_text())
         result["observed_cells_median"] = int(np.median([s["observed_cells"] for s in maps["scenes"].values()]))
+        for key in ("logit_std", "logit_saturated"):  # weighted variants (maps built before 2026-12-17 lack them)
+            values = [s[key] for s in maps["scenes"].values() if key in s]
+            if values:
+                result[key] = float(np.median(values))
     metrics = recon_metrics(results)
     reason = "" if results["true_true"]["lpips_available"] else results["true_true"]["lpips_reason"]
     contribution = "\n### How much the renders owe to the map\n\n" + map_contribution_markdown(metrics)

@@ -18,18 +18,19 @@ from skimage.metrics import peak_signal_noise_ratio, structural_similarity
 
 from rnr.config import Config
 from rnr.data.store import SceneFrames
-from rnr.mapping import GlobalMap, grid_for_scene, register_frames
+from rnr.mapping import GlobalMap, grid_for_scene, logit_spread, register_frames
 from rnr.training.autoencoder import RNRMapModel, frames_to_tensors
 
 
 @torch.no_grad()
 def build_scene_map(model: RNRMapModel, scene: SceneFrames, cfg: Config) -> tuple[GlobalMap, dict[str, Any]]:
-    """The global map of ``scene`` from its map frames, and F_reg timings (ms per frame)."""
+    """The global map of ``scene`` from its map frames, F_reg timings (ms per frame) and, for a
+    weighted encoder, its mean ``logit_std`` / ``logit_saturated`` (:func:`rnr.mapping.logit_spread`)."""
     grid = grid_for_scene(scene.poses, cfg.model.map)
     gmap = GlobalMap.empty(grid, cfg.model.map, cfg.model.encoder.latent_dim,
                            weight=model.variant.weight, pe=model.variant.pe)
     K = torch.from_numpy(scene.K.astype(np.float32))
-    times, empty = [], 0
+    times, empty, spreads = [], 0, []
     for i in scene.map_frames:
         rgb, depth, pose = frames_to_tensors(scene, np.array([i]))
         t0 = time.perf_counter()
@@ -37,8 +38,12 @@ def build_scene_map(model: RNRMapModel, scene: SceneFrames, cfg: Config) -> tupl
         gmap.add(local.S, local.N)
         times.append((time.perf_counter() - t0) * 1000.0)
         empty += int(local.count.sum() == 0)
+        if local.logits is not None and int(local.count.sum()):
+            spreads.append(logit_spread(local.logits, local.mask, model.encoder.logit_bound))
     stats = {"map_frames": len(scene.map_frames), "empty_frames": empty,
              "freg_ms_median": float(np.median(times)), "observed_cells": int((gmap.N > 0).sum())}
+    if spreads:  # the weight head: logit spread over each frame's registered pixels, and the share at the bound
+        stats.update({k: float(np.mean([sp[k] for sp in spreads])) for k in spreads[0]})
     return gmap, stats
 
 

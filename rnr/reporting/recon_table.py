@@ -35,18 +35,28 @@ def recon_metrics(results: dict[str, dict[str, Any]]) -> dict[str, Any]:
         out[tag] = {s: {m: (round(r[s][m], 4) if m in r[s] else None) for m in METRICS} for s in ("seen", "full")}
         out[tag]["full"]["map_gain_db"] = round(r["full"]["map_gain_db"], 4)
         out[tag]["observed_cells_median"] = r.get("observed_cells_median")
+        for key in ("logit_std", "logit_saturated"):
+            if r.get(key) is not None:
+                out[tag][key] = round(r[key], 4)
     return {"recon": out}
 
 
 def map_contribution_markdown(metrics: dict[str, Any]) -> str:
-    """How much each variant's renders owe to its map: Full PSNR minus that of an all-zero map."""
-    rows = ["| variant | Full PSNR − PSNR with all-zero latents [dB] | observed cells per test map (median) |",
-            "|---|--:|--:|"]
+    """How much each variant's renders owe to its map (Full PSNR minus that of an all-zero map), and
+    whether its weight head discriminates at all (logit std 0, or every logit at the bound, is a
+    head that leaves beta uniform or a hard mask and passes no gradient)."""
+    rows = ["| variant | Full PSNR − PSNR with all-zero latents [dB] | observed cells per test map (median) "
+            "| weight logits: std / share at the bound |",
+            "|---|--:|--:|--:|"]
     for tag in VARIANT_ORDER:
         r = metrics["recon"][tag]
         cells = r.get("observed_cells_median")
         cells_text = "n/a" if cells is None else str(cells)
-        rows.append(f"| {VARIANT_LABELS[tag]} | {r['full']['map_gain_db']:+.2f} | {cells_text} |")
+        if "logit_std" in r:
+            head = f"{r['logit_std']:.2f} / {r['logit_saturated']:.0%}"
+        else:
+            head = "n/a" if tag.startswith("true") else "— (no weights)"
+        rows.append(f"| {VARIANT_LABELS[tag]} | {r['full']['map_gain_db']:+.2f} | {cells_text} | {head} |")
     return "\n".join(rows) + "\n"
 
 

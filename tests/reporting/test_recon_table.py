@@ -40,7 +40,19 @@ def test_latex_table_bolds_the_best_and_keeps_the_paper_layout():
 
 def test_map_contribution_rows():
     md = map_contribution_markdown(recon_metrics(fake_results(with_lpips=False)))
-    assert "| RNR-Map++ (weight + PE) | +0.30 | 103 |" in md
+    assert "| RNR-Map++ (weight + PE) | +0.30 | 103 | n/a |" in md  # maps built without logit stats
+    assert "| RNR-Map (no weight, no PE) | +0.00 | 100 | — (no weights) |" in md
+
+
+def test_map_contribution_shows_a_weight_head_stuck_at_the_bound():
+    results = fake_results(with_lpips=False)
+    results["true_true"].update(logit_std=0.0, logit_saturated=1.0)
+    results["true_false"].update(logit_std=1.234, logit_saturated=0.088)
+    metrics = recon_metrics(results)
+    assert metrics["recon"]["true_true"]["logit_saturated"] == 1.0
+    md = map_contribution_markdown(metrics)
+    assert "| RNR-Map++ (weight + PE) | +0.30 | 103 | 0.00 / 100% |" in md
+    assert "| weight only | +0.10 | 101 | 1.23 / 9% |" in md
 
 
 def test_missing_variant_fails_loudly():
