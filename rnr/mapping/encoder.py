@@ -11,6 +11,12 @@ Latents are L2-normalised per pixel, as in the original RNR-Map: every pixel the
 unit vector and a map cell holds a convex combination of them, so the weight logits alone decide
 how much a pixel counts.  The logit head starts at zero, so beta starts uniform over the valid
 pixels and the weighted map starts as the original's plain mean.
+
+The logits are bounded (``logit_bound`` x tanh).  Softmax fixes neither their common mode nor, with
+Adam's lr-sized steps, how fast their contrast grows; at the full learning rate the head reaches the
+bound within about 100 steps and stays there (every logit at +bound: beta uniform; or at +-bound: a
+hard mask), where tanh passes no gradient.  ``train_autoencoder.logit_lr_scale`` and
+``center_logits`` are the remedies measured in the README ("The weight head").
 """
 
 from __future__ import annotations

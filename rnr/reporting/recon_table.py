@@ -132,18 +132,31 @@ def plot_recon_samples(samples: dict[str, dict[str, np.ndarray]], path, titles: 
     save_figure(fig, path)
 
 
-def plot_weight_maps(images: np.ndarray, betas: np.ndarray, path) -> None:
-    """Images beside their pixel weights beta (the paper's Fig. 3); ``betas`` [N, H, W]."""
+def relative_log_weights(beta: np.ndarray) -> np.ndarray:
+    """log10 of beta [H, W] relative to uniform over the pixels it weighs (0 = uniform; NaN where beta is 0)."""
+    weighed = beta > 0
+    out = np.full(beta.shape, np.nan)
+    out[weighed] = np.log10(beta[weighed] * weighed.sum())
+    return out
+
+
+def plot_weight_maps(images: np.ndarray, betas: np.ndarray, path, span: float = 2.0) -> None:
+    """Images beside their pixel weights beta (the paper's Fig. 3); ``betas`` [N, H, W].
+
+    beta is drawn as log10 relative to uniform on one shared scale of +-``span`` decades, so a
+    uniform head (every logit at the same value) is one flat colour and a hard mask shows as two;
+    pixels that are not registered are grey."""
     n = len(images)
     fig, axes = plt.subplots(2, n, figsize=(2.6 * n, 4.2), squeeze=False)
+    cmap = plt.get_cmap("coolwarm").with_extremes(bad="#bbbbbb")
     for k in range(n):
         axes[0, k].imshow(images[k])
-        im = axes[1, k].imshow(betas[k] * betas[k].size, cmap="magma")
+        im = axes[1, k].imshow(relative_log_weights(betas[k]), cmap=cmap, vmin=-span, vmax=span)
         for ax in axes[:, k]:
             ax.set_xticks([])
             ax.set_yticks([])
     axes[0, 0].set_ylabel("image", fontsize=9)
-    axes[1, 0].set_ylabel("weight β × H·W", fontsize=9)
-    fig.colorbar(im, ax=axes[1, :].tolist(), shrink=0.8, label="β relative to uniform")
-    fig.suptitle("Pixel weights of the RNR-Map++ encoder (1 = uniform)", fontsize=10)
+    axes[1, 0].set_ylabel("weight β", fontsize=9)
+    fig.colorbar(im, ax=axes[1, :].tolist(), shrink=0.8, label="log10 β relative to uniform")
+    fig.suptitle("Pixel weights of the RNR-Map++ encoder (0 = uniform; grey = not registered)", fontsize=10)
     save_figure(fig, path)

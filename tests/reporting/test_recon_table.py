@@ -1,10 +1,13 @@
+import numpy as np
 import pytest
 
 from rnr.reporting.recon_table import (
     PAPER_TABLE_I,
     VARIANT_ORDER,
     map_contribution_markdown,
+    plot_weight_maps,
     recon_metrics,
+    relative_log_weights,
     table_latex,
     table_markdown,
 )
@@ -60,3 +63,16 @@ def test_missing_variant_fails_loudly():
     del results["true_false"]
     with pytest.raises(KeyError, match="true_false"):
         recon_metrics(results)
+
+
+def test_weight_maps_are_drawn_relative_to_uniform_over_the_weighed_pixels(tmp_path):
+    beta = np.zeros((3, 4))
+    beta[:, 1:] = 1 / 9  # uniform over the 9 weighed pixels
+    np.testing.assert_allclose(relative_log_weights(beta)[:, 1:], 0.0, atol=1e-12)
+    assert np.isnan(relative_log_weights(beta)[:, 0]).all()
+    mask = np.where(beta > 0, 0.5 / 8, 0.0)
+    mask[0, 1] = 0.5  # half the weight on one pixel
+    rel = relative_log_weights(mask)
+    assert rel[0, 1] == pytest.approx(np.log10(0.5 * 9)) and rel[2, 3] == pytest.approx(np.log10(0.5 / 8 * 9))
+    plot_weight_maps(np.zeros((2, 3, 4, 3), np.uint8), np.stack([beta, mask]), tmp_path / "w.png")
+    assert (tmp_path / "w.png").stat().st_size > 0
