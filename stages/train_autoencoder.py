@@ -22,6 +22,7 @@ MODEL = Path(f"models/autoencoder/{VARIANT.tag}.pt")
 CHECKPOINT = Path(f"checkpoints/autoencoder/{VARIANT.tag}.ckpt")
 METRICS = Path(f"reports/stages/train_autoencoder_{VARIANT.tag}.json")
 FIGURE = Path(f"reports/figures/loss_{VARIANT.tag}.png")
+SATURATED_WARNING = 0.5  # share of logits at the bound over the last tenth of training that the summary flags
 
 
 def main(cfg: Config) -> str:
@@ -37,7 +38,9 @@ def main(cfg: Config) -> str:
     return (f"{VARIANT.label} ({VARIANT.tag}): {summary['steps']} steps in {summary['seconds']} s "
             f"({summary['seconds_per_step']} s/step) on {ctx.world_size} x {ctx.device.type}, "
             f"final loss {summary['final_loss']}, batch PSNR {summary['final_psnr']} dB"
-            + (f", weight logit std {summary['logit_std']} ({summary['logit_saturated']:.0%} at the bound)"
+            + (f", weight logit std {summary['logit_std']} ({summary['logit_saturated']:.0%} at the bound"
+               + ("; the weight head is stuck at its bound, README 'The weight head'"
+                  if summary["logit_saturated"] > SATURATED_WARNING else "") + ")"
                if "logit_std" in summary else ""))
 
 
