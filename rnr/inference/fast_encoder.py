@@ -46,6 +46,7 @@ class InferenceEncoder(nn.Module):
         self.dtype, self.channels_last = dtype, channels_last
         self.weight, self.pe, self.pe_bands = encoder.weight, encoder.pe, encoder.pe_bands
         self.latent_dim, self.in_channels = encoder.latent_dim, encoder.in_channels
+        self.logit_bound = encoder.logit_bound
 
     def forward(self, rgb: Tensor, depth_m: Tensor, position: Tensor | None = None) -> tuple[Tensor, Tensor | None]:
         """As :meth:`MapEncoder.forward`: latents [B, D, H, W] float32 (unit norm per pixel), logits [B, H, W]

@@ -73,7 +73,7 @@ def test_centred_logits_ignore_the_heads_common_mode():
             enc.logit_head.bias.fill_(40.0)
             _, after = enc(rgb, depth)
         if center:
-            torch.testing.assert_close(after, before, atol=1e-5, rtol=0)
+            torch.testing.assert_close(after, before, atol=1e-4, rtol=0)  # float error of +-40 raw
             torch.testing.assert_close(before.mean(dim=(1, 2)), torch.zeros(2), atol=0.5, rtol=0)
         else:
             assert after.std() < 0.1 * before.std() and after.min() > 0.99 * CFG.logit_bound
