@@ -37,11 +37,17 @@ def main(cfg: Config) -> str:
     atomic_write_json(METRICS, summary)
     return (f"{VARIANT.label} ({VARIANT.tag}): {summary['steps']} steps in {summary['seconds']} s "
             f"({summary['seconds_per_step']} s/step) on {ctx.world_size} x {ctx.device.type}, "
-            f"final loss {summary['final_loss']}, batch PSNR {summary['final_psnr']} dB"
-            + (f", weight logit std {summary['logit_std']} ({summary['logit_saturated']:.0%} at the bound"
-               + ("; the weight head is stuck at its bound, README 'The weight head'"
-                  if summary["logit_saturated"] > SATURATED_WARNING else "") + ")"
-               if "logit_std" in summary else ""))
+            f"final loss {summary['final_loss']}, batch PSNR {summary['final_psnr']} dB{weight_head_text(summary)}")
+
+
+def weight_head_text(summary: dict) -> str:
+    """The summary's weight-head part ('' without weights), flagging a head stuck at its bound."""
+    if "logit_std" not in summary:
+        return ""
+    text = f", weight logit std {summary['logit_std']} ({summary['logit_saturated']:.0%} at the bound"
+    if summary["logit_saturated"] > SATURATED_WARNING:
+        text += "; the weight head is stuck at its bound, README 'The weight head'"
+    return text + ")"
 
 
 if __name__ == "__main__":

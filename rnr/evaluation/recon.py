@@ -18,7 +18,7 @@ from skimage.metrics import peak_signal_noise_ratio, structural_similarity
 
 from rnr.config import Config
 from rnr.data.store import SceneFrames
-from rnr.mapping import GlobalMap, grid_for_scene, logit_spread, register_frames
+from rnr.mapping import GlobalMap, grid_for_scene, logit_spread, mean_spread, register_frames
 from rnr.training.autoencoder import RNRMapModel, frames_to_tensors
 
 
@@ -42,8 +42,7 @@ def build_scene_map(model: RNRMapModel, scene: SceneFrames, cfg: Config) -> tupl
             spreads.append(logit_spread(local.logits, local.mask, model.encoder.logit_bound))
     stats = {"map_frames": len(scene.map_frames), "empty_frames": empty,
              "freg_ms_median": float(np.median(times)), "observed_cells": int((gmap.N > 0).sum())}
-    if spreads:  # the weight head: logit spread over each frame's registered pixels, and the share at the bound
-        stats.update({k: float(np.mean([sp[k] for sp in spreads])) for k in spreads[0]})
+    stats.update(mean_spread(spreads))  # the weight head: logit spread per frame, and the share at the bound
     return gmap, stats
 
 

@@ -14,10 +14,10 @@ from rnr.mapping.registration import (
     register_reference,
     registration_mask,
 )
-from rnr.mapping.weights import logit_spread, pixel_weights
+from rnr.mapping.weights import logit_spread, mean_spread, pixel_weights
 
 __all__ = [
     "GlobalMap", "LocalMaps", "MapConfigError", "MapEncoder", "MapGrid", "backproject_frames", "gamma",
-    "grid_for_scene", "logit_spread", "pixel_position_encoding", "pixel_weights", "position_channels", "register",
-    "register_frames", "register_reference", "registration_mask", "weighted_map",
+    "grid_for_scene", "logit_spread", "mean_spread", "pixel_position_encoding", "pixel_weights",
+    "position_channels", "register", "register_frames", "register_reference", "registration_mask", "weighted_map",
 ]

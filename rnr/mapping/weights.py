@@ -35,7 +35,7 @@ def logit_spread(logits: Tensor, valid: Tensor, bound: float) -> dict[str, float
     Images without a valid pixel are left out; with none at all both are NaN.
     """
     stds, saturated, total = [], 0, 0
-    for lg, keep in zip(logits.detach(), valid, strict=True):
+    for lg, keep in zip(logits, valid, strict=True):
         values = lg[keep]
         if values.numel() == 0:
             continue
@@ -45,3 +45,8 @@ def logit_spread(logits: Tensor, valid: Tensor, bound: float) -> dict[str, float
     if not total:
         return {"logit_std": float("nan"), "logit_saturated": float("nan")}
     return {"logit_std": sum(stds) / len(stds), "logit_saturated": saturated / total}
+
+
+def mean_spread(spreads: list[dict[str, float]]) -> dict[str, float]:
+    """The mean of several :func:`logit_spread` results, key by key ({} for none)."""
+    return {k: sum(sp[k] for sp in spreads) / len(spreads) for k in spreads[0]} if spreads else {}

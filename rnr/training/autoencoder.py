@@ -31,7 +31,16 @@ from rnr.config import Config, ModelConfig, TrainAutoencoderConfig, to_dict
 from rnr.data.store import LazyScenes, SceneFrames, load_scene
 from rnr.errors import DataError
 from rnr.io.atomic import atomic_write_bytes
-from rnr.mapping import LocalMaps, MapEncoder, MapGrid, grid_for_scene, logit_spread, register_frames, weighted_map
+from rnr.mapping import (
+    LocalMaps,
+    MapEncoder,
+    MapGrid,
+    grid_for_scene,
+    logit_spread,
+    mean_spread,
+    register_frames,
+    weighted_map,
+)
 from rnr.rendering import MapRenderer, camera_rays
 from rnr.training.checkpoint import load_checkpoint, restore, save_checkpoint, step_rng
 from rnr.training.distributed import DistContext, all_reduce_sum, barrier, shard_clips
@@ -212,7 +221,7 @@ class ClipPieces(nn.Module):
             preds.append(model.renderer.render_rays(M, draw.grid.origin_xy, draw.grid.cell_size, rays["origins"],
                                                     rays["dirs"], rays["z_scale"], stratified=True, generator=gen,
                                                     chunk=stop - first))
-        self.logit_stats = {k: float(np.mean([sp[k] for sp in spreads])) for k in spreads[0]} if spreads else {}
+        self.logit_stats = mean_spread(spreads)
         return preds
 
 
