@@ -88,6 +88,7 @@ train_autoencoder:
   depth_weight: 1.0      # L1(rgb) + 1.0 L1(depth in metres); 0.1 learned almost no geometry (README)
   grad_clip: 1.0
   logit_lr_scale: 1.0    # weight-logit head's lr / lr; 0.1 keeps it off the tanh bound (README: weight head)
+  logit_l2: 0.0          # L2 penalty on the weight logits: a restoring force against their random walk (README)
   checkpoint_every: 100
   clips_per_step: 1      # torchrun processes share a step's clips and rays
 

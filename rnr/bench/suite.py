@@ -50,9 +50,14 @@ def cpu_model() -> str:
 
 
 def environment(device: torch.device) -> dict[str, Any]:
-    """Where the numbers come from: CPU, thread count, device, library versions."""
-    return {"cpu_model": cpu_model(), "threads": torch.get_num_threads(), "device": describe_device(device),
-            "torch": torch.__version__, "numpy": np.__version__, "python": platform.python_version()}
+    """Where the numbers come from: CPU (its vector capability and whether it runs bfloat16 natively),
+    thread count, device, library versions."""
+    from rnr.inference.fast_encoder import cpu_bfloat16_native
+
+    return {"cpu_model": cpu_model(), "cpu_capability": torch.backends.cpu.get_cpu_capability(),
+            "cpu_bfloat16_native": cpu_bfloat16_native(), "threads": torch.get_num_threads(),
+            "device": describe_device(device), "torch": torch.__version__, "numpy": np.__version__,
+            "python": platform.python_version()}
 
 
 def run_bench(cfg: Config, device: torch.device | str | None = None,
@@ -123,8 +128,9 @@ def markdown_table(report: dict[str, Any]) -> str:
         return "–" if v is None else f"{v:.{nd}f}"
 
     env = report["environment"]
-    rows = [f"Benchmark on {env['cpu_model']}, {env['threads']} torch thread(s), device {env['device']}; "
-            f"{report['notes'][0]}.", "",
+    native = {True: "native", False: "emulated", None: "unknown"}[env.get("cpu_bfloat16_native")]
+    rows = [f"Benchmark on {env['cpu_model']} ({env.get('cpu_capability', '?')}; bfloat16 {native}), "
+            f"{env['threads']} torch thread(s), device {env['device']}; {report['notes'][0]}.", "",
             "| component | median (ms) | p10 (ms) | p90 (ms) | n | peak (MB) | device |",
             "|:--|--:|--:|--:|--:|--:|:--|"]
     for name, c in report["components"].items():

@@ -18,6 +18,7 @@ come from it.  In a robot loop: ``CorrelationLocalizer(inference_encoder(model.e
 
 from __future__ import annotations
 
+import warnings
 from typing import TYPE_CHECKING
 
 import torch
@@ -62,11 +63,27 @@ class InferenceEncoder(nn.Module):
         return latents, None if logits is None else logits.float().contiguous()
 
 
+def cpu_bfloat16_native() -> bool | None:
+    """Whether oneDNN runs bfloat16 convolutions natively on this CPU (AVX-512 BF16 or AMX), None when
+    this torch build cannot say.  Without it bfloat16 autocast is emulated: measured on a 2-core AMD EPYC
+    with AVX2 only, the encoder took 0.5 s a frame in bfloat16 against 0.09 s in float32."""
+    try:
+        return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
+    except (AttributeError, RuntimeError):
+        return None
+
+
 def inference_encoder(encoder: MapEncoder, dtype: str = "float32", channels_last: bool = False) -> nn.Module:
     """``encoder`` itself for float32 without channels-last (the stages' path, bit for bit), otherwise an
-    :class:`InferenceEncoder` around it (which moves its weights to channels-last memory)."""
+    :class:`InferenceEncoder` around it (which moves its weights to channels-last memory).  Warns when
+    bfloat16 is asked for on a CPU that only emulates it (:func:`cpu_bfloat16_native`)."""
     if dtype == "float32" and not channels_last:
         return encoder
+    on_cpu = next(encoder.parameters()).device.type == "cpu"
+    if dtype == "bfloat16" and on_cpu and cpu_bfloat16_native() is False:
+        warnings.warn(f"inference dtype bfloat16 on a CPU without native bfloat16 (torch reports "
+                      f"{torch.backends.cpu.get_cpu_capability()}): it is emulated and runs several times slower "
+                      "than float32 here; set inference.dtype: float32", RuntimeWarning, stacklevel=2)
     return InferenceEncoder(encoder, dtype, channels_last)
 
 

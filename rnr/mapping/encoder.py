@@ -15,8 +15,9 @@ pixels and the weighted map starts as the original's plain mean.
 The logits are bounded (``logit_bound`` x tanh).  Softmax fixes neither their common mode nor, with
 Adam's lr-sized steps, how fast their contrast grows; at the full learning rate the head reaches the
 bound within about 100 steps and stays there (every logit at +bound: beta uniform; or at +-bound: a
-hard mask), where tanh passes no gradient.  ``train_autoencoder.logit_lr_scale`` and
-``center_logits`` are the remedies measured in the README ("The weight head").
+hard mask), where tanh passes no gradient.  ``train_autoencoder.logit_l2`` (a restoring force),
+``train_autoencoder.logit_lr_scale`` and ``center_logits`` are the remedies measured in the README
+("The weight head").
 """
 
 from __future__ import annotations

@@ -43,6 +43,15 @@ def gamma(x: Tensor, bands: int) -> Tensor:
     return torch.stack((torch.sin(xf), torch.cos(xf)), dim=-2).flatten(-3)  # [..., L, 2, C] -> [..., 2LC]
 
 
+def gamma_channels_first(x: Tensor, bands: int) -> Tensor:
+    """:func:`gamma` on channels-first images: ``x`` [B, C, H, W] -> [B, 2 * bands * C, H, W], the same
+    values in the same channel order as ``gamma(x.permute(0, 2, 3, 1)).permute(0, 3, 1, 2)`` without
+    the two layout copies."""
+    freqs = 2.0 ** torch.arange(bands, dtype=x.dtype, device=x.device)
+    xf = x.unsqueeze(1) * freqs.view(1, -1, 1, 1, 1)  # [B, L, C, H, W]
+    return torch.stack((torch.sin(xf), torch.cos(xf)), dim=2).flatten(1, 3)  # [B, L, 2, C, H, W] -> [B, 2LC, H, W]
+
+
 def pixel_position_encoding(points_world: Tensor, origin_xy: Tensor | tuple[float, float], cell_size: float,
                             bands: int, valid: Tensor | None = None) -> Tensor:
     """gamma of each pixel's in-cell position and floor-relative height (see the module docstring).
@@ -51,18 +60,19 @@ def pixel_position_encoding(points_world: Tensor, origin_xy: Tensor | tuple[floa
     origin corner (x0, y0); ``valid`` [B, H, W] bool (default: the finite points) ->
     [B, P, H, W] float32 with P = ``position_channels(bands)``, zeros at invalid pixels.
     The in-cell fraction is computed in float64 with the same floor as ``MapGrid.cells``, so a
-    pixel's fraction and its cell always agree.
+    pixel's fraction and its cell always agree; gamma itself runs in float32, the precision of its
+    result (float64 sin / cos took about a fifth of F_reg's time on a 2-core CPU).
     """
     b = points_world.shape[0]
-    origin = torch.as_tensor(origin_xy, dtype=torch.float64, device=points_world.device).reshape(-1, 1, 1, 2)
+    origin = torch.as_tensor(origin_xy, dtype=torch.float64, device=points_world.device).reshape(-1, 2, 1, 1)
     if origin.shape[0] not in (1, b):
         raise ValueError(f"origin_xy must be [2] or [{b}, 2], got {tuple(torch.as_tensor(origin_xy).shape)}")
-    pts = points_world.detach().to(torch.float64)
+    pts = points_world.detach().permute(0, 3, 1, 2).to(torch.float64)  # [B, 3, H, W]
     if valid is None:
-        valid = torch.isfinite(pts).all(dim=-1)
-    rel = (pts[..., :2] - origin) / cell_size
-    in_cell = 2.0 * (rel - torch.floor(rel)) - 1.0  # [B, H, W, 2] in [-1, 1)
-    q = torch.cat((in_cell, pts[..., 2:3] / HEIGHT_SCALE_M), dim=-1)
-    q = torch.where(valid.unsqueeze(-1), q, torch.zeros_like(q))  # keep sin/cos finite before masking
-    features = gamma(q, bands) * valid.unsqueeze(-1)
-    return features.to(torch.float32).permute(0, 3, 1, 2).contiguous()
+        valid = torch.isfinite(pts).all(dim=1)
+    rel = (pts[:, :2] - origin) / cell_size
+    in_cell = 2.0 * (rel - torch.floor(rel)) - 1.0  # [B, 2, H, W] in [-1, 1)
+    q = torch.cat((in_cell, pts[:, 2:] / HEIGHT_SCALE_M), dim=1)
+    keep = valid.unsqueeze(1)
+    q = torch.where(keep, q, 0.0).to(torch.float32)  # finite sin/cos before masking
+    return gamma_channels_first(q, bands) * keep

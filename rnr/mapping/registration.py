@@ -88,6 +88,13 @@ def registration_mask(points_world: Tensor, depth: Tensor, grid: MapGrid, cfg: M
     valid depth has a non-finite world point (a non-finite pose or intrinsics).
     The number of registered pixels per frame is ``registration_mask(...).sum(dim=(1, 2))``.
     """
+    return registration_cells(points_world, depth, grid, cfg)[0]
+
+
+def registration_cells(points_world: Tensor, depth: Tensor, grid: MapGrid,
+                       cfg: MapConfig) -> tuple[Tensor, Tensor, Tensor]:
+    """(:func:`registration_mask`, u, v): the mask and every pixel's cell (int64 [B, H, W], eq. 1; only
+    meaningful where the mask is set), computed once for F_reg's mask, weights and scatter."""
     d = depth.detach().to(torch.float64)
     depth_ok = torch.isfinite(d) & (d > 0) & (d <= cfg.max_depth_m)
     pts = points_world.detach().to(torch.float64)
@@ -98,29 +105,32 @@ def registration_mask(points_world: Tensor, depth: Tensor, grid: MapGrid, cfg: M
                          f"{frames}: check the poses T_wc and intrinsics K")
     z = pts[..., 2]
     u, v = grid.cells(pts[..., :2])
-    return depth_ok & (z >= cfg.height_min) & (z <= cfg.height_max) & grid.contains(u, v)
+    return depth_ok & (z >= cfg.height_min) & (z <= cfg.height_max) & grid.contains(u, v), u, v
 
 
 def _check_finite(name: str, values: Tensor) -> None:
-    if not torch.isfinite(values).all():
+    # a finite sum means every value is finite (inf and NaN propagate through addition); only a
+    # non-finite sum (or an overflowing one) needs the element-wise test
+    values = values.detach()
+    if values.numel() and not torch.isfinite(values.sum()) and not torch.isfinite(values).all():
         raise ValueError(f"{name} is not finite at a pixel being registered")
 
 
 def register(latents: Tensor, beta: Tensor, points_world: Tensor, depth: Tensor, grid: MapGrid,
-             cfg: MapConfig) -> tuple[Tensor, Tensor]:
+             cfg: MapConfig, cells: tuple[Tensor, Tensor, Tensor] | None = None) -> tuple[Tensor, Tensor]:
     """F_reg's scatter (eqs. 6-7 as sums): ``latents`` C_t [B, D, H, W], ``beta`` [B, H, W],
     ``points_world`` [B, H, W, 3], ``depth`` [B, H, W] metres ->
     (S [B, D, U, V] = sum beta c, N [B, U, V] = sum beta) per frame.
 
     Differentiable w.r.t. ``latents`` and ``beta``.  A frame with nothing to register gives zeros.
     Raises ValueError naming ``latents`` or ``beta`` if one is non-finite at a registered pixel.
+    ``cells``: :func:`registration_cells` of these points when the caller has it already.
     """
     b, d, h, w = latents.shape
     if beta.shape != (b, h, w) or depth.shape != (b, h, w) or points_world.shape != (b, h, w, 3):
         raise ValueError(f"register: latents {tuple(latents.shape)}, beta {tuple(beta.shape)}, depth "
                          f"{tuple(depth.shape)}, points_world {tuple(points_world.shape)} do not agree")
-    mask = registration_mask(points_world, depth, grid, cfg)
-    u, v = grid.cells(points_world[..., :2])
+    mask, u, v = cells if cells is not None else registration_cells(points_world, depth, grid, cfg)
     frame = torch.arange(b, device=latents.device).view(b, 1, 1).expand(b, h, w)
     cell = ((frame * grid.size + u) * grid.size + v)[mask]  # [P] flat index into [B, U, V]
     c = latents.permute(0, 2, 3, 1)[mask]  # [P, D]
@@ -186,9 +196,10 @@ def register_frames(encoder: MapEncoder, rgb: Tensor, depth: Tensor, K: Tensor, 
     if bad_pose.any():
         raise ValueError(f"T_wc is not finite for frames {bad_pose.nonzero()[:, 0].tolist()} that have valid depth")
     points = backproject_frames(depth, K, T_wc)
-    mask = registration_mask(points, depth, grid, cfg)
+    cells = registration_cells(points, depth, grid, cfg)
+    mask = cells[0]
     position = (pixel_position_encoding(points, grid.origin_xy, grid.cell_size, encoder.pe_bands, mask)
                 if encoder.pe else None)
     latents, logits = encoder(rgb, depth.unsqueeze(1), position)
-    S, N = register(latents, pixel_weights(logits, mask), points, depth, grid, cfg)
+    S, N = register(latents, pixel_weights(logits, mask), points, depth, grid, cfg, cells)
     return LocalMaps(S=S, N=N, count=mask.sum(dim=(1, 2)), logits=logits, mask=mask)

@@ -199,11 +199,13 @@ class ClipPieces(nn.Module):
     the clip's map from its context frames and render that range of rays.  It wraps the model so
     that DistributedDataParallel sees one forward per step.  After a forward, :attr:`logit_stats`
     holds the weight head's :func:`~rnr.mapping.logit_spread` over this process's context frames
-    (empty without ``weight``)."""
+    (empty without ``weight``).  With ``logit_l2`` > 0 each prediction also holds ``logit_penalty``
+    (a scalar): ``logit_l2`` x the mean squared weight logit over the clip's registered pixels, times
+    the piece's share of the clip's rays, so the pieces of a clip add up to one penalty."""
 
-    def __init__(self, model: RNRMapModel):
+    def __init__(self, model: RNRMapModel, logit_l2: float = 0.0):
         super().__init__()
-        self.model = model
+        self.model, self.logit_l2 = model, logit_l2
         self.logit_stats: dict[str, float] = {}
 
     def forward(self, draws: dict[int, ClipDraw], pieces: list[tuple[int, int, int]],
@@ -218,11 +220,26 @@ class ClipPieces(nn.Module):
                 spreads.append(logit_spread(local.logits, local.mask, model.encoder.logit_bound))
             rays = {k: v[first:stop].to(device) for k, v in draw.rays.items()}
             gen = _piece_generator(draw, first, model.renderer.cfg.samples, device)
-            preds.append(model.renderer.render_rays(M, draw.grid.origin_xy, draw.grid.cell_size, rays["origins"],
-                                                    rays["dirs"], rays["z_scale"], stratified=True, generator=gen,
-                                                    chunk=stop - first))
+            pred = model.renderer.render_rays(M, draw.grid.origin_xy, draw.grid.cell_size, rays["origins"],
+                                              rays["dirs"], rays["z_scale"], stratified=True, generator=gen,
+                                              chunk=stop - first)
+            if self.logit_l2 > 0 and local.logits is not None:
+                share = (stop - first) / len(draw.rays["rgb"])
+                pred["logit_penalty"] = self.logit_l2 * share * logit_l2_penalty(local.logits, local.mask)
+            preds.append(pred)
         self.logit_stats = mean_spread(spreads)
         return preds
+
+
+def logit_l2_penalty(logits: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+    """Mean squared weight logit over the registered pixels: ``logits`` [B, H, W] (bounded), ``mask``
+    [B, H, W] bool -> scalar (0 when nothing is registered).
+
+    Softmax ignores the logits' common mode and Adam turns the rendering loss's small, noisy gradients
+    into lr-sized steps, so without a restoring force the head random-walks into the tanh bound; this
+    L2 term holds the logits near 0 (beta near uniform) unless the rendering loss keeps asking otherwise."""
+    values = logits[mask]
+    return (values ** 2).mean() if values.numel() else logits.sum() * 0
 
 
 def piece_loss(pred: dict[str, torch.Tensor], rays: dict[str, torch.Tensor], first: int, stop: int,
@@ -263,16 +280,19 @@ def training_step(model: RNRMapModel, scenes: Sequence[SceneFrames], cfg: TrainA
     (DDP-wrapped) :class:`ClipPieces` of ``model``; the statistics are all-reduced.
     """
     ctx = ctx or DistContext()
-    forward = forward or ClipPieces(model)
+    forward = forward or ClipPieces(model, cfg.logit_l2)
     clips = cfg.clips_per_step
     pieces = shard_clips(clips, cfg.rays, ctx.rank, ctx.world_size)
     draws = {c: draw_clip(scenes, cfg, model.cfg, seed, step, c) for c, _, _ in pieces}
     preds = forward(draws, pieces, ctx.device)
     parts = [piece_loss(pred, draws[c].rays, first, stop, cfg.depth_weight)
              for pred, (c, first, stop) in zip(preds, pieces, strict=True)]
+    penalties = [pred["logit_penalty"] for pred in preds if "logit_penalty" in pred]
     if clips == 1 and not ctx.is_distributed:  # the plain single-clip step, exactly as it always was
-        return parts[0][0], parts[0][2]
+        return (parts[0][0] + penalties[0] if penalties else parts[0][0]), parts[0][2]
     loss = torch.stack([p[0] for p in parts]).sum() / clips
+    if penalties:
+        loss = loss + torch.stack(penalties).sum() / clips
     if ctx.is_distributed:
         loss = loss * ctx.world_size
     l1_rgb, l1_depth, mse = (float(v) for v in all_reduce_sum(sum(p[1] for p in parts) / clips, ctx))
@@ -349,7 +369,7 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
             restore(blob, modules, optimizer)
             start, history = blob["step"], blob["history"]
             say(f"train_autoencoder[{variant.tag}]: resuming from step {start} ({checkpoint_path})")
-    pieces = ClipPieces(model)
+    pieces = ClipPieces(model, tcfg.logit_l2 if variant.weight else 0.0)
     forward: nn.Module = pieces
     if ctx.is_distributed:
         forward = DistributedDataParallel(pieces, device_ids=None)

@@ -106,3 +106,21 @@ def test_an_unknown_inference_dtype_param_is_a_config_error():
 
     with pytest.raises(ConfigError, match="inference.dtype"):
         from_dict({"inference": {"dtype": "float16"}})
+
+
+def test_bfloat16_on_a_cpu_that_only_emulates_it_warns_and_float32_never_does():
+    """The warning follows what oneDNN reports for this CPU (an AVX2-only CPU emulates bfloat16)."""
+    import warnings
+
+    from rnr.inference.fast_encoder import cpu_bfloat16_native
+
+    native = cpu_bfloat16_native()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        inference_encoder(_encoder(), "float32", channels_last=True)
+        assert not [w for w in caught if "bfloat16" in str(w.message)]
+        inference_encoder(_encoder(), "bfloat16", channels_last=True)
+    warned = [w for w in caught if "without native bfloat16" in str(w.message)]
+    assert len(warned) == (1 if native is False else 0)
+    if warned:
+        assert warned[0].category is RuntimeWarning and "inference.dtype: float32" in str(warned[0].message)

@@ -2,7 +2,13 @@ import math
 
 import torch
 
-from rnr.mapping.positional import HEIGHT_SCALE_M, gamma, pixel_position_encoding, position_channels
+from rnr.mapping.positional import (
+    HEIGHT_SCALE_M,
+    gamma,
+    gamma_channels_first,
+    pixel_position_encoding,
+    position_channels,
+)
 
 S = 0.25  # cell size
 
@@ -15,6 +21,15 @@ def test_gamma_matches_eq5():
         for c in range(3):
             torch.testing.assert_close(out[:, 6 * k + c], torch.sin(2.0**k * x[:, c]))
             torch.testing.assert_close(out[:, 6 * k + 3 + c], torch.cos(2.0**k * x[:, c]))
+
+
+def test_gamma_channels_first_is_gamma_in_the_other_layout_bit_for_bit():
+    g = torch.Generator().manual_seed(4)
+    for dtype in (torch.float32, torch.float64):
+        x = (torch.rand(2, 3, 11, 13, generator=g, dtype=torch.float64) * 2 - 1).to(dtype)
+        fast = gamma_channels_first(x, 6)
+        assert fast.shape == (2, 36, 11, 13) and fast.is_contiguous()
+        assert torch.equal(fast, gamma(x.permute(0, 2, 3, 1), 6).permute(0, 3, 1, 2))
 
 
 def points_inside_cells(gen, b=2, h=5, w=6):
@@ -76,8 +91,10 @@ def test_gamma_gives_the_same_bits_on_one_and_two_threads():
     try:
         torch.set_num_threads(1)
         reference = gamma(q, 6)
+        reference32 = gamma_channels_first(q.float().permute(0, 3, 1, 2), 6)  # what F_reg computes
         torch.set_num_threads(2)
         assert torch.equal(gamma(q, 6), reference)
+        assert torch.equal(gamma_channels_first(q.float().permute(0, 3, 1, 2), 6), reference32)
     finally:
         torch.set_num_threads(threads)
     freqs = 2.0 ** torch.arange(6, dtype=torch.float64)

@@ -13,6 +13,7 @@ from rnr.mapping.registration import (
     register,
     register_frames,
     register_reference,
+    registration_cells,
     registration_mask,
 )
 from rnr.mapping.weights import pixel_weights
@@ -47,6 +48,30 @@ def test_register_equals_the_reference_loop():
         torch.testing.assert_close(S, S_ref, atol=1e-5, rtol=0)
         torch.testing.assert_close(N, N_ref, atol=1e-5, rtol=0)
         assert torch.allclose(N.sum(dim=(1, 2)), (beta * mask).sum(dim=(1, 2)))
+
+
+def test_precomputed_cells_give_the_same_sums_and_the_same_mask():
+    latents, beta, pts, depth = random_inputs(4)
+    cells = registration_cells(pts, depth, GRID, CFG)
+    assert torch.equal(cells[0], registration_mask(pts, depth, GRID, CFG))
+    u, v = GRID.cells(pts[..., :2])
+    assert torch.equal(cells[1][cells[0]], u[cells[0]]) and torch.equal(cells[2][cells[0]], v[cells[0]])
+    S, N = register(latents, beta, pts, depth, GRID, CFG)
+    S_c, N_c = register(latents, beta, pts, depth, GRID, CFG, cells)
+    assert torch.equal(S, S_c) and torch.equal(N, N_c)
+
+
+def test_inf_raises_but_finite_values_whose_sum_overflows_do_not():
+    latents, beta, pts, depth = random_inputs(5)
+    registered = registration_mask(pts, depth, GRID, CFG).nonzero().tolist()
+    big = latents.clone()
+    for i, r, c in registered[:3]:
+        big[i, 0, r, c] = 3e38  # finite, but the check's sum overflows to inf
+    register(big, beta, pts, depth, GRID, CFG)
+    i, r, c = registered[0]
+    big[i, 2, r, c] = float("inf")
+    with pytest.raises(ValueError, match="latents"):
+        register(big, beta, pts, depth, GRID, CFG)
 
 
 def test_dropped_points_are_not_counted():

@@ -12,10 +12,14 @@ from rnr.errors import DataError
 from rnr.training.autoencoder import (
     RNRMapModel,
     Variant,
+    draw_clip,
+    frames_to_tensors,
     load_model,
+    logit_l2_penalty,
     parameter_groups,
     sample_clip,
     train_autoencoder,
+    training_step,
 )
 from tests.conftest import tiny_room
 
@@ -99,3 +103,46 @@ def test_the_logit_head_has_its_own_learning_rate_and_the_history_its_spread(tin
     assert result["history"][-1]["logit_std"] > 0.0 and "logit_std" in result
     plain = train_autoencoder(cfg, Variant(False, False), [tiny_scene], tmp_path / "p.pt", tmp_path / "p.ckpt")
     assert "logit_std" not in plain["history"][0] and "logit_std" not in plain
+
+
+def test_logit_l2_penalty_is_the_mean_square_over_the_registered_pixels():
+    logits = torch.tensor([[[1.0, -2.0], [3.0, 4.0]]])
+    mask = torch.tensor([[[True, True], [False, True]]])
+    assert float(logit_l2_penalty(logits, mask)) == pytest.approx((1 + 4 + 16) / 3)
+    assert float(logit_l2_penalty(logits, torch.zeros_like(mask))) == 0.0
+
+
+@pytest.mark.parametrize("clips", [1, 2])
+def test_a_step_with_logit_l2_adds_the_penalty_of_each_clip_once(tiny_scene, clips):
+    """The step's loss grows by logit_l2 x the clips' mean penalty over their context frames."""
+    def config(l2):
+        return from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "logit_l2": l2,
+                                                        "clips_per_step": clips}})
+    model = RNRMapModel(config(0).model, Variant(True, True))
+    with torch.no_grad():  # a trained-looking head (it starts at zero, where the penalty is 0)
+        model.encoder.logit_head.weight.normal_(0, 0.5, generator=torch.Generator().manual_seed(3))
+    plain, _ = training_step(model, [tiny_scene], config(0.0).train_autoencoder, 0, 5)
+    penalised, stats = training_step(model, [tiny_scene], config(0.5).train_autoencoder, 0, 5)
+    expected = []
+    for c in range(clips):
+        draw = draw_clip([tiny_scene], config(0.5).train_autoencoder, model.cfg, 0, 5, c)
+        rgb, depth, poses = frames_to_tensors(draw.scene, draw.context)
+        K = torch.from_numpy(draw.scene.K.astype(np.float32))
+        with torch.no_grad():
+            local = model.build_map(rgb, depth, K, poses, draw.grid)[2]
+        expected.append(float(logit_l2_penalty(local.logits, local.mask)))
+    assert min(expected) > 0
+    assert float((penalised - plain).detach()) == pytest.approx(0.5 * np.mean(expected), rel=1e-4)
+    assert stats["loss"] == pytest.approx(float(plain.detach()), rel=1e-5)  # the statistics: reconstruction only
+
+
+def test_logit_l2_holds_the_head_nearer_uniform(tiny_scene, tmp_path):
+    def run(l2, name):
+        cfg = from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "steps": 30, "lr": 3e-3,
+                                                        "checkpoint_every": 30, "logit_l2": l2}})
+        result = train_autoencoder(cfg, Variant(True, True), [tiny_scene], tmp_path / f"{name}.pt",
+                                   tmp_path / f"{name}.ckpt")
+        return np.mean([h["logit_std"] for h in result["history"][-5:]])
+    free, held = run(0.0, "free"), run(1.0, "held")
+    print(f"logit std, last 5 steps: free {free:.4f}, held {held:.4f}")
+    assert free > 0 and held < 0.5 * free
