@@ -132,15 +132,17 @@ def register(latents: Tensor, beta: Tensor, points_world: Tensor, depth: Tensor,
                          f"{tuple(depth.shape)}, points_world {tuple(points_world.shape)} do not agree")
     mask, u, v = cells if cells is not None else registration_cells(points_world, depth, grid, cfg)
     frame = torch.arange(b, device=latents.device).view(b, 1, 1).expand(b, h, w)
-    cell = ((frame * grid.size + u) * grid.size + v)[mask]  # [P] flat index into [B, U, V]
-    c = latents.permute(0, 2, 3, 1)[mask]  # [P, D]
-    weight = beta[mask]  # [P]
+    pixels = mask.flatten().nonzero().squeeze(1)  # [P] registered pixels of the flattened [B, H, W]
+    cell = ((frame * grid.size + u) * grid.size + v).flatten()[pixels]  # [P] flat index into [B, U, V]
+    # channels-first gather and scatter ([D, P] into [D, B U V]): no [B, H, W, D] or [B U V, D] copies
+    c = latents.transpose(0, 1).reshape(d, b * h * w).index_select(1, pixels)  # [D, P]
+    weight = beta.flatten()[pixels]  # [P]
     _check_finite("latents", c)
     _check_finite("beta", weight)
     n_cells = b * grid.size * grid.size
-    S = latents.new_zeros(n_cells, d).index_add(0, cell, c * weight.unsqueeze(1))
+    S = latents.new_zeros(d, n_cells).index_add(1, cell, c * weight)
     N = beta.new_zeros(n_cells).index_add(0, cell, weight)
-    S = S.view(b, grid.size, grid.size, d).permute(0, 3, 1, 2).contiguous()
+    S = S.view(d, b, grid.size, grid.size).transpose(0, 1).contiguous()
     return S, N.view(b, grid.size, grid.size)
 
 
