@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import warnings
 from typing import Any
 
 import torch
@@ -121,7 +122,9 @@ def fast_paths(cfg: Config, case: Any, dtype: str = "bfloat16") -> list[Componen
     from rnr.mapping import register_frames
 
     dev = case.device
-    fast = inference_encoder(copy.deepcopy(case.encoder), dtype, channels_last=True).eval()
+    with warnings.catch_warnings():  # timing the emulated path is the point here; the table says it is emulated
+        warnings.filterwarnings("ignore", message="inference dtype bfloat16 on a CPU without native bfloat16")
+        fast = inference_encoder(copy.deepcopy(case.encoder), dtype, channels_last=True).eval()
     inputs = case.inputs
     rgb, depth, pose, K = inputs.tensors([0], dev)
     args = _frame_inputs(cfg, case.encoder, dev)

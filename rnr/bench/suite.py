@@ -151,8 +151,10 @@ def markdown_table(report: dict[str, Any]) -> str:
                         f"{w['gflops'] / roof['matmul_gflops']:.2f} |")
     fast = roof.get("bfloat16") or {}
     if fast:
+        emulated = (" (bfloat16 is emulated on this CPU: slower, not faster)"
+                    if env.get("cpu_bfloat16_native") is False else "")
         rows += ["", "bfloat16 + channels-last encoder (rnr.inference.fast_encoder; the stages use it with "
-                 "`inference.dtype: bfloat16, channels_last: true`): "
+                 f"`inference.dtype: bfloat16, channels_last: true`){emulated}: "
                  f"F_reg {cell(fast.get('f_reg_fast_bfloat16'), 3)} ms (x{cell(fast.get('f_reg_ms_speedup'))} "
                  f"faster), localization step w/ PF {cell(fast.get('localization_pf_step_fast_bfloat16'), 3)} ms "
                  f"(x{cell(fast.get('localization_pf_ms_speedup'))}); latent cosine to float32 min "

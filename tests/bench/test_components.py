@@ -138,6 +138,14 @@ def test_suite_report_table_and_figures(cfg, tmp_path):
     assert roof["encoder_gflop"] > 0 and 0 < roof["encoder_fraction_of_matmul"]
     assert fast["f_reg_ms_speedup"] > 0 and -1 <= fast["latent_cos_min"] <= fast["latent_cos_median"] <= 1 + 1e-6
     assert "bfloat16 + channels-last encoder" in table and "| encoder width |" in table
+    from rnr.inference.fast_encoder import cpu_bfloat16_native
+
+    env = report["environment"]
+    assert env["cpu_capability"] == torch.backends.cpu.get_cpu_capability()
+    assert env["cpu_bfloat16_native"] == cpu_bfloat16_native()
+    word = {True: "native", False: "emulated", None: "unknown"}[env["cpu_bfloat16_native"]]
+    assert f"({env['cpu_capability']}; bfloat16 {word})" in table.splitlines()[0]
+    assert ("is emulated on this CPU" in table) == (env["cpu_bfloat16_native"] is False)
     plot_components(report["components"], tmp_path / "c.png", "components")
     plot_scaling(report["scaling"], tmp_path / "s.png", "scaling")
     assert (tmp_path / "c.png").stat().st_size > 0 and (tmp_path / "s.png").stat().st_size > 0
