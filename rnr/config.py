@@ -210,8 +210,6 @@ class LocalizationConfig:
     target_sigma_cells: float = param(1.0, "std of the Gaussian target around the true (u, v) cell, in cells (0 = one-hot)", ge=0)
     origin_shift_cells: int = param(8, "key maps' origins are shifted by up to this many cells in training", ge=0)
     key_rotations: int = param(4, "training key maps per scene: the scene as recorded and its map frames registered again in the world turned about the vertical by k * 360 / K degrees, 0 < k < K (1 = as recorded only)", ge=1)
-    logit_l2: float = param(0.0, "weight of an L2 penalty on the weight logits (mean over the registered pixels): "
-                                 "a restoring force against the head's random walk into the tanh bound (README: weight head)", ge=0)
     checkpoint_every: int = param(100, "steps between checkpoints (a killed run resumes from the last one)", ge=1)
     validate_every: int = param(250, "steps between held-out top-1 evaluations in training (0 = only at the end)", ge=0)
     query_pool: int = param(96, "training frames per scene whose query maps are precomputed (0 = all frames)", ge=0)

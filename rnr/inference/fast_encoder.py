@@ -66,7 +66,7 @@ class InferenceEncoder(nn.Module):
 def cpu_bfloat16_native() -> bool | None:
     """Whether oneDNN runs bfloat16 convolutions natively on this CPU (AVX-512 BF16 or AMX), None when
     this torch build cannot say.  Without it bfloat16 autocast is emulated: measured on a 2-core AMD EPYC
-    with AVX2 only, the encoder took 0.5 s a frame in bfloat16 against 0.09 s in float32."""
+    with AVX2 only, the encoder took 0.5 s a frame in bfloat16 against 0.125 s in float32."""
     try:
         return bool(torch.ops.mkldnn._is_mkldnn_bf16_supported())
     except (AttributeError, RuntimeError):

@@ -369,7 +369,7 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
             restore(blob, modules, optimizer)
             start, history = blob["step"], blob["history"]
             say(f"train_autoencoder[{variant.tag}]: resuming from step {start} ({checkpoint_path})")
-    pieces = ClipPieces(model, tcfg.logit_l2 if variant.weight else 0.0)
+    pieces = ClipPieces(model, tcfg.logit_l2)  # no logits without weight: no penalty
     forward: nn.Module = pieces
     if ctx.is_distributed:
         forward = DistributedDataParallel(pieces, device_ids=None)
