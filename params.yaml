@@ -255,6 +255,7 @@ bench:
   min_repeats: 3
   memory: true
   threads: 0
+  gsn_renderer: true           # Loc-NeRF and the optimisation baseline also timed with a GSN-sized renderer (configs/paper.yaml)
 
 runtime:                       # how stages run, not what they compute (no stage lists it as a DVC param)
   scene_cache: 0               # training: scenes kept in memory per process (0 = all read up front; ScanNet: e.g. 16)

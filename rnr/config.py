@@ -388,6 +388,7 @@ class BenchConfig:
     min_repeats: int = param(3, "timed runs of a measurement even when they overrun max_seconds", ge=1)
     memory: bool = param(True, "measure each component's peak memory on one more, untimed call")
     threads: int = param(0, "torch threads while timing (0 = torch's default, one per core); recorded in bench.json", ge=0)
+    gsn_renderer: bool = param(True, "also time Loc-NeRF and the optimisation baseline with the renderer at GSN's sizes (configs/paper.yaml: 8 layers x 128, 10 bands, 64 samples), and their ratios to ours (bench.*_gsn_*); skipped when model.renderer has them")
 
 
 @dataclass

@@ -33,8 +33,11 @@ def main(cfg: Config) -> str:
     plot_components(report["components"], FIG_COMPONENTS, f"Component run times ({where})")
     plot_scaling(report["scaling"], FIG_SCALING, f"Scaling ({where})")
     b = report["bench"]
+    gsn = (f" (GSN-sized renderer: x{b['loc_nerf_gsn_ratio']:.1f}, x{b['optim_gsn_ratio']:.1f})"
+           if b.get("loc_nerf_gsn_ratio") is not None else "")
     return (f"F_reg {b['f_reg_ms']:.1f} ms, ours w/ PF {b['localization_pf_ms']:.1f} ms, "
-            f"Loc-NeRF x{b['loc_nerf_ratio']:.1f}, optim x{b['optim_ratio']:.1f} ({where}; {report['seconds']:.0f} s)")
+            f"Loc-NeRF x{b['loc_nerf_ratio']:.1f}, optim x{b['optim_ratio']:.1f}{gsn} "
+            f"({where}; {report['seconds']:.0f} s)")
 
 
 if __name__ == "__main__":

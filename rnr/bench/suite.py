@@ -19,13 +19,27 @@ from rnr.bench.localization import localization_case, localization_parts, partic
 from rnr.bench.roofline import encoder_widths, fast_paths, fast_summary, matmul_rate, roofline_summary
 from rnr.bench.scaling import scaling_curves
 from rnr.bench.timing import process_max_rss_mb
-from rnr.bench.tracking import CPU, loc_nerf_step, localization_step, navigation_decision, optim_step
+from rnr.bench.tracking import (
+    CPU,
+    gsn_renderer_config,
+    loc_nerf_step,
+    localization_step,
+    navigation_decision,
+    optim_step,
+)
 from rnr.config import Config
 from rnr.device import describe_device
 
 HEADLINE = {"f_reg_ms": "f_reg", "localization_pf_ms": "localization_pf_step", "loc_nerf_ms": "loc_nerf_step",
             "optim_ms": "optim_step"}
 """bench.json's headline keys and the component each is the median of."""
+
+GSN_HEADLINE = {"loc_nerf_gsn_ms": "loc_nerf_step_gsn", "optim_gsn_ms": "optim_step_gsn"}
+"""Headline keys of the baselines with the renderer at GSN's sizes (``bench.gsn_renderer``), when measured."""
+
+RATIOS = (("loc_nerf_ratio", "loc_nerf_ms"), ("optim_ratio", "optim_ms"),
+          ("loc_nerf_gsn_ratio", "loc_nerf_gsn_ms"), ("optim_gsn_ratio", "optim_gsn_ms"))
+"""Each ratio key and the baseline time it divides by ours (``localization_pf_ms``)."""
 
 def quick_config(cfg: Config) -> Config:
     """``--quick``: one warm-up, three repeats within 1 s (slow calls timed once), no memory runs, two points
@@ -83,6 +97,10 @@ def run_bench(cfg: Config, device: torch.device | str | None = None,
     add(localization_step(cfg, cpu_case, particle_filter=False))
     add(loc_nerf_step(cfg, cpu_case))
     add(optim_step(cfg, cpu_case))
+    gsn = gsn_renderer_config(cfg) if cfg.bench.gsn_renderer else None
+    if gsn is not None:
+        add(loc_nerf_step(gsn, cpu_case, suffix="_gsn"))
+        add(optim_step(gsn, cpu_case, suffix="_gsn"))
     add(navigation_decision(cfg, cpu_case))
     widths = sorted({*cfg.bench.encoder_widths, cfg.model.encoder.width})
     width_results = encoder_widths(cfg, dev, widths)
@@ -97,14 +115,16 @@ def run_bench(cfg: Config, device: torch.device | str | None = None,
     for name, point in scaling["points"].items():
         log(f"{name:<26} {point['median_ms']:12.3f} ms  (n={point['n']})")
 
-    def median(key: str) -> float | None:
-        r = results.get(HEADLINE[key])
+    def median(component: str) -> float | None:
+        r = results.get(component)
         return r.timing.median_ms if r is not None else None
 
-    head: dict[str, Any] = {k: median(k) for k in HEADLINE}
+    head: dict[str, Any] = {k: median(c) for k, c in HEADLINE.items()}
+    head.update({k: median(c) for k, c in GSN_HEADLINE.items() if c in results})
     ours = head["localization_pf_ms"]
-    for key, other in (("loc_nerf_ratio", "loc_nerf_ms"), ("optim_ratio", "optim_ms")):
-        head[key] = head[other] / ours if ours and head[other] is not None else None
+    for key, other in RATIOS:
+        if other in head:
+            head[key] = head[other] / ours if ours and head[other] is not None else None
     env = environment(dev)
     head = {k: (round(v, 4) if isinstance(v, float) else v) for k, v in head.items()}
     head.update(device=env["device"], threads=env["threads"], cpu_model=env["cpu_model"])
@@ -115,6 +135,9 @@ def run_bench(cfg: Config, device: torch.device | str | None = None,
             "notes": [f"models: {UNTRAINED_NOTE}",
                       "localization_pf_step, loc_nerf_step and optim_step run on the CPU on the same frame, map and "
                       "start pose (ratios measured in this run)",
+                      "*_gsn: the rendering baselines again with the renderer at GSN's sizes (configs/paper.yaml's "
+                      "8 layers x 128, 64 samples; bench.gsn_renderer): their cost is their renderer's, ours renders "
+                      "nothing",
                       "navigation: nav_decide* time Navigator.decide (the localizer excluded), nav_act_plan "
                       "Navigator.act (RNR-Nav's localizer step with the particle filter included)"],
             "profile": {"warmup": cfg.bench.warmup, "repeats": cfg.bench.repeats,
@@ -138,8 +161,9 @@ def markdown_table(report: dict[str, Any]) -> str:
                     f"{c['n']} | {cell(c['peak_mb'], 1)} | {c['device']} |")
     b = report["bench"]
     rows += ["", "| headline | value |", "|:--|--:|"]
-    for key in ("f_reg_ms", "localization_pf_ms", "loc_nerf_ms", "optim_ms", "loc_nerf_ratio", "optim_ratio"):
-        rows.append(f"| {key} | {cell(b.get(key), 3)} |")
+    for key in (*HEADLINE, *GSN_HEADLINE, *(k for k, _ in RATIOS)):
+        if key in b:
+            rows.append(f"| {key} | {cell(b[key], 3)} |")
     roof = report.get("roofline") or {}
     if roof.get("widths"):
         rows += ["", f"Encoder alone on one frame against a float32 matmul at {roof['matmul_gflops']} GFLOP/s "

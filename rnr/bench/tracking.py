@@ -9,6 +9,7 @@ localizers all run on the CPU here.  Modules are imported inside the functions.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -21,6 +22,22 @@ from rnr.bench.localization import LocalizationCase, localization_case
 from rnr.config import Config
 
 CPU = torch.device("cpu")
+
+GSN_RENDERER = {"layers": 8, "width": 128, "pe_bands": 10, "samples": 64}
+"""The renderer's cost-setting sizes in GSN and in ``configs/paper.yaml`` (a test holds them equal).
+
+The rendering baselines cost what their renderer costs: the paper's Loc-NeRF renders with its own NeRF
+(64 coarse + 64 fine samples per ray), ours with this project's renderer, by default 4 layers x 64 with
+24 samples, about 20x cheaper per ray than at these sizes.  ``bench.gsn_renderer`` times both baselines
+a second time at these sizes, so their ratios to ours can be read at the paper profile's renderer too."""
+
+
+def gsn_renderer_config(cfg: Config) -> Config | None:
+    """``cfg`` with ``model.renderer`` at ``GSN_RENDERER``'s sizes, or None when it already has them."""
+    renderer = dataclasses.replace(cfg.model.renderer, **GSN_RENDERER)
+    if renderer == cfg.model.renderer:
+        return None
+    return dataclasses.replace(cfg, model=dataclasses.replace(cfg.model, renderer=renderer))
 
 
 @dataclass
@@ -69,8 +86,14 @@ def time_localizer(cfg: Config, name: str, localizer: Any, step: TrackingStep, s
     return ComponentResult(name, timing, "cpu", {"width": w, "height": h} | sizes, f"{note}; {UNTRAINED_NOTE}")
 
 
-def loc_nerf_step(cfg: Config, case: LocalizationCase | None = None) -> ComponentResult:
-    """``LocNerf.step`` from a known start (``loc_nerf.max_particles`` particles) on the query frame."""
+def renderer_sizes(cfg: Config) -> dict[str, int]:
+    """The renderer's cost-setting sizes (``GSN_RENDERER``'s keys) in ``cfg``."""
+    return {k: getattr(cfg.model.renderer, k) for k in GSN_RENDERER}
+
+
+def loc_nerf_step(cfg: Config, case: LocalizationCase | None = None, suffix: str = "") -> ComponentResult:
+    """``LocNerf.step`` from a known start (``loc_nerf.max_particles`` particles) on the query frame, named
+    ``loc_nerf_step`` + ``suffix``."""
     from rnr.baselines.loc_nerf import LocNerf
 
     case = case or localization_case(cfg, CPU)
@@ -79,13 +102,14 @@ def loc_nerf_step(cfg: Config, case: LocalizationCase | None = None) -> Componen
     loc = LocNerf(c, render_map(cfg, case), step.K, step.tilt, seed=cfg.seed)
     loc.reset(step.start)
     sizes = {"particles": int(loc.particles.shape[0]), "pixels": c.batch_pixels, "downsample": c.downsample,
-             "samples": cfg.model.renderer.samples}
-    return time_localizer(cfg, "loc_nerf_step", loc, step, sizes,
+             "renderer": renderer_sizes(cfg)}
+    return time_localizer(cfg, "loc_nerf_step" + suffix, loc, step, sizes,
                           "renders batch_pixels rays for every particle, MSE^-power weights, resampling")
 
 
-def optim_step(cfg: Config, case: LocalizationCase | None = None) -> ComponentResult:
-    """``OptimTracking.step`` (``optim.iterations`` Adam steps of ``optim.rays`` rendered rays) on the query frame."""
+def optim_step(cfg: Config, case: LocalizationCase | None = None, suffix: str = "") -> ComponentResult:
+    """``OptimTracking.step`` (``optim.iterations`` Adam steps of ``optim.rays`` rendered rays) on the query frame,
+    named ``optim_step`` + ``suffix``."""
     from rnr.baselines.optim_tracking import OptimTracking
 
     case = case or localization_case(cfg, CPU)
@@ -93,8 +117,8 @@ def optim_step(cfg: Config, case: LocalizationCase | None = None) -> ComponentRe
     o = cfg.optim
     loc = OptimTracking(o, render_map(cfg, case), step.K, step.tilt, seed=cfg.seed,
                         max_depth_m=cfg.model.map.max_depth_m)
-    sizes = {"iterations": o.iterations, "rays": o.rays, "samples": cfg.model.renderer.samples}
-    return time_localizer(cfg, "optim_step", loc, step, sizes,
+    sizes = {"iterations": o.iterations, "rays": o.rays, "renderer": renderer_sizes(cfg)}
+    return time_localizer(cfg, "optim_step" + suffix, loc, step, sizes,
                           "photometric + depth L1 pose optimisation through the renderer (autograd)")
 
 

@@ -13,7 +13,14 @@ from rnr.bench.figures import plot_components, plot_scaling
 from rnr.bench.localization import localization_case, localization_parts, particle_filter_update
 from rnr.bench.scaling import area_log_area_ratio, fit_power_law, map_size_summary, scaling_curves
 from rnr.bench.suite import HEADLINE, markdown_table, quick_config, run_bench
-from rnr.bench.tracking import loc_nerf_step, localization_step, navigation_decision, optim_step
+from rnr.bench.tracking import (
+    GSN_RENDERER,
+    gsn_renderer_config,
+    loc_nerf_step,
+    localization_step,
+    navigation_decision,
+    optim_step,
+)
 from rnr.config import Config, deep_merge, from_dict, to_dict
 
 TINY = {
@@ -129,11 +136,18 @@ def test_suite_report_table_and_figures(cfg, tmp_path):
         assert b[key] > 0
     assert b["loc_nerf_ratio"] == pytest.approx(b["loc_nerf_ms"] / b["localization_pf_ms"], rel=1e-3)
     assert b["optim_ratio"] == pytest.approx(b["optim_ms"] / b["localization_pf_ms"], rel=1e-3)
+    # the rendering baselines again with a GSN-sized renderer, in the same run (bench.gsn_renderer, on by default)
+    for base in ("loc_nerf", "optim"):
+        component = report["components"][f"{base}_step_gsn"]
+        assert component["sizes"]["renderer"] == GSN_RENDERER
+        assert report["components"][f"{base}_step"]["sizes"]["renderer"]["width"] == cfg.model.renderer.width
+        assert b[f"{base}_gsn_ms"] == pytest.approx(component["median_ms"], rel=1e-3)
+        assert b[f"{base}_gsn_ratio"] == pytest.approx(b[f"{base}_gsn_ms"] / b["localization_pf_ms"], rel=1e-3)
     assert b["device"] == "cpu" and b["threads"] == torch.get_num_threads() and b["cpu_model"]
     text = json.dumps(report, allow_nan=False)
     assert "localization_pf_step" in text
     table = markdown_table(report)
-    assert "| f_reg |" in table and "loc_nerf_ratio" in table
+    assert "| f_reg |" in table and "loc_nerf_ratio" in table and "| loc_nerf_gsn_ratio |" in table
     roof, fast = report["roofline"], report["roofline"]["bfloat16"]
     assert roof["encoder_gflop"] > 0 and 0 < roof["encoder_fraction_of_matmul"]
     assert fast["f_reg_ms_speedup"] > 0 and -1 <= fast["latent_cos_min"] <= fast["latent_cos_median"] <= 1 + 1e-6
@@ -149,6 +163,42 @@ def test_suite_report_table_and_figures(cfg, tmp_path):
     plot_components(report["components"], tmp_path / "c.png", "components")
     plot_scaling(report["scaling"], tmp_path / "s.png", "scaling")
     assert (tmp_path / "c.png").stat().st_size > 0 and (tmp_path / "s.png").stat().st_size > 0
+
+
+def test_gsn_renderer_sizes_are_the_paper_profiles():
+    import yaml
+
+    paper = yaml.safe_load(open("configs/paper.yaml"))["model"]["renderer"]
+    assert {k: paper[k] for k in GSN_RENDERER} == GSN_RENDERER
+
+
+def test_gsn_renderer_config_changes_only_the_renderer_sizes(cfg):
+    gsn = gsn_renderer_config(cfg)
+    assert {k: getattr(gsn.model.renderer, k) for k in GSN_RENDERER} == GSN_RENDERER
+    assert gsn.model.renderer.near == cfg.model.renderer.near and gsn.model.renderer.far == cfg.model.renderer.far
+    assert gsn.model.encoder == cfg.model.encoder and gsn.loc_nerf == cfg.loc_nerf and gsn.bench == cfg.bench
+    assert gsn_renderer_config(gsn) is None  # already GSN-sized (the paper profile): nothing to time twice
+
+
+def test_gsn_rows_only_when_switched_on_and_measured(cfg):
+    import dataclasses
+
+    from rnr.reporting.bench_table import bench_latex, bench_markdown
+
+    off = dataclasses.replace(cfg, bench=dataclasses.replace(quick_config(cfg).bench, gsn_renderer=False))
+    report = run_bench(off, CPU)
+    assert not [k for k in (*report["bench"], *report["components"]) if "gsn" in k]
+    assert "gsn" not in markdown_table(report)
+
+    bench = {"f_reg_ms": 9.7, "localization_pf_ms": 28.7, "loc_nerf_ms": 287.0, "optim_ms": 57.4,
+             "loc_nerf_ratio": 10.0, "optim_ratio": 2.0}
+    md, tex = bench_markdown(bench), bench_latex(bench)
+    assert "GSN" not in md and "GSN" not in tex
+    bench |= {"loc_nerf_gsn_ms": 5740.0, "optim_gsn_ms": 287.0, "loc_nerf_gsn_ratio": 200.0, "optim_gsn_ratio": 10.0}
+    md, tex = bench_markdown(bench), bench_latex(bench)
+    assert "| Loc-NeRF time / ours, GSN-sized renderer | 200.0× | 69.2× |" in md
+    assert "| Loc-NeRF, per frame, GSN-sized renderer | 5740.0 | 0.17 | 2340.0 | 0.43 |" in md
+    assert "configs/paper.yaml" in md and r"Loc-NeRF / ours, GSN-sized & \multicolumn{2}{c|}{200.0$\times$}" in tex
 
 
 def test_quick_config_keeps_two_points_per_curve():
