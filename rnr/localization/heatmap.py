@@ -69,10 +69,14 @@ class Heatmap:
         return np.array([x0 + (u + 0.5) * s, y0 + (v + 0.5) * s, float(wrap_angle(2 * math.pi * r / self.R))])
 
     def lookup(self, xya: Tensor, log_floor: float) -> Tensor:
-        """log H at poses ``xya`` [N, 3] (x, y, alpha) -> [N] (dtype of ``xya``), trilinear in (u, v, r).
+        """log H at poses ``xya`` [N, 3] (x, y, alpha) -> [N] (dtype of ``xya``, on the CPU), trilinear in (u, v, r).
 
         The yaw axis wraps around; a neighbour off the map, ``-inf``, NaN or below ``log_floor`` counts as
         ``log_floor``, so the result is always finite (a non-finite pose gives ``log_floor`` too).
+
+        Computed in NumPy on the CPU: the filter's 1 000 particles make some 40 small array operations, and
+        NumPy's per-operation overhead is a fraction of torch's (measured: about 1.5x faster; the loop
+        reference :func:`lookup_reference` holds it equal).
         """
         if xya.dim() != 2 or xya.shape[1] != 3:
             raise ValueError(f"Heatmap.lookup expects poses [N, 3], got {tuple(xya.shape)}")
@@ -80,32 +84,34 @@ class Heatmap:
             xya = xya.double()
         R, U, V = self.R, self.U, self.V
         floor = float(log_floor)
-        finite = torch.isfinite(xya).all(dim=1)
-        xya = torch.where(finite.unsqueeze(1), xya, 0.0)
+        p = xya.detach().cpu().numpy()
+        dt = p.dtype
+        finite = np.isfinite(p).all(axis=1)
+        p = np.where(finite[:, None], p, dt.type(0))
         x0, y0 = self.origin_xy
         inv = 1.0 / self.cell_size
-        f = (xya - torch.tensor([x0, y0, 0.0], dtype=xya.dtype, device=xya.device)) * \
-            torch.tensor([inv, inv, R / (2 * math.pi)], dtype=xya.dtype, device=xya.device) - \
-            torch.tensor([0.5, 0.5, 0.0], dtype=xya.dtype, device=xya.device)  # [N, 3] fractional (u, v, r)
-        f0 = torch.floor(f)
+        f = ((p - np.array([x0, y0, 0.0], dt)) * np.array([inv, inv, R / (2 * math.pi)], dt)
+             - np.array([0.5, 0.5, 0.0], dt))  # [N, 3] fractional (u, v, r)
+        f0 = np.floor(f)
         t = f - f0  # [N, 3] fractions towards the upper neighbour
-        lo = f0.long()
-        lo[:, 2] = torch.remainder(lo[:, 2], R)
+        lo = f0.astype(np.int64)
+        lo[:, 2] %= R
         hi = lo + 1
-        hi[:, 2] = torch.where(hi[:, 2] >= R, hi[:, 2] - R, hi[:, 2])  # circular yaw axis
-        idx = torch.stack([lo, hi], dim=2)  # [N, 3, 2] neighbour index per axis
-        w = torch.stack([1 - t, t], dim=2)  # [N, 3, 2] linear weights per axis
-        size = torch.tensor([U, V], device=xya.device).view(1, 2, 1)
+        hi[hi[:, 2] >= R, 2] -= R  # circular yaw axis
+        idx = np.stack([lo, hi], axis=2)  # [N, 3, 2] neighbour index per axis
+        w = np.stack([1 - t, t], axis=2)  # [N, 3, 2] linear weights per axis
+        size = np.array([U, V]).reshape(1, 2, 1)
         inside = (idx[:, :2] >= 0) & (idx[:, :2] < size)  # [N, 2, 2]
-        uv = idx[:, :2].clamp_min(0).minimum(size - 1)
-        flat = (idx[:, 2].view(-1, 1, 1, 2) * (U * V) + uv[:, 0].view(-1, 2, 1, 1) * V
-                + uv[:, 1].view(-1, 1, 2, 1))  # [N, 2u, 2v, 2r]
-        val = self.log_prob.reshape(-1).take(flat).to(xya.dtype)
-        ok = (inside[:, 0].view(-1, 2, 1, 1) & inside[:, 1].view(-1, 1, 2, 1)) & (val >= floor)  # NaN/-inf fail
-        val = torch.where(ok, val, floor)
-        weight = w[:, 0].view(-1, 2, 1, 1) * w[:, 1].view(-1, 1, 2, 1) * w[:, 2].view(-1, 1, 1, 2)
-        out = (weight * val).sum(dim=(1, 2, 3))
-        return torch.where(finite, out, floor)
+        uv = np.clip(idx[:, :2], 0, size - 1)
+        flat = (idx[:, 2].reshape(-1, 1, 1, 2) * (U * V) + uv[:, 0].reshape(-1, 2, 1, 1) * V
+                + uv[:, 1].reshape(-1, 1, 2, 1))  # [N, 2u, 2v, 2r]
+        val = self.log_prob.detach().cpu().reshape(-1).numpy().take(flat).astype(dt, copy=False)
+        with np.errstate(invalid="ignore"):  # NaN compares False: it fails like -inf
+            ok = inside[:, 0].reshape(-1, 2, 1, 1) & inside[:, 1].reshape(-1, 1, 2, 1) & (val >= floor)
+        val = np.where(ok, val, dt.type(floor))
+        weight = w[:, 0].reshape(-1, 2, 1, 1) * w[:, 1].reshape(-1, 1, 2, 1) * w[:, 2].reshape(-1, 1, 1, 2)
+        out = (weight * val).reshape(-1, 8).sum(axis=1)
+        return torch.from_numpy(np.where(finite, out, dt.type(floor)))
 
     def sample(self, n: int, generator: torch.Generator) -> Tensor:
         """Draw ``n`` poses [n, 3] float64 (x, y, alpha in [-pi, pi)) with probability exp(log_prob).

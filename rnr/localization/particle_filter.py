@@ -269,10 +269,11 @@ class ParticleFilter:
         inject = torch.rand(n, generator=self.generator, dtype=torch.float64) < p_inject if p_inject > 0 else None
         k = int(inject.sum()) if inject is not None else 0
         self.last_injected = k
-        self.last_resampled = k > 0 or self.n_eff < cfg.resample_ratio * n
+        weights = self.weights
+        self.last_resampled = k > 0 or float(1.0 / (weights ** 2).sum()) < cfg.resample_ratio * n  # N_eff
         if self.last_resampled:
             u0 = float(torch.rand((), generator=self.generator, dtype=torch.float64))
-            self.particles = self.particles[systematic_resample(self.weights, u0)]
+            self.particles = self.particles[systematic_resample(weights, u0)]
             self.log_weights = torch.full((n,), -math.log(n), dtype=torch.float64)
         if k > 0:  # AMCL injects during resampling; drawn from the current heatmap ("sensor resetting")
             self.particles[inject] = heatmap.sample(k, self.generator)

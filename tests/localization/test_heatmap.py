@@ -40,6 +40,13 @@ def test_lookup_equals_reference_and_is_finite():
     assert torch.isfinite(fast).all()
     torch.testing.assert_close(fast, ref, rtol=0, atol=1e-9)
     assert fast[0] == -20.0
+    # float32 poses give float32 values, equal to the float64 ones up to float32 rounding of the poses
+    fast32 = hm.lookup(xya.float(), log_floor=-20.0)
+    assert fast32.dtype == torch.float32 and torch.isfinite(fast32).all()
+    torch.testing.assert_close(fast32.double(), lookup_reference(hm, xya.float().double(), -20.0), rtol=0, atol=1e-4)
+    # NaN entries of the heatmap count as the floor, like -inf
+    nan = Heatmap(hm.log_prob.masked_fill(~torch.isfinite(hm.log_prob), math.nan), hm.origin_xy, hm.cell_size)
+    torch.testing.assert_close(nan.lookup(xya, -20.0), fast, rtol=0, atol=0)
 
 
 def test_lookup_hits_cell_values_at_centres_and_wraps_yaw():
