@@ -75,8 +75,8 @@ class Heatmap:
         ``log_floor``, so the result is always finite (a non-finite pose gives ``log_floor`` too).
 
         Computed in NumPy on the CPU: the filter's 1 000 particles make some 40 small array operations, and
-        NumPy's per-operation overhead is a fraction of torch's (measured: about 1.5x faster; the loop
-        reference :func:`lookup_reference` holds it equal).
+        NumPy's per-operation overhead is a fraction of torch's (measured on a 2-core AMD EPYC: 1.6-2.3x faster
+        than the torch version it replaced; the loop reference :func:`lookup_reference` holds it equal).
         """
         if xya.dim() != 2 or xya.shape[1] != 3:
             raise ValueError(f"Heatmap.lookup expects poses [N, 3], got {tuple(xya.shape)}")

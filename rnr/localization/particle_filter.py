@@ -37,6 +37,11 @@ from rnr.localization.heatmap import Heatmap
 from rnr.localization.pose import apply_delta, wrap_angle
 
 
+def effective_sample_size(weights: Tensor) -> float:
+    """N_eff = 1 / sum w^2 of normalised ``weights`` [N]."""
+    return float(1.0 / (weights ** 2).sum())
+
+
 def systematic_resample(weights: Tensor, u0: float) -> Tensor:
     """Low-variance resampling: indices [N] (int64) of normalised ``weights`` [N] at positions (m + u0) / N.
 
@@ -206,7 +211,7 @@ class ParticleFilter:
     @property
     def n_eff(self) -> float:
         """Effective sample size 1 / sum w^2."""
-        return float(1.0 / (self.weights ** 2).sum())
+        return effective_sample_size(self.weights)
 
     def initialise(self, heatmap: Heatmap) -> None:
         """Draw ``cfg.particles`` particles from ``heatmap`` with equal weights."""
@@ -270,7 +275,7 @@ class ParticleFilter:
         k = int(inject.sum()) if inject is not None else 0
         self.last_injected = k
         weights = self.weights
-        self.last_resampled = k > 0 or float(1.0 / (weights ** 2).sum()) < cfg.resample_ratio * n  # N_eff
+        self.last_resampled = k > 0 or effective_sample_size(weights) < cfg.resample_ratio * n
         if self.last_resampled:
             u0 = float(torch.rand((), generator=self.generator, dtype=torch.float64))
             self.particles = self.particles[systematic_resample(weights, u0)]

@@ -31,11 +31,6 @@ GSN_NOTE = ("The rendering baselines cost what their renderer costs: the paper's
             "the GSN-sized rows time them again at configs/paper.yaml's renderer sizes (8 layers x 128, 64 "
             "samples), in the same run. Our localizer renders nothing.")
 
-
-def _present(bench: dict[str, Any], keys: tuple[str, ...]) -> list[str]:
-    """``keys`` followed by those GSN rows whose base key is among them and that were measured."""
-    extra = [k for k, base in GSN.items() if base in keys and bench.get(k) is not None]
-    return [*keys, *extra]
 # The paper's run times (i7-10875H + RTX 2070 Super): F_reg 12.1 ms (82.6 Hz), localization w/ PF
 # 33.8 ms (29.6 Hz, ScanNet size), Loc-NeRF 2340 ms (0.43 Hz), optimisation 248 ms (4.03 Hz, Kinect
 # size, against RNR-Nav's 39.4 ms there: "more than six times faster").
@@ -43,6 +38,12 @@ PAPER_BENCH: dict[str, float] = {
     "f_reg_ms": 12.1, "localization_pf_ms": 33.8, "loc_nerf_ms": 2340.0, "optim_ms": 248.0,
     "loc_nerf_ratio": 2340.0 / 33.8, "optim_ratio": 248.0 / 39.4,
 }
+
+
+def _present(bench: dict[str, Any], keys: tuple[str, ...]) -> list[str]:
+    """``keys`` followed by those GSN rows whose base key is among them and that were measured."""
+    extra = [k for k, base in GSN.items() if base in keys and bench.get(k) is not None]
+    return [*keys, *extra]
 
 
 def bench_metrics(data: Any, path: Path | str) -> tuple[dict[str, Any], str]:
