@@ -210,6 +210,11 @@ navigation:
   goal_scan_sigma_m: 0.1
   goal_scan_kappa: 20.0
   goal_yaw_sweep: true         # rnr_nav_check: each candidate cell also tried at its best-fitting yaw bin
+  goal_search: true             # rnr_nav_check: candidates also from a scan search of the whole occupancy map
+  goal_search_stride_m: 0.25
+  goal_search_yaw_bins: 36
+  goal_search_modes: 64
+  goal_search_points: 100
   goal_refine_m: 0.25
   goal_refine_deg: 10.0
   goal_min_inliers: 0.5

@@ -18,9 +18,16 @@ obstacle band land on the occupancy map's obstacles and its floor points on free
    log-likelihood is ``sum log p / kappa`` (``kappa`` > 1: neighbouring pixels are not independent).
    With ``goal_yaw_sweep`` each candidate's cell is also tried at every heatmap yaw bin, and the bin its
    depth fits best (heatmap log-probability + scan log-likelihood) joins the candidates (:func:`yaw_sweep`).
+   With ``goal_search`` the candidates also include the best poses of an exhaustive search that does not
+   look at the heatmap (:func:`scan_search`): the scan's likelihood at every free cell of a
+   ``goal_search_stride_m`` grid and ``goal_search_yaw_bins`` yaws, non-maximum suppressed.  A goal image
+   with little valid depth in range (Laboratory plant_pillar looks across the room: a pillar and a shelf)
+   gives a heatmap with no mode near the truth among its first hundreds, yet the search finds the place;
+   such a candidate's heatmap term is the entry under it (:func:`heatmap_log_prob_at`).
 4. **Refinement**: each candidate moves to the best of a 5 x 5 x 5 grid of offsets (±``refine_m``,
    ±``refine_deg``), then again at 0.4 x that spacing.
-5. **Choice**: the candidate with the highest ``log_prob + log-likelihood``; its **inlier share** (obstacle
+5. **Choice**: the candidate with the highest ``log_prob + log-likelihood`` (+ the keyframes' photometric
+   term, :mod:`rnr.navigation.keyframes`); its **inlier share** (obstacle
    points within 2 sigma of an obstacle, floor points on free cells) and its **margin** (how many nats it
    beats the best candidate farther than ``goal_margin_m`` from it by) are what a navigator can refuse a
    goal by: a goal that fits nowhere, or equally well in two places (a symmetric corridor).
@@ -49,6 +56,10 @@ from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap, classify_dept
 
 Z_HIT, Z_RAND = 0.9, 0.1
 _REFINE_SCALES = (1.0, 0.4)
+_SEARCH_CHUNK = 8192
+"""Poses scored at a time by :func:`scan_search` (bounds its [poses, points] arrays)."""
+_SEARCH_SHORTLIST = 50
+""":func:`scan_search` runs its non-maximum suppression over this many x ``goal_search_modes`` best poses."""
 
 
 @dataclass
@@ -200,6 +211,73 @@ def yaw_sweep(hm: Heatmap, field: LikelihoodField, scan: Scan, poses: np.ndarray
                                                            lp[best[new], u[new], v[new]]])
 
 
+def search_grid(field: LikelihoodField, stride_m: float, yaw_bins: int) -> np.ndarray:
+    """The poses [M, 3] of the exhaustive scan search: the centre cell of every ``stride_m`` block of the
+    occupancy grid that is free, at ``yaw_bins`` yaws ``2 pi b / yaw_bins``."""
+    occ = field.occupancy
+    s = max(1, int(round(stride_m / occ.resolution)))
+    off = s // 2
+    uv = np.argwhere(field.free[off::s, off::s]) * s + off  # [C, 2]
+    xy = occ.cell_to_world(uv)
+    yaws = 2 * math.pi * np.arange(yaw_bins) / yaw_bins
+    return np.concatenate([np.repeat(xy, yaw_bins, axis=0), np.tile(yaws, len(xy))[:, None]], axis=1)
+
+
+def pose_nms(poses: np.ndarray, scores: np.ndarray, k: int, radius_m: float, radius_deg: float) -> np.ndarray:
+    """Indices [k'] (k' <= k) of greedy non-maximum suppression: the best-scoring pose of ``poses`` [M, 3]
+    (``scores`` [M], non-finite never chosen) is kept and suppresses every pose within ``radius_m`` and
+    ``radius_deg`` (circular yaw) of it, then the best of the rest, and so on."""
+    alive = np.isfinite(scores)
+    order = np.argsort(-np.where(alive, scores, -np.inf), kind="stable")
+    keep: list[int] = []
+    yaw_tol = math.radians(radius_deg)
+    for i in order:
+        if len(keep) >= k:
+            break
+        if not alive[i]:
+            continue
+        keep.append(int(i))
+        near = (np.hypot(poses[:, 0] - poses[i, 0], poses[:, 1] - poses[i, 1]) < radius_m) & \
+            (np.abs(wrap_angle(poses[:, 2] - poses[i, 2])) < yaw_tol)
+        alive &= ~near
+    return np.array(keep, dtype=np.int64)
+
+
+def scan_search(field: LikelihoodField, scan: Scan, cfg: NavigationConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Goal candidates that do not come from the heatmap: the scan (thinned to ``goal_search_points`` per
+    class) scored on every pose of :func:`search_grid` (``goal_search_stride_m``, ``goal_search_yaw_bins``),
+    and the ``goal_search_modes`` best after :func:`pose_nms` (radius two grid strides and two yaw bins)
+    -> (xya [k, 3], scan log-likelihood [k] of the thinned scan)."""
+    grid = search_grid(field, cfg.goal_search_stride_m, cfg.goal_search_yaw_bins)
+    if len(grid) == 0 or len(scan) == 0:
+        return np.zeros((0, 3)), np.zeros(0)
+    thin = Scan(_thin(scan.obstacle, cfg.goal_search_points), _thin(scan.floor, cfg.goal_search_points))
+    ll = np.concatenate([field.log_likelihood(grid[i:i + _SEARCH_CHUNK], thin)
+                         for i in range(0, len(grid), _SEARCH_CHUNK)])
+    top = np.argsort(-ll, kind="stable")[:_SEARCH_SHORTLIST * cfg.goal_search_modes]  # NMS over the best only
+    keep = top[pose_nms(grid[top], ll[top], cfg.goal_search_modes, 2 * cfg.goal_search_stride_m,
+                        2 * 360.0 / cfg.goal_search_yaw_bins)]
+    return grid[keep], ll[keep]
+
+
+def heatmap_log_prob_at(hm: Heatmap, poses: np.ndarray) -> np.ndarray:
+    """log H [k] of the entry (cell, nearest yaw bin) under each pose [k, 3]; off the map, unobserved or NaN
+    entries give the heatmap's smallest finite value (a candidate the heatmap does not support)."""
+    lp = hm.log_prob.detach().double().numpy()
+    R, U, V = lp.shape
+    finite = lp[np.isfinite(lp)]
+    low = float(finite.min()) if finite.size else -math.inf
+    x0, y0 = hm.origin_xy
+    poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+    u = np.floor((poses[:, 0] - x0) / hm.cell_size).astype(np.int64)
+    v = np.floor((poses[:, 1] - y0) / hm.cell_size).astype(np.int64)
+    r = np.round(np.mod(poses[:, 2], 2 * math.pi) / (2 * math.pi / R)).astype(np.int64) % R
+    inside = (u >= 0) & (u < U) & (v >= 0) & (v < V)
+    val = np.full(len(poses), low)
+    val[inside] = lp[r[inside], u[inside], v[inside]]
+    return np.where(np.isfinite(val), val, low)
+
+
 def refine_poses(field: LikelihoodField, scan: Scan, poses: np.ndarray, step_m: float, step_deg: float
                  ) -> tuple[np.ndarray, np.ndarray]:
     """Coarse-to-fine grid search of each pose [N, 3] within ±``step_m`` and ±``step_deg`` (5 x 5 x 5 offsets,
@@ -252,6 +330,10 @@ def check_goal(hm: Heatmap, field: LikelihoodField, scan: Scan, cfg: NavigationC
         raise ValueError("check_goal: the heatmap has no finite entry")
     if cfg.goal_yaw_sweep:
         poses, log_prob = yaw_sweep(hm, field, scan, poses, log_prob)
+    if cfg.goal_search:
+        found, _ = scan_search(field, scan, cfg)
+        poses = np.concatenate([poses, found])
+        log_prob = np.concatenate([log_prob, heatmap_log_prob_at(hm, found)])
     refined, ll = refine_poses(field, scan, poses, cfg.goal_refine_m, cfg.goal_refine_deg)
     total = log_prob + ll
     photo = None

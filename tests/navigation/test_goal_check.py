@@ -1,6 +1,7 @@
 """The goal check: the vectorised likelihood field equals its loop reference; the goal depth's points are
 classified like the occupancy map's; of two heatmap modes the one the scan fits wins even when the other is
-stronger; a navigator refuses a goal below its locator's own confidence threshold."""
+stronger; the exhaustive scan search finds a goal the heatmap misses; a navigator refuses a goal below its
+locator's own confidence threshold."""
 
 from __future__ import annotations
 
@@ -19,15 +20,20 @@ from rnr.navigation.goal_check import (
     Scan,
     check_goal,
     heatmap_candidates,
+    heatmap_log_prob_at,
+    pose_nms,
     refine_poses,
     scan_from_depth,
     scan_log_likelihood_reference,
+    scan_search,
+    search_grid,
     yaw_sweep,
 )
 from rnr.navigation.navigator import GoalNotFound, Navigator
 from rnr.navigation.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
 
-CFG = NavigationConfig(look_around_steps=0)
+CFG = NavigationConfig(look_around_steps=0, goal_search=False)
+"""The heatmap's candidates only; the exhaustive scan search (``goal_search``) has its own tests below."""
 K = np.array([[128.0, 0.0, 75.5], [0.0, 128.0, 56.0], [0.0, 0.0, 1.0]])
 
 
@@ -160,11 +166,11 @@ def test_yaw_sweep_adds_each_cells_best_fitting_yaw_after_the_candidates():
 
 def test_the_yaw_sweep_finds_a_goal_whose_heatmap_yaw_is_70_degrees_off():
     field, scan, hm, truth = _right_cell_wrong_yaw()
-    cfg = NavigationConfig(look_around_steps=0, goal_candidates=2)
+    cfg = NavigationConfig(look_around_steps=0, goal_candidates=2, goal_search=False)
     found = check_goal(hm, field, scan, cfg)
     assert abs(math.remainder(found.xya[2] - truth[2], 2 * math.pi)) < math.radians(4.0)
     assert np.hypot(*(found.xya[:2] - truth[:2])) < 0.15 and found.inliers > 0.9
-    off = NavigationConfig(look_around_steps=0, goal_candidates=2, goal_yaw_sweep=False)
+    off = NavigationConfig(look_around_steps=0, goal_candidates=2, goal_yaw_sweep=False, goal_search=False)
     without = check_goal(hm, field, scan, off)
     assert abs(math.remainder(without.xya[2] - truth[2], 2 * math.pi)) > math.radians(40.0)  # refinement: +-10 deg
 
@@ -224,3 +230,73 @@ def test_a_goal_two_places_explain_equally_is_refused_as_ambiguous():
     locate = CheckedGoal(HeatmapOnly(Heatmap(lp, (0.0, 0.0), 0.25)), single, K, CFG)
     xya, inliers = locate(np.zeros((113, 152, 3), np.uint8), depth, None)
     assert abs(xya[0] - 1.5) < 0.3 and xya[1] < 1.1 and inliers > 0.9 and locate.last.margin >= CFG.goal_min_margin
+
+
+def test_the_search_grid_is_every_free_block_centre_at_every_yaw():
+    occ = l_room()
+    field = LikelihoodField(occ, CFG.goal_scan_sigma_m, CFG.goal_scan_kappa)
+    grid = search_grid(field, 0.25, 12)
+    cells = occ.world_to_cell(grid[:, :2])
+    assert (occ.state[cells[:, 0], cells[:, 1]] == FREE).all()
+    assert ((cells - 2) % 5 == 0).all()  # centre cell of each 5 x 5 block of 0.05 m cells
+    expected = int((occ.state[2::5, 2::5] == FREE).sum())
+    assert len(grid) == 12 * expected
+    np.testing.assert_allclose(np.unique(grid[:, 2]), 2 * math.pi * np.arange(12) / 12)
+
+
+def test_pose_nms_keeps_the_best_first_and_suppresses_its_neighbours():
+    rng = np.random.default_rng(0)
+    poses = np.concatenate([rng.uniform(0, 3, (400, 2)), rng.uniform(-math.pi, math.pi, (400, 1))], 1)
+    scores = rng.normal(size=400)
+    scores[7] = np.nan
+    keep = pose_nms(poses, scores, 25, 0.5, 20.0)
+    assert 7 not in keep and len(keep) == 25
+    assert (np.diff(scores[keep]) <= 0).all()
+    assert keep[0] == int(np.nanargmax(scores))
+    for a in range(len(keep)):  # no kept pose lies within both radii of a better kept one
+        for b in range(a):
+            i, j = keep[a], keep[b]
+            close = np.hypot(*(poses[i, :2] - poses[j, :2])) < 0.5 and \
+                abs(math.remainder(poses[i, 2] - poses[j, 2], 2 * math.pi)) < math.radians(20.0)
+            assert not close
+    # every pose scoring above the last kept one was kept or is near a better kept one
+    last = scores[keep[-1]]
+    for i in np.nonzero(scores > last)[0]:
+        if i in keep:
+            continue
+        near = [np.hypot(*(poses[i, :2] - poses[j, :2])) < 0.5 and
+                abs(math.remainder(poses[i, 2] - poses[j, 2], 2 * math.pi)) < math.radians(20.0)
+                for j in keep if scores[j] >= scores[i]]
+        assert any(near)
+
+
+def test_heatmap_log_prob_at_reads_the_nearest_bin_and_floors_unsupported_poses():
+    lp = torch.full((36, 8, 8), -math.inf)
+    lp[3, 2, 5], lp[4, 2, 5], lp[0, 7, 7] = -1.0, -2.0, -9.0
+    hm = Heatmap(lp, (1.0, 2.0), 0.25)
+    at = heatmap_log_prob_at(hm, np.array([[1.6, 3.4, math.radians(31.0)],  # cell (2, 5), bin 3 (30 deg)
+                                           [1.6, 3.4, math.radians(39.0)],  # ... bin 4 (40 deg)
+                                           [1.6, 3.4, math.radians(200.0)],  # an unobserved bin
+                                           [-5.0, 3.4, 0.0]]))  # off the map
+    np.testing.assert_allclose(at, [-1.0, -2.0, -9.0, -9.0])
+
+
+def test_the_search_finds_a_goal_whose_place_the_heatmap_misses():
+    occ = l_room()
+    field = LikelihoodField(occ, CFG.goal_scan_sigma_m, CFG.goal_scan_kappa)
+    truth = np.array([3.6, 2.9, math.radians(40.0)])
+    scan = box_corner_scan(truth)
+    lp = torch.full((36, 32, 24), -math.inf)
+    lp[30, 8, 18] = -0.5  # the heatmap's only mode, (2.1, 4.6) facing 300 deg: nothing there fits
+    hm = Heatmap(lp, (0.0, 0.0), 0.25)
+    search = NavigationConfig(look_around_steps=0, goal_search=True, goal_search_modes=16)
+    found, ll = scan_search(field, scan, search)
+    assert len(found) == 16 and (np.diff(ll) <= 0).all()
+    assert np.hypot(*(found[0, :2] - truth[:2])) < 0.3  # the best grid pose lies next to the truth
+    checked = check_goal(hm, field, scan, search)
+    assert checked.chosen >= 1  # a searched candidate, not the heatmap's mode
+    assert np.hypot(*(checked.xya[:2] - truth[:2])) < 0.15
+    assert abs(math.remainder(checked.xya[2] - truth[2], 2 * math.pi)) < math.radians(4.0)
+    assert checked.inliers > 0.9
+    without = check_goal(hm, field, scan, CFG)
+    assert np.hypot(*(without.xya[:2] - truth[:2])) > 1.0

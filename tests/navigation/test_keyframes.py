@@ -5,6 +5,7 @@ checked goal locator picks the right box, and refuses a goal image of a box the 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -18,7 +19,8 @@ from rnr.navigation.methods import CheckedGoal
 from rnr.navigation.navigator import GoalNotFound
 from tests.navigation.test_goal_check import HeatmapOnly, K, symmetric_room
 
-CFG = NavigationConfig(look_around_steps=0)
+CFG = NavigationConfig(look_around_steps=0, goal_search=False)
+"""The heatmap's candidates only (the scan search's case is the last part of the checked-goal test)."""
 TILT = CameraTilt(0.45, 0.0, 0.0)
 H, W = 113, 152
 GREY, RED, BLUE, GREEN = (128, 128, 128), (200, 40, 40), (40, 40, 200), (40, 200, 40)
@@ -132,6 +134,13 @@ def test_a_checked_goal_with_keyframes_picks_the_box_it_saw_and_refuses_a_foreig
     with pytest.raises(GoalNotFound, match="goal_min_photo") as err:
         locate(rgb_g, depth_g, TILT)
     assert err.value.reason == "no_match" and err.value.confidence < CFG.goal_min_photo
+    # with the scan search the candidates cover the whole room: the red box's four faces look alike, so the
+    # goal may be found before any of them, but never before the blue box
+    search = CheckedGoal(HeatmapOnly(two_box_heatmap()), symmetric_room(), K, replace(CFG, goal_search=True), kf)
+    xya, share = search(rgb, depth, TILT)
+    ahead = xya[:2] + 1.0 * np.array([math.cos(xya[2]), math.sin(xya[2])])  # the face 1 m ahead
+    assert 0.9 < ahead[0] < 2.1 and 1.4 < ahead[1] < 2.6 and share > 0.9  # on the red box (x 1-2, y 1.5-2.5)
+    assert len(search.last.candidates) > len(locate.last.candidates)
 
 
 def test_keyframes_of_mismatched_shapes_are_refused():

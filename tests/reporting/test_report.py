@@ -276,7 +276,7 @@ def test_real_overlays_are_detected():
 def test_the_occupancy_check_row_appears_when_navigation_json_has_it(tmp_path):
     nav = navigation_json()
     nav["navigation"]["rnr_nav_check"] = {"laboratory": {"k": 12, "n": 20}, "corridor": {"k": 3, "n": 12},
-                                          "loc_ms": 55.0}
+                                          "loc_ms": 55.0, "goal_s": 12.5}
     write_inputs(tmp_path, **{"reports/navigation.json": nav})
     report, readme = build(tmp_path)
     tables = tmp_path / "reports/tables"
@@ -284,6 +284,8 @@ def test_the_occupancy_check_row_appears_when_navigation_json_has_it(tmp_path):
     assert "| RNR-Nav + goal check (beyond the paper) | Laboratory | 60.0 (12/20) | – | 55.0 (18.18 Hz) | – |" \
         in nav_md
     assert "| **Total** | **46.9 (15/32)** | – |" in nav_md
+    assert "Locating the goal image (once per episode, median): RNR-Nav + goal check (beyond the paper) 12.50 s." \
+        in nav_md  # the only row that says how long it took
     tex = (tables / "navigation.tex").read_text()
     assert r"+ goal check" in tex and tex.count(r"\midrule") == 3
     assert "RNR-Nav + goal check" in readme and "15 of 32 episodes" in readme
