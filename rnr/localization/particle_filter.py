@@ -248,7 +248,8 @@ class ParticleFilter:
         std = torch.tensor([self.cfg.motion_noise_xy, self.cfg.motion_noise_xy,
                             math.radians(self.cfg.motion_noise_yaw_deg)], dtype=torch.float64)
         noisy = torch.from_numpy(d) + torch.randn(n, 3, generator=self.generator, dtype=torch.float64) * std
-        self.particles = apply_delta(self.particles, noisy)
+        self.particles = torch.from_numpy(apply_delta(self.particles.numpy(), noisy.numpy()))  # NumPy: 1 000
+        # particles are too few for torch's per-operation overhead
 
     def update(self, heatmap: Heatmap, extra_log_likelihood: Callable[[Tensor], Tensor] | None = None) -> None:
         """Weigh the particles by ``heatmap`` (plus ``extra_log_likelihood(particles [N, 3]) -> [N]`` when given,
