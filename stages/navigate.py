@@ -79,7 +79,7 @@ def main(cfg: Config) -> str:
         ms = [m for r in res for m in r.loc_ms]
         row["loc_ms"] = float(np.median(ms)) if ms else None  # None: no episode got as far as localizing
         row["loc_ms_mean"] = float(np.mean(ms)) if ms else None
-        row["goal_s"] = float(np.median([r.goal_s for r in res])) if res else None  # locating the goal image
+        row["goal_ms"] = float(np.median([r.goal_ms for r in res])) if res else None  # locating the goal image
         table[method] = row
     failures = {m: {r.reason: sum(x.reason == r.reason for x in res) for r in res} for m, res in results.items()}
     episodes = [{k: v for k, v in r.summary().items() if k not in ("truth", "estimates", "actions", "events")}
@@ -91,7 +91,7 @@ def main(cfg: Config) -> str:
                                 "episodes": episodes, "seconds": round(time.perf_counter() - t0, 1)})
     return "; ".join(f"{LABELS[m]}: {t['total']['k']}/{t['total']['n']} (lab {t['laboratory']['k']}/"
                      f"{t['laboratory']['n']}, corridor {t['corridor']['k']}/{t['corridor']['n']}), "
-                     f"loc {_ms(t['loc_ms'])} ms, goal located in {_ms(t['goal_s'])} s" for m, t in table.items())
+                     f"loc {_ms(t['loc_ms'])} ms, goal located in {_ms(t['goal_ms'])} ms" for m, t in table.items())
 
 
 def _ms(value: float | None) -> str:

@@ -57,8 +57,8 @@ class EpisodeResult:
     goal_estimate: np.ndarray | None
     goal_error_m: float
     events: list[dict] = field(default_factory=list)
-    goal_s: float = math.nan
-    """Seconds ``Navigator.set_goal`` took to locate the goal image (refusals included)."""
+    goal_ms: float = math.nan
+    """Milliseconds ``Navigator.set_goal`` took to locate the goal image (refusals included)."""
 
     def summary(self) -> dict:
         """JSON-ready record (tracks rounded to the millimetre)."""
@@ -66,7 +66,7 @@ class EpisodeResult:
                 "success": self.success, "reason": self.reason, "steps": self.steps,
                 "final_error_m": round(self.final_error_m, 4), "goal_error_m": round(self.goal_error_m, 4),
                 "loc_ms_median": round(float(np.median(self.loc_ms)), 3) if self.loc_ms else None,
-                "goal_s": round(self.goal_s, 3),
+                "goal_ms": round(self.goal_ms, 3),
                 "truth": np.round(self.truth, 4).tolist(), "estimates": np.round(self.estimates, 4).tolist(),
                 "goal_estimate": None if self.goal_estimate is None else np.round(self.goal_estimate, 4).tolist(),
                 "actions": self.actions,
@@ -101,7 +101,7 @@ def run_episode(robot: SimRobot, navigator: Navigator, env: str, method: str, st
         goal_est = navigator.set_goal(goal_rgb, _as_recorded(goal_depth), robot.tilt)
     except GoalNotFound as err:
         reason = f"goal_not_found:{err.reason}"
-    goal_s = time.perf_counter() - t_goal
+    goal_ms = (time.perf_counter() - t_goal) * 1000.0
     origin = robot.pose.copy()
     odo_prev, delta = None, None
     action = Action.STOP
@@ -138,7 +138,7 @@ def run_episode(robot: SimRobot, navigator: Navigator, env: str, method: str, st
                          steps=len(actions), final_error_m=error, truth=np.array(truth).reshape(-1, 3),
                          estimates=np.array(estimates).reshape(-1, 3), actions=actions, loc_ms=loc_ms,
                          goal_estimate=goal_est, goal_error_m=goal_error, events=list(navigator.events),
-                         goal_s=goal_s)
+                         goal_ms=goal_ms)
 
 
 class EpisodeRecorder:

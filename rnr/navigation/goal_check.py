@@ -100,6 +100,9 @@ class LikelihoodField:
             self.distance = np.full(occupancy.shape, np.inf)
         """[U, V] metres from each cell centre to the nearest occupied cell centre."""
         self.free = occupancy.state == FREE
+        self._log_obstacle = np.log(Z_HIT * np.exp(-0.5 * (self.distance / self.sigma) ** 2) + Z_RAND)  # [U, V]
+        self._log_floor = np.where(self.free, math.log(Z_HIT + Z_RAND), math.log(Z_RAND))  # [U, V]
+        """log p of an obstacle / floor point in each cell, as :meth:`point_probabilities` gives them."""
 
     def _cells(self, poses: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """World cells of body points ``pts`` [P, 2] at ``poses`` [N, 3] -> (u, v clipped [N, P], inside [N, P])."""
@@ -107,9 +110,11 @@ class LikelihoodField:
         wx = poses[:, :1] + c * pts[None, :, 0] - s * pts[None, :, 1]
         wy = poses[:, 1:2] + s * pts[None, :, 0] + c * pts[None, :, 1]
         occ = self.occupancy
-        uv = occ.world_to_cell(np.stack([wx, wy], axis=-1))
-        inside = occ.contains(uv)
-        return np.clip(uv[..., 0], 0, occ.shape[0] - 1), np.clip(uv[..., 1], 0, occ.shape[1] - 1), inside
+        (x0, y0), res, (U, V) = occ.origin_xy, occ.resolution, occ.shape
+        u = np.floor((wx - x0) / res)  # eq. 1 as rnr.geometry.point_to_cell, one coordinate at a time
+        v = np.floor((wy - y0) / res)
+        inside = (u >= 0) & (u < U) & (v >= 0) & (v < V)
+        return np.clip(u, 0, U - 1).astype(np.intp), np.clip(v, 0, V - 1).astype(np.intp), inside
 
     def point_probabilities(self, poses: np.ndarray, scan: Scan) -> tuple[np.ndarray, np.ndarray]:
         """(obstacle p [N, P], floor p [N, F]) of ``scan`` at ``poses`` [N, 3]."""
@@ -123,8 +128,12 @@ class LikelihoodField:
 
     def log_likelihood(self, poses: np.ndarray, scan: Scan) -> np.ndarray:
         """[N] ``sum log p / kappa`` of ``scan`` at each of ``poses`` [N, 3]."""
-        p_obs, p_floor = self.point_probabilities(poses, scan)
-        return (np.log(p_obs).sum(1) + np.log(p_floor).sum(1)) / self.kappa
+        poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
+        log_rand = math.log(Z_RAND)
+        u, v, inside = self._cells(poses, scan.obstacle)
+        total = np.where(inside, self._log_obstacle[u, v], log_rand).sum(1)
+        u, v, inside = self._cells(poses, scan.floor)
+        return (total + np.where(inside, self._log_floor[u, v], log_rand).sum(1)) / self.kappa
 
     def inlier_share(self, pose: np.ndarray, scan: Scan) -> float:
         """Share of ``scan``'s points that fit at ``pose`` [3]: obstacle points within 2 sigma of an obstacle,

@@ -83,6 +83,8 @@ class KeyframeAppearance:
         self.rgb = rgb.astype(np.float32) / 255.0
         self.depth = np.where(np.isfinite(depth), depth, 0.0).astype(np.float32)
         self.T_cw = np.linalg.inv(poses)
+        self._rotations = np.ascontiguousarray(self.T_cw[:, :3, :3].transpose(2, 0, 1).reshape(3, -1))
+        """[3, N * 3]: ``world [P, 3] @ this`` is every keyframe's rotation of the points in one matrix product."""
         self.K = np.asarray(K, dtype=np.float64)
         self.cfg = cfg
 
@@ -106,7 +108,8 @@ class KeyframeAppearance:
         out = np.empty(len(poses_xya))
         for m, T in enumerate(T_wc):
             world = transform_points(T, points.camera)  # [P, 3]
-            cam = np.einsum("nij,pj->npi", self.T_cw[:, :3, :3], world) + self.T_cw[:, None, :3, 3]  # [N, P, 3]
+            # [N, P, 3]: R_n world_p + t_n for every keyframe n (one matrix product; einsum took 37 ms per pose)
+            cam = (world @ self._rotations).reshape(len(world), N, 3).transpose(1, 0, 2) + self.T_cw[:, None, :3, 3]
             uv, z = project(cam, K)
             iu, iv, inside = _pixels(uv, W, H)
             d = self.depth[frames, iv, iu]  # [N, P]

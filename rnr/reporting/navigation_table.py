@@ -107,10 +107,10 @@ def navigation_markdown(nav: dict[str, Any]) -> str:
                  "likelihood field. With `navigation.start_check` the first frame is located the same way (again "
                  "every `navigation.start_check_every` steps of the first look-around until found) and the filter "
                  "starts there, without particle injection afterwards unless `navigation.track_recovery`.\n")
-    timed = [m for m in _rows(nav) if isinstance(nav[m].get("goal_s"), float)]
+    timed = [m for m in _rows(nav) if isinstance(nav[m].get("goal_ms"), float)]
     if timed:
         text += ("\nLocating the goal image (once per episode, median): "
-                 + ", ".join(f"{METHOD_LABELS[m]} {nav[m]['goal_s']:.2f} s" for m in timed) + ".\n")
+                 + ", ".join(f"{METHOD_LABELS[m]} {nav[m]['goal_ms'] / 1000.0:.2f} s" for m in timed) + ".\n")
     return text
 
 

@@ -276,7 +276,7 @@ def test_real_overlays_are_detected():
 def test_the_occupancy_check_row_appears_when_navigation_json_has_it(tmp_path):
     nav = navigation_json()
     nav["navigation"]["rnr_nav_check"] = {"laboratory": {"k": 12, "n": 20}, "corridor": {"k": 3, "n": 12},
-                                          "loc_ms": 55.0, "goal_s": 12.5}
+                                          "loc_ms": 55.0, "goal_ms": 12500.0}
     write_inputs(tmp_path, **{"reports/navigation.json": nav})
     report, readme = build(tmp_path)
     tables = tmp_path / "reports/tables"
