@@ -100,9 +100,10 @@ class LikelihoodField:
             self.distance = np.full(occupancy.shape, np.inf)
         """[U, V] metres from each cell centre to the nearest occupied cell centre."""
         self.free = occupancy.state == FREE
-        self._log_obstacle = np.log(Z_HIT * np.exp(-0.5 * (self.distance / self.sigma) ** 2) + Z_RAND)  # [U, V]
-        self._log_floor = np.where(self.free, math.log(Z_HIT + Z_RAND), math.log(Z_RAND))  # [U, V]
-        """log p of an obstacle / floor point in each cell, as :meth:`point_probabilities` gives them."""
+        self._p_obstacle = Z_HIT * np.exp(-0.5 * (self.distance / self.sigma) ** 2) + Z_RAND  # [U, V]
+        self._p_floor = np.where(self.free, Z_HIT + Z_RAND, Z_RAND)  # [U, V]
+        """p of an obstacle / floor point in each cell of the grid (a point off the grid has ``Z_RAND``)."""
+        self._log_obstacle, self._log_floor = np.log(self._p_obstacle), np.log(self._p_floor)
 
     def _cells(self, poses: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """World cells of body points ``pts`` [P, 2] at ``poses`` [N, 3] -> (u, v clipped [N, P], inside [N, P])."""
@@ -120,11 +121,9 @@ class LikelihoodField:
         """(obstacle p [N, P], floor p [N, F]) of ``scan`` at ``poses`` [N, 3]."""
         poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
         u, v, inside = self._cells(poses, scan.obstacle)
-        d = self.distance[u, v]
-        p_obs = np.where(inside, Z_HIT * np.exp(-0.5 * (d / self.sigma) ** 2) + Z_RAND, Z_RAND)
+        p_obs = np.where(inside, self._p_obstacle[u, v], Z_RAND)
         u, v, inside = self._cells(poses, scan.floor)
-        p_floor = np.where(inside & self.free[u, v], Z_HIT + Z_RAND, Z_RAND)
-        return p_obs, p_floor
+        return p_obs, np.where(inside, self._p_floor[u, v], Z_RAND)
 
     def log_likelihood(self, poses: np.ndarray, scan: Scan) -> np.ndarray:
         """[N] ``sum log p / kappa`` of ``scan`` at each of ``poses`` [N, 3]."""
@@ -204,10 +203,7 @@ def yaw_sweep(hm: Heatmap, field: LikelihoodField, scan: Scan, poses: np.ndarray
         return poses, np.asarray(log_prob, dtype=np.float64)
     lp = hm.log_prob.detach().double().numpy()
     R = lp.shape[0]
-    x0, y0 = hm.origin_xy
-    u = np.floor((poses[:, 0] - x0) / hm.cell_size).astype(int)
-    v = np.floor((poses[:, 1] - y0) / hm.cell_size).astype(int)
-    own = np.round(np.mod(poses[:, 2], 2 * math.pi) / (2 * math.pi / R)).astype(int) % R
+    own, u, v = _heatmap_entry(hm, poses)
     yaws = 2 * math.pi * np.arange(R) / R
     sweep = np.repeat(poses[:, None, :], R, axis=1)  # [k, R, 3]
     sweep[:, :, 2] = yaws[None]
@@ -218,6 +214,16 @@ def yaw_sweep(hm: Heatmap, field: LikelihoodField, scan: Scan, poses: np.ndarray
     extra = sweep[np.arange(len(poses)), best][new]
     return np.concatenate([poses, extra]), np.concatenate([np.asarray(log_prob, dtype=np.float64),
                                                            lp[best[new], u[new], v[new]]])
+
+
+def _heatmap_entry(hm: Heatmap, poses: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(nearest yaw bin r, cell u, cell v) [k] int64 of the heatmap entry under each pose [k, 3] (u, v may lie
+    off the map)."""
+    x0, y0 = hm.origin_xy
+    u = np.floor((poses[:, 0] - x0) / hm.cell_size).astype(np.int64)
+    v = np.floor((poses[:, 1] - y0) / hm.cell_size).astype(np.int64)
+    r = np.round(np.mod(poses[:, 2], 2 * math.pi) / (2 * math.pi / hm.R)).astype(np.int64) % hm.R
+    return r, u, v
 
 
 def search_grid(field: LikelihoodField, stride_m: float, yaw_bins: int) -> np.ndarray:
@@ -273,16 +279,12 @@ def heatmap_log_prob_at(hm: Heatmap, poses: np.ndarray) -> np.ndarray:
     """log H [k] of the entry (cell, nearest yaw bin) under each pose [k, 3]; off the map, unobserved or NaN
     entries give the heatmap's smallest finite value (a candidate the heatmap does not support)."""
     lp = hm.log_prob.detach().double().numpy()
-    R, U, V = lp.shape
+    _, U, V = lp.shape
     finite = lp[np.isfinite(lp)]
     low = float(finite.min()) if finite.size else -math.inf
-    x0, y0 = hm.origin_xy
-    poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
-    u = np.floor((poses[:, 0] - x0) / hm.cell_size).astype(np.int64)
-    v = np.floor((poses[:, 1] - y0) / hm.cell_size).astype(np.int64)
-    r = np.round(np.mod(poses[:, 2], 2 * math.pi) / (2 * math.pi / R)).astype(np.int64) % R
+    r, u, v = _heatmap_entry(hm, np.asarray(poses, dtype=np.float64).reshape(-1, 3))
     inside = (u >= 0) & (u < U) & (v >= 0) & (v < V)
-    val = np.full(len(poses), low)
+    val = np.full(len(r), low)
     val[inside] = lp[r[inside], u[inside], v[inside]]
     return np.where(np.isfinite(val), val, low)
 

@@ -112,15 +112,19 @@ def test_heatmap_candidates_are_suppressed_modes_strongest_first():
     np.testing.assert_allclose(poses[1], [15.5 * 0.25, 15.5 * 0.25, 20 * 2 * math.pi / 36])
 
 
-def test_the_mode_the_scan_fits_beats_a_stronger_wrong_mode():
-    occ = l_room()
-    field = LikelihoodField(occ, CFG.goal_scan_sigma_m, CFG.goal_scan_kappa)
+def box_corner_case():
+    """The L room's likelihood field, the box-corner scan from ``truth`` = (3.6, 2.9, 40 deg), and a heatmap
+    log_prob [36, 32, 24] (0.25 m cells over the room) whose only mode is a wrong one."""
+    field = LikelihoodField(l_room(), CFG.goal_scan_sigma_m, CFG.goal_scan_kappa)
     truth = np.array([3.6, 2.9, math.radians(40.0)])
-    scan = box_corner_scan(truth)
-    # the heatmap (0.25 m cells over the room): a strong wrong mode and a weaker one near the truth
     lp = torch.full((36, 32, 24), -math.inf)
     lp[30, 8, 18] = -0.5  # at (2.1, 4.6) facing 300 deg: nothing there fits
-    lp[4, 14, 11] = -3.0  # (3.625, 2.875) at 40 deg
+    return field, box_corner_scan(truth), truth, lp
+
+
+def test_the_mode_the_scan_fits_beats_a_stronger_wrong_mode():
+    field, scan, truth, lp = box_corner_case()
+    lp[4, 14, 11] = -3.0  # a weaker mode near the truth: (3.625, 2.875) at 40 deg
     hm = Heatmap(lp, (0.0, 0.0), 0.25)
     check = check_goal(hm, field, scan, CFG)
     assert check.chosen == 1
@@ -282,12 +286,7 @@ def test_heatmap_log_prob_at_reads_the_nearest_bin_and_floors_unsupported_poses(
 
 
 def test_the_search_finds_a_goal_whose_place_the_heatmap_misses():
-    occ = l_room()
-    field = LikelihoodField(occ, CFG.goal_scan_sigma_m, CFG.goal_scan_kappa)
-    truth = np.array([3.6, 2.9, math.radians(40.0)])
-    scan = box_corner_scan(truth)
-    lp = torch.full((36, 32, 24), -math.inf)
-    lp[30, 8, 18] = -0.5  # the heatmap's only mode, (2.1, 4.6) facing 300 deg: nothing there fits
+    field, scan, truth, lp = box_corner_case()  # the heatmap's only mode is the wrong one
     hm = Heatmap(lp, (0.0, 0.0), 0.25)
     search = NavigationConfig(look_around_steps=0, goal_search=True, goal_search_modes=16)
     found, ll = scan_search(field, scan, search)
