@@ -118,15 +118,17 @@ class Heatmap:
         return torch.from_numpy(out.astype(p.dtype, copy=False))
 
     def sample(self, n: int, generator: torch.Generator) -> Tensor:
-        """Draw ``n`` poses [n, 3] float64 (x, y, alpha in [-pi, pi)) with probability exp(log_prob).
+        """Draw ``n`` poses [n, 3] float64 on the CPU (x, y, alpha in [-pi, pi)) with probability exp(log_prob).
+
+        ``generator`` is a CPU generator (the particle filter's) whatever device ``log_prob`` is on.
 
         A cell and a yaw bin are drawn by probability, then the pose is jittered uniformly inside the
         cell and the bin.  Raises ValueError when no entry has a finite probability.
         """
         if n < 0:
             raise ValueError(f"Heatmap.sample: n must be >= 0, got {n}")
-        lp = self.log_prob.reshape(-1).double()
-        lp = torch.where(torch.isnan(lp), torch.full_like(lp, -math.inf), lp)
+        lp = self.log_prob.detach().reshape(-1).to("cpu", torch.float64)  # the generator and the particles
+        lp = torch.where(torch.isnan(lp), torch.full_like(lp, -math.inf), lp)  # live on the CPU
         top = lp.max()
         if not torch.isfinite(top):
             raise ValueError("Heatmap.sample: the heatmap has no entry with a finite log-probability")

@@ -82,6 +82,18 @@ def test_sample_follows_probabilities_and_stays_in_cells():
     assert torch.equal(xya, again)
 
 
+_DEVICES = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
+
+
+@pytest.mark.parametrize("device", _DEVICES)
+def test_sample_with_the_filters_cpu_generator_on_any_device(device):
+    hm = _random_heatmap()
+    on_device = Heatmap(hm.log_prob.to(device).requires_grad_(), hm.origin_xy, hm.cell_size)
+    xya = on_device.sample(500, torch.Generator().manual_seed(3))  # a CPU generator, as the filter's
+    assert xya.device.type == "cpu" and xya.dtype == torch.float64
+    assert torch.equal(xya, hm.sample(500, torch.Generator().manual_seed(3)))
+
+
 def test_bad_heatmaps_raise():
     with pytest.raises(ValueError, match="R, U, V"):
         Heatmap(torch.zeros(3, 3), (0.0, 0.0), 0.25)
