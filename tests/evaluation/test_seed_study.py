@@ -1,0 +1,118 @@
+"""Table I over training seeds: lane preparation, reading results and the statistics over seeds."""
+
+import json
+import math
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rnr.evaluation.seed_study import (
+    lane_dir,
+    markdown,
+    params_seed,
+    prepare_lane,
+    read_results,
+    result_path,
+    summarise,
+    t_interval,
+    variant_args,
+)
+
+
+def _git_repo(root: Path) -> Path:
+    """A tiny repository with params, a stage file, a committed report and resized data."""
+    root.mkdir()
+    (root / "params.yaml").write_text("# profile\nseed: 0\nweight: true\n")
+    (root / "stages").mkdir()
+    (root / "stages" / "x.py").write_text("print('x')\n")
+    (root / "reports" / "stages").mkdir(parents=True)
+    result_path(root, "true_true").write_text("{}")
+    (root / "data" / "resized").mkdir(parents=True)
+    subprocess.run(["git", "init", "-q", str(root)], check=True)
+    subprocess.run(["git", "-C", str(root), "add", "params.yaml", "stages", "reports"], check=True)
+    return root
+
+
+def _eval_json(root: Path, tag: str, full: float, seen: float, saturated: float | None = None) -> None:
+    path = result_path(root, tag)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({"seen": {"psnr": seen, "ssim": 0.5, "frames": 12},
+                                "full": {"psnr": full, "ssim": 0.4, "frames": 12, "map_gain_db": full - 11.0}}))
+    if saturated is not None:
+        (root / "reports" / "stages" / f"train_autoencoder_{tag}.json").write_text(
+            json.dumps({"logit_saturated": saturated}))
+
+
+def test_prepare_lane_sets_the_seed_links_the_data_and_leaves_reports_behind(tmp_path):
+    repo = _git_repo(tmp_path / "repo")
+    (repo / "stages" / "x.py").write_text("print('edited')\n")  # the working tree's version is copied
+    lane = prepare_lane(repo, lane_dir(tmp_path / "runs", 3), 3)
+    assert lane == tmp_path / "runs" / "seed3"
+    assert params_seed(lane) == 3 and "weight: true" in (lane / "params.yaml").read_text()
+    assert (lane / "stages" / "x.py").read_text() == "print('edited')\n"
+    assert (lane / "data" / "resized").resolve() == (repo / "data" / "resized").resolve()
+    assert not result_path(lane, "true_true").exists()  # the repository's results are not the lane's
+    prepare_lane(repo, lane, 3)  # again: refreshes, keeps the link
+    assert (lane / "data" / "resized").is_symlink()
+
+
+def test_prepare_lane_needs_the_resized_data(tmp_path):
+    repo = _git_repo(tmp_path / "repo")
+    (repo / "data" / "resized").rmdir()
+    with pytest.raises(FileNotFoundError, match="dvc repro resize"):
+        prepare_lane(repo, tmp_path / "lane", 1)
+
+
+def test_variant_args_reject_unknown_tags():
+    assert variant_args("true_false") == ("true", "false")
+    with pytest.raises(ValueError, match="unknown variant"):
+        variant_args("true_maybe")
+
+
+def test_read_results_names_the_missing_file_and_checks_the_seed(tmp_path):
+    root = tmp_path / "lane"
+    root.mkdir()
+    (root / "params.yaml").write_text("seed: 2\n")
+    with pytest.raises(FileNotFoundError, match="eval_recon_false_false.json"):
+        read_results({2: root}, ["false_false"])
+    with pytest.raises(ValueError, match="seed is 2, expected 5"):
+        read_results({5: root}, ["false_false"])
+
+
+def test_summary_over_seeds_and_paired_differences(tmp_path):
+    full = {"false_false": [17.0, 18.0, 16.0], "true_true": [17.5, 19.0, 16.9]}
+    roots = {}
+    for i, seed in enumerate((0, 1, 2)):
+        root = tmp_path / f"s{seed}"
+        root.mkdir()
+        (root / "params.yaml").write_text(f"seed: {seed}\n")
+        for tag, values in full.items():
+            _eval_json(root, tag, values[i], values[i] + 0.1, saturated=0.5 if tag == "true_true" else None)
+        roots[seed] = root
+    summary = summarise(read_results(roots, ["false_false", "true_true"]))
+    assert summary["seeds"] == [0, 1, 2]
+    tt = summary["variants"]["true_true"]
+    assert tt["full_psnr"]["mean"] == pytest.approx(np.mean(full["true_true"]))
+    assert tt["full_psnr"]["std"] == pytest.approx(np.std(full["true_true"], ddof=1))
+    assert tt["seen_full_gap_max"] == pytest.approx(0.1)
+    assert tt["logit_saturated"]["values"] == [0.5, 0.5, 0.5]
+    diff = summary["full_psnr_vs_rnr_map"]["true_true"]
+    assert diff["values"] == pytest.approx([0.5, 1.0, 0.9])
+    assert diff["wins"] == 3
+    half = 4.303 * np.std([0.5, 1.0, 0.9], ddof=1) / math.sqrt(3)
+    assert diff["ci95"] == pytest.approx([0.8 - half, 0.8 + half])
+    text = markdown(summary)
+    assert "| RNR-Map++ (weight + PE) | 17.80 ± 1.08 | 17.50 / 19.00 / 16.90 |" in text
+    assert "+0.50 / +1.00 / +0.90" in text and "3 of 3" in text
+
+
+def test_one_seed_has_no_spread_or_interval():
+    assert t_interval([1.0]) is None
+    results = {0: {t: {"full_psnr": p, "seen_psnr": p, "full_ssim": 0.5, "seen_ssim": 0.5, "map_gain_db": 1.0}
+                   for t, p in (("false_false", 17.0), ("false_true", 18.0))}}
+    summary = summarise(results)
+    assert summary["variants"]["false_true"]["full_psnr"]["std"] is None
+    assert summary["full_psnr_vs_rnr_map"]["false_true"]["ci95"] is None
+    assert "n/a (one seed)" in markdown(summary)
