@@ -127,7 +127,7 @@ def _read_json(path: Path) -> dict[str, Any]:
 
 
 def read_results(roots: dict[int, Path], tags: list[str]) -> dict[int, dict[str, dict[str, Any]]]:
-    """``{seed: {tag: {full_psnr, seen_psnr, full_ssim, seen_ssim, map_gain_db, logit_saturated}}}`` from the
+    """``{seed: {tag: {full_psnr, seen_psnr, full_ssim, seen_ssim, map_gain_db, logit_saturated, logit_std}}}`` from the
     ``eval_recon`` (and ``train_autoencoder``) results under each seed's root; each root's params must hold
     that seed."""
     out: dict[int, dict[str, dict[str, Any]]] = {}
@@ -142,7 +142,9 @@ def read_results(roots: dict[int, Path], tags: list[str]) -> dict[int, dict[str,
                    "full_frames": r["full"]["frames"]}
             train = Path(root) / "reports" / "stages" / f"train_autoencoder_{tag}.json"
             if train.is_file():
-                row["logit_saturated"] = _read_json(train).get("logit_saturated")
+                stats = _read_json(train)
+                row["logit_saturated"] = stats.get("logit_saturated")
+                row["logit_std"] = stats.get("logit_std")
             out[seed][tag] = row
     return out
 
@@ -175,9 +177,10 @@ def summarise(results: dict[int, dict[str, dict[str, Any]]]) -> dict[str, Any]:
         rows = [results[s][tag] for s in seeds]
         variants[tag] = {k: mean_std([r[k] for r in rows]) for k in
                          ("full_psnr", "seen_psnr", "full_ssim", "seen_ssim", "map_gain_db")}
-        sat = [r.get("logit_saturated") for r in rows]
-        if all(v is not None for v in sat):
-            variants[tag]["logit_saturated"] = mean_std(sat)
+        for key in ("logit_saturated", "logit_std"):
+            values = [r.get(key) for r in rows]
+            if all(v is not None for v in values):
+                variants[tag][key] = mean_std(values)
         seen_full = [abs(r["seen_psnr"] - r["full_psnr"]) for r in rows]
         variants[tag]["seen_full_gap_max"] = float(max(seen_full))
     against: dict[str, Any] = {}
@@ -203,12 +206,15 @@ def markdown(summary: dict[str, Any]) -> str:
              "of the default profile unless its lane's params say otherwise; the same test frames for every seed).",
              "",
              "| variant | Full PSNR [dB] | per seed | Seen PSNR [dB] | Full SSIM | map gain [dB] "
-             "| weight logits at the bound | paper Full PSNR |",
+             "| weight logits at the bound (std), end of training | paper Full PSNR |",
              "|---|--:|---|--:|--:|--:|--:|--:|"]
     for tag, v in summary["variants"].items():
         per_seed = " / ".join(f"{x:.2f}" for x in v["full_psnr"]["values"])
-        sat = v.get("logit_saturated")
-        sat_text = "—" if sat is None else " / ".join(f"{x:.0%}" for x in sat["values"])
+        sat, std = v.get("logit_saturated"), v.get("logit_std")
+        if sat is None or std is None:
+            sat_text = "—"
+        else:
+            sat_text = " / ".join(f"{x:.0%} ({y:.2f})" for x, y in zip(sat["values"], std["values"], strict=True))
         lines.append(f"| {VARIANT_LABELS[tag]} | {_pm(v['full_psnr'])} | {per_seed} | {_pm(v['seen_psnr'])} "
                      f"| {_pm(v['full_ssim'], '.3f')} | {_pm(v['map_gain_db'])} | {sat_text} "
                      f"| {PAPER_TABLE_I[tag]['full'][0]:.2f} |")

@@ -42,7 +42,7 @@ def _eval_json(root: Path, tag: str, full: float, seen: float, saturated: float 
                                 "full": {"psnr": full, "ssim": 0.4, "frames": 12, "map_gain_db": full - 11.0}}))
     if saturated is not None:
         (root / "reports" / "stages" / f"train_autoencoder_{tag}.json").write_text(
-            json.dumps({"logit_saturated": saturated}))
+            json.dumps({"logit_saturated": saturated, "logit_std": 0.25}))
 
 
 def test_prepare_lane_sets_the_seed_links_the_data_and_leaves_reports_behind(tmp_path):
@@ -97,7 +97,8 @@ def test_summary_over_seeds_and_paired_differences(tmp_path):
     assert tt["full_psnr"]["mean"] == pytest.approx(np.mean(full["true_true"]))
     assert tt["full_psnr"]["std"] == pytest.approx(np.std(full["true_true"], ddof=1))
     assert tt["seen_full_gap_max"] == pytest.approx(0.1)
-    assert tt["logit_saturated"]["values"] == [0.5, 0.5, 0.5]
+    assert tt["logit_saturated"]["values"] == [0.5, 0.5, 0.5] and tt["logit_std"]["mean"] == pytest.approx(0.25)
+    assert "logit_std" not in summary["variants"]["false_false"]
     diff = summary["full_psnr_vs_rnr_map"]["true_true"]
     assert diff["values"] == pytest.approx([0.5, 1.0, 0.9])
     assert diff["wins"] == 3
@@ -105,7 +106,7 @@ def test_summary_over_seeds_and_paired_differences(tmp_path):
     assert diff["ci95"] == pytest.approx([0.8 - half, 0.8 + half])
     text = markdown(summary)
     assert "| RNR-Map++ (weight + PE) | 17.80 ± 1.08 | 17.50 / 19.00 / 16.90 |" in text
-    assert "+0.50 / +1.00 / +0.90" in text and "3 of 3" in text
+    assert "+0.50 / +1.00 / +0.90" in text and "3 of 3" in text and "50% (0.25) / 50% (0.25)" in text
 
 
 def test_one_seed_has_no_spread_or_interval():
