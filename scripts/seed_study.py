@@ -10,6 +10,11 @@ The repository's own ``dvc repro`` supplies the seed in ``params.yaml``; every o
     dvc repro recon_report                             # the repository's own seed (if not run yet)
     python scripts/seed_study.py table --seeds 0 1 2   # reports/seed_study.json, reports/tables/recon_seeds.md
 
+Another setting over seeds, every seed in its own lane (the repository's seed too):
+
+    python scripts/seed_study.py run --seeds 0 1 2 --set train_autoencoder.steps=1800 --runs runs/steps1800
+    python scripts/seed_study.py table --seeds 0 1 2 --runs runs/steps1800 --out runs/steps1800
+
 Run it with nothing else on the CPU: the stages use every core.
 """
 
@@ -21,6 +26,7 @@ import sys
 from pathlib import Path
 
 from rnr.evaluation.seed_study import (
+    check_same_overrides,
     lane_dir,
     markdown,
     params_seed,
@@ -41,20 +47,27 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, nargs="+", required=True)
     ap.add_argument("--variants", nargs="+", default=list(VARIANT_ORDER), choices=VARIANT_ORDER)
     ap.add_argument("--runs", type=Path, default=REPO / "runs" / "seed_study", help="where the lanes live")
+    ap.add_argument("--set", dest="overrides", nargs="+", default=[], metavar="KEY=VALUE",
+                    help="run: params of every lane (e.g. train_autoencoder.steps=1800); then every seed, "
+                         "params.yaml's included, runs in a lane; use its own --runs")
     ap.add_argument("--out", type=Path, default=REPO / "reports", help="table: where seed_study.json and "
                                                                          "tables/recon_seeds.md go")
     args = ap.parse_args(argv)
     own = params_seed(REPO)
+    overrides = dict(_key_value(text) for text in args.overrides)
     if args.command == "run":
         for seed in args.seeds:
-            if seed == own:
+            if seed == own and not overrides:
                 print(f"seed {seed} is params.yaml's: `dvc repro recon_report` runs it in the repository", flush=True)
                 continue
-            lane = prepare_lane(REPO, lane_dir(args.runs, seed), seed)
+            lane = prepare_lane(REPO, lane_dir(args.runs, seed), seed, overrides)
             run_lane(lane, args.variants, sys.executable)
         return 0
-    roots = {s: (REPO if s == own else lane_dir(args.runs, s)) for s in args.seeds}
+    # a seed's lane if it has one, else the repository itself for params.yaml's seed
+    roots = {s: (REPO if s == own and not lane_dir(args.runs, s).is_dir() else lane_dir(args.runs, s))
+             for s in args.seeds}
     summary = summarise(read_results(roots, args.variants))
+    summary["overrides"] = check_same_overrides(roots)
     summary["roots"] = {str(s): os.path.relpath(r, REPO) for s, r in roots.items()}
     text = markdown(summary)
     atomic_write_json(args.out / "seed_study.json", summary)
@@ -63,5 +76,16 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
+def _key_value(text: str) -> tuple[str, str]:
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise SystemExit(f"--set {text!r}: expected KEY=VALUE, e.g. train_autoencoder.steps=1800")
+    return key, value
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    try:
+        sys.exit(main())
+    except (KeyError, ValueError, FileNotFoundError, FileExistsError) as exc:
+        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        sys.exit(f"seed_study: {message}")

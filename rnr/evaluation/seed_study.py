@@ -64,9 +64,40 @@ def tracked_files(repo: Path) -> list[str]:
     return [p for p in out.decode().split("\0") if p]
 
 
-def prepare_lane(repo: Path, lane: Path, seed: int) -> Path:
-    """Copy the repository's tracked files into ``lane``, set ``seed`` in its params and link its
-    ``data/resized`` to the repository's (which must exist: run ``dvc repro resize`` first).
+LANE_RECORD = "seed_study_lane.json"
+"""A lane's own record of its seed and param overrides (read back by :func:`lane_overrides`)."""
+
+
+def apply_overrides(params: Path, overrides: dict[str, str]) -> None:
+    """Set dotted ``key=value`` overrides (values parsed as YAML) in a params file; every key must exist
+    already, and the result must still be valid params."""
+    from rnr.config import load_params
+
+    data = yaml.safe_load(params.read_text())
+    for key, text in overrides.items():
+        node, parts = data, key.split(".")
+        for i, part in enumerate(parts):
+            if not isinstance(node, dict) or part not in node:
+                raise KeyError(f"{params}: no param {'.'.join(parts[:i + 1])!r} (from override {key}={text})")
+            if i < len(parts) - 1:
+                node = node[part]
+        if isinstance(node[parts[-1]], dict):
+            raise KeyError(f"{params}: {key!r} is a section, not a param")
+        node[parts[-1]] = yaml.safe_load(text)
+    params.write_text(yaml.safe_dump(data, sort_keys=False))
+    load_params(params)  # a wrong type or value is an error naming the key
+
+
+def lane_overrides(root: Path) -> dict[str, str]:
+    """The overrides a lane ran with ({} for the repository itself or a lane without any)."""
+    path = Path(root) / LANE_RECORD
+    return json.loads(path.read_text())["overrides"] if path.is_file() else {}
+
+
+def prepare_lane(repo: Path, lane: Path, seed: int, overrides: dict[str, str] | None = None) -> Path:
+    """Copy the repository's tracked files into ``lane``, set ``seed`` and any ``overrides`` (dotted keys,
+    e.g. ``{"train_autoencoder.steps": "1800"}``) in its params and link its ``data/resized`` to the
+    repository's (which must exist: run ``dvc repro resize`` first).
 
     Copying again over an existing lane refreshes the code and keeps its models, checkpoints and reports, so
     a lane interrupted half way resumes (training resumes from its checkpoint)."""
@@ -90,6 +121,12 @@ def prepare_lane(repo: Path, lane: Path, seed: int) -> Path:
     params.write_text("".join(lines))
     if params_seed(lane) != seed:
         raise RuntimeError(f"{params}: seed was not set to {seed}")
+    overrides = dict(overrides or {})
+    if "seed" in overrides:
+        raise KeyError("seed is the lane's own; pass it as the seed, not as an override")
+    if overrides:
+        apply_overrides(params, overrides)
+    (lane / LANE_RECORD).write_text(json.dumps({"seed": seed, "overrides": overrides}, indent=1))
     link = lane / "data" / "resized"
     link.parent.mkdir(parents=True, exist_ok=True)
     if link.is_symlink() or link.exists():
@@ -193,6 +230,17 @@ def summarise(results: dict[int, dict[str, dict[str, Any]]]) -> dict[str, Any]:
             against[tag] = {**mean_std(diffs), "ci95": None if ci is None else [ci[0], ci[1]],
                             "wins": int(sum(d > 0 for d in diffs))}
     return {"seeds": seeds, "variants": variants, "full_psnr_vs_rnr_map": against}
+
+
+def check_same_overrides(roots: dict[int, Path]) -> dict[str, str]:
+    """The overrides every root ran with; roots that ran with different params are an error."""
+    found = {seed: lane_overrides(root) for seed, root in roots.items()}
+    first = next(iter(found.values()), {})
+    for seed, over in found.items():
+        if over != first:
+            raise ValueError(f"seed {seed} ({roots[seed]}) ran with overrides {over}, another seed with {first}: "
+                             "compare lanes of the same params only")
+    return first
 
 
 def _pm(stat: dict[str, Any], fmt: str = ".2f") -> str:

@@ -7,9 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from rnr.evaluation.seed_study import (
+    apply_overrides,
+    check_same_overrides,
     lane_dir,
+    lane_overrides,
     markdown,
     params_seed,
     prepare_lane,
@@ -20,11 +24,13 @@ from rnr.evaluation.seed_study import (
     variant_args,
 )
 
+REAL_PARAMS = Path(__file__).resolve().parents[2] / "params.yaml"
 
-def _git_repo(root: Path) -> Path:
+
+def _git_repo(root: Path, params: str = "# profile\nseed: 0\nweight: true\n") -> Path:
     """A tiny repository with params, a stage file, a committed report and resized data."""
     root.mkdir()
-    (root / "params.yaml").write_text("# profile\nseed: 0\nweight: true\n")
+    (root / "params.yaml").write_text(params)
     (root / "stages").mkdir()
     (root / "stages" / "x.py").write_text("print('x')\n")
     (root / "reports" / "stages").mkdir(parents=True)
@@ -117,3 +123,33 @@ def test_one_seed_has_no_spread_or_interval():
     assert summary["variants"]["false_true"]["full_psnr"]["std"] is None
     assert summary["full_psnr_vs_rnr_map"]["false_true"]["ci95"] is None
     assert "n/a (one seed)" in markdown(summary)
+
+
+def test_lane_overrides_set_params_and_are_recorded(tmp_path):
+    repo = _git_repo(tmp_path / "repo", REAL_PARAMS.read_text())
+    lane = prepare_lane(repo, tmp_path / "lane", 4, {"train_autoencoder.steps": "1800", "pe": "false"})
+    params = yaml.safe_load((lane / "params.yaml").read_text())
+    assert params["seed"] == 4 and params["train_autoencoder"]["steps"] == 1800 and params["pe"] is False
+    assert lane_overrides(lane) == {"train_autoencoder.steps": "1800", "pe": "false"}
+    assert lane_overrides(repo) == {}
+    with pytest.raises(ValueError, match="ran with overrides"):
+        check_same_overrides({0: repo, 4: lane})
+    assert check_same_overrides({4: lane}) == {"train_autoencoder.steps": "1800", "pe": "false"}
+
+
+@pytest.mark.parametrize("key, value, error", [
+    ("train_autoencoder.stepz", "10", "no param 'train_autoencoder.stepz'"),
+    ("model.encoder", "3", "is a section"),
+    ("train_autoencoder.steps", "many", "steps"),
+])
+def test_bad_overrides_name_the_key(tmp_path, key, value, error):
+    params = tmp_path / "params.yaml"
+    params.write_text(REAL_PARAMS.read_text())
+    with pytest.raises((KeyError, ValueError), match=error):
+        apply_overrides(params, {key: value})
+
+
+def test_the_seed_is_not_an_override(tmp_path):
+    repo = _git_repo(tmp_path / "repo", REAL_PARAMS.read_text())
+    with pytest.raises(KeyError, match="seed is the lane's own"):
+        prepare_lane(repo, tmp_path / "lane", 1, {"seed": "3"})
