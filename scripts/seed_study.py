@@ -1,7 +1,8 @@
 """Table I over several training seeds (:mod:`rnr.evaluation.seed_study`).
 
 Not a DVC stage: it multiplies the training time (each extra seed re-trains, maps and evaluates every
-variant; about 9-10 min per variant and seed on the 2-core AMD EPYC with AVX-512 of the committed run).
+variant; measured on 2026-12-21 on a 2-core AMD EPYC (Zen 4): about 10 min per variant and seed while the host
+was fast, 21 min while it was slow).
 The repository's own ``dvc repro`` supplies the seed in ``params.yaml``; every other seed runs in a lane
 ``<runs>/seed<N>`` (a copy of the repository's tracked files sharing its ``data/resized``).
 

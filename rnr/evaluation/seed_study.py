@@ -68,24 +68,30 @@ LANE_RECORD = "seed_study_lane.json"
 """A lane's own record of its seed and param overrides (read back by :func:`lane_overrides`)."""
 
 
-def apply_overrides(params: Path, overrides: dict[str, str]) -> None:
-    """Set dotted ``key=value`` overrides (values parsed as YAML) in a params file; every key must exist
-    already, and the result must still be valid params."""
-    from rnr.config import load_params
+def apply_overrides(params: Path, overrides: dict[str, Any]) -> None:
+    """Set dotted ``key=value`` overrides (string values parsed as YAML) in a params file through
+    :func:`rnr.config.apply_overlay`: every key must exist already, and the file is rewritten (comments
+    kept, atomically) only when the result is valid params."""
+    from rnr.config import apply_overlay
 
     data = yaml.safe_load(params.read_text())
-    for key, text in overrides.items():
-        node, parts = data, key.split(".")
+    overlay: dict[str, Any] = {}
+    for key, value in overrides.items():
+        node, target, parts = data, overlay, key.split(".")
         for i, part in enumerate(parts):
             if not isinstance(node, dict) or part not in node:
-                raise KeyError(f"{params}: no param {'.'.join(parts[:i + 1])!r} (from override {key}={text})")
+                raise KeyError(f"{params}: no param {'.'.join(parts[:i + 1])!r} (from override {key}={value})")
             if i < len(parts) - 1:
-                node = node[part]
+                node, target = node[part], target.setdefault(part, {})
         if isinstance(node[parts[-1]], dict):
             raise KeyError(f"{params}: {key!r} is a section, not a param")
-        node[parts[-1]] = yaml.safe_load(text)
-    params.write_text(yaml.safe_dump(data, sort_keys=False))
-    load_params(params)  # a wrong type or value is an error naming the key
+        target[parts[-1]] = yaml.safe_load(value) if isinstance(value, str) else value
+    overlay_file = params.with_name(f".{params.name}.overrides.yaml")
+    overlay_file.write_text(yaml.safe_dump(overlay, sort_keys=False))
+    try:
+        apply_overlay(overlay_file, params)
+    finally:
+        overlay_file.unlink()
 
 
 def lane_overrides(root: Path) -> dict[str, str]:
@@ -102,6 +108,9 @@ def prepare_lane(repo: Path, lane: Path, seed: int, overrides: dict[str, str] | 
     Copying again over an existing lane refreshes the code and keeps its models, checkpoints and reports, so
     a lane interrupted half way resumes (training resumes from its checkpoint)."""
     repo, lane = Path(repo).resolve(), Path(lane)
+    overrides = dict(overrides or {})
+    if "seed" in overrides:
+        raise KeyError("seed is the lane's own; pass it as the seed, not as an override")
     resized = repo / "data" / "resized"
     if not resized.is_dir():
         raise FileNotFoundError(f"{resized}: no resized data to share; run `dvc repro resize` in {repo} first")
@@ -111,21 +120,7 @@ def prepare_lane(repo: Path, lane: Path, seed: int, overrides: dict[str, str] | 
             dst = lane / rel
             dst.parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(src, dst)
-    params = lane / "params.yaml"
-    text = params.read_text()
-    lines = text.splitlines(keepends=True)
-    hits = [i for i, line in enumerate(lines) if line.startswith("seed:")]
-    if len(hits) != 1:
-        raise ValueError(f"{repo / 'params.yaml'}: expected one top-level 'seed:' line, found {len(hits)}")
-    lines[hits[0]] = f"seed: {seed}  # seed study lane (rnr.evaluation.seed_study)\n"
-    params.write_text("".join(lines))
-    if params_seed(lane) != seed:
-        raise RuntimeError(f"{params}: seed was not set to {seed}")
-    overrides = dict(overrides or {})
-    if "seed" in overrides:
-        raise KeyError("seed is the lane's own; pass it as the seed, not as an override")
-    if overrides:
-        apply_overrides(params, overrides)
+    apply_overrides(lane / "params.yaml", {"seed": seed, **overrides})
     (lane / LANE_RECORD).write_text(json.dumps({"seed": seed, "overrides": overrides}, indent=1))
     link = lane / "data" / "resized"
     link.parent.mkdir(parents=True, exist_ok=True)
@@ -175,8 +170,7 @@ def read_results(roots: dict[int, Path], tags: list[str]) -> dict[int, dict[str,
         for tag in tags:
             r = _read_json(result_path(root, tag))
             row = {"full_psnr": r["full"]["psnr"], "seen_psnr": r["seen"]["psnr"], "full_ssim": r["full"]["ssim"],
-                   "seen_ssim": r["seen"]["ssim"], "map_gain_db": r["full"]["map_gain_db"],
-                   "full_frames": r["full"]["frames"]}
+                   "seen_ssim": r["seen"]["ssim"], "map_gain_db": r["full"]["map_gain_db"]}
             train = Path(root) / "reports" / "stages" / f"train_autoencoder_{tag}.json"
             if train.is_file():
                 stats = _read_json(train)
