@@ -370,6 +370,7 @@ stages:
       - reports/localization.json
       - reports/navigation.json
       - reports/bench.json
+      - reports/replay.json
       - data/prepared/manifest.json
       - reports/stages/prepare_data.json
       - reports/stages/resize.json
@@ -396,6 +397,8 @@ stages:
       - reports/tables/navigation.tex:
           cache: false
       - reports/tables/bench.md:
+          cache: false
+      - reports/tables/replay.md:
           cache: false
       - reports/tables/bench.tex:
           cache: false

@@ -1,7 +1,10 @@
 """DVC stage ``replay_jackal``: from each environment's mapping bag build RNR-Map++ (and the original
-RNR-Map for the baseline) and the occupancy map; then replay the recorded drive through the online
-localizer (RNR-Map++ with the particle filter) with its wheel odometry.  A real Jackal's bags take the
-same path: put them under data/bags/<env>_mapping/bag and <env>_drive/bag and name their topics in ``bags``."""
+RNR-Map for the baseline) and the occupancy map; then replay the recorded drive with its wheel odometry
+through the online localizer (RNR-Map++ with the particle filter), through the correlation localizer
+alone, and through RNR-Nav's own localization (``rnr_nav_check`` of Table III: the start check locates
+the first frame like a goal image and the filter starts there; the filter also weighs each frame's
+depth on the occupancy map).  A real Jackal's bags take the same path: put them under
+data/bags/<env>_mapping/bag and <env>_drive/bag and name their topics in ``bags``."""
 
 import io
 import json
@@ -18,7 +21,17 @@ from rnr.evaluation.localization import run_sequence, summarise
 from rnr.inference.fast_encoder import with_inference_precision
 from rnr.io.atomic import atomic_write_bytes, atomic_write_json
 from rnr.localization.localizer import CorrelationLocalizer
-from rnr.navigation.replay import build_maps, occupancy_agreement, occupancy_from_scene, odometry_deltas, scene_from_bag
+from rnr.localization.pose import camera_tilt
+from rnr.navigation.keyframes import KeyframeAppearance
+from rnr.navigation.methods import build_method
+from rnr.navigation.replay import (
+    build_maps,
+    occupancy_agreement,
+    occupancy_from_scene,
+    odometry_deltas,
+    replay_drive,
+    scene_from_bag,
+)
 from rnr.navigation.replay_figures import plot_replay
 from rnr.training.autoencoder import Variant, load_model
 from rnr.training.localizer import load_localization_net
@@ -59,19 +72,36 @@ def main(cfg: Config) -> str:
         # the correlation localizer alone on the same frames: how much of the track is the filter's doing
         single = CorrelationLocalizer(models["proposed"].encoder, net, maps["proposed"], drive.K, cfg.localization)
         single_summary = summarise(run_sequence(single, drive, frames, deltas), cfg.localization.success_m)
+        nav_records, checks = replay_as_rnr_nav(cfg, models, maps, scene, occ, drive, frames, deltas)
         out[kind] = {"mapping_frames": len(scene), "drive_frames": len(drive), "floor": scene.info.get("gravity"),
                      "freg_ms": {k: s["freg_ms_median"] for k, s in stats.items()},
                      "observed_cells": {k: s["observed_cells"] for k, s in stats.items()},
                      "occupancy": agreement | {"shape": list(occ.shape)}, "localization_pf": summary,
-                     "localization_correlation": single_summary}
-        panels.append((kind, occ, records))
+                     "localization_correlation": single_summary,
+                     "localization_nav": summarise(nav_records, cfg.localization.success_m) | {"start_checks": checks}}
+        panels.append((kind, occ, {"RNR-Map++ w/ PF": records, "RNR-Nav + goal check": nav_records}))
     plot_replay(panels, cfg, Path("reports/figures/replay_jackal.png"))
     atomic_write_json(METRICS, {"replay": out, "inference": to_dict(cfg.inference),
                                 "seconds": round(time.perf_counter() - t0, 1)})
     return "; ".join(f"{k}: {v['drive_frames']} frames, e_dist {v['localization_pf']['e_dist']:.3f} m, "
                      f"RR {100 * v['localization_pf']['rr']:.1f} % (correlation alone "
-                     f"{100 * v['localization_correlation']['rr']:.1f} %), {v['localization_pf']['ms']:.1f} ms/frame, "
+                     f"{100 * v['localization_correlation']['rr']:.1f} %, "
+                     f"as RNR-Nav {100 * v['localization_nav']['rr']:.1f} %), "
+                     f"{v['localization_pf']['ms']:.1f} ms/frame, "
                      f"obstacle recall {v['occupancy']['obstacle_recall']:.2f}" for k, v in out.items())
+
+
+def replay_as_rnr_nav(cfg: Config, models: dict, maps: dict, mapping, occ, drive, frames: np.ndarray,
+                      deltas: np.ndarray) -> tuple[list, list[dict]]:
+    """The drive through RNR-Nav's localization (``rnr_nav_check``): the start check (``navigation.start_check``,
+    retried every ``navigation.start_check_every`` frames until found) and the filter with the depth's
+    occupancy likelihood (``navigation.track_scan``).  Returns the frame records and the start-check events."""
+    keyframes = KeyframeAppearance.from_scene(mapping, cfg.navigation) if cfg.navigation.goal_photo else None
+    track, locate = build_method("rnr_nav_check", cfg, models, maps, drive.K, camera_tilt(drive.poses[0]), cfg.seed,
+                                 occ, keyframes)
+    min_confidence = getattr(locate, "min_confidence", cfg.navigation.goal_min_confidence)
+    return replay_drive(track, drive, frames, deltas, locate if cfg.navigation.start_check else None,
+                        cfg.navigation.start_check_every, min_confidence)
 
 
 def read_environment(path: Path) -> dict:

@@ -23,7 +23,7 @@ from tests.conftest import REPO
 pytestmark = pytest.mark.pipeline
 
 SKIP = {".venv", ".git", ".pytest_cache", ".ruff_cache", ".hypothesis", "__pycache__"}
-SKIP_TOP = {"data", "models", "checkpoints"}  # pipeline outputs of the working copy
+SKIP_TOP = {"data", "models", "checkpoints", "runs"}  # pipeline outputs and seed-study lanes of the working copy
 
 
 def copy_project(dest: Path) -> Path:

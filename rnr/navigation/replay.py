@@ -6,19 +6,29 @@ The same code serves a real Jackal's bags: name its topics in ``bags`` and point
 
 from __future__ import annotations
 
+import math
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 from rnr.config import Config
 from rnr.data.store import SceneFrames
+from rnr.evaluation.localization import FrameRecord
 from rnr.evaluation.recon import build_scene_map
 from rnr.io.bags import read_jackal_bag
-from rnr.localization.pose import body_delta
+from rnr.localization.api import Localizer
+from rnr.localization.pose import CameraTilt, angle_error_deg, body_delta, camera_tilt, planar_pose
 from rnr.mapping import GlobalMap
+from rnr.navigation.navigator import GoalNotFound
 from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap
 from rnr.navigation.record import bag_to_scene_frames
 from rnr.training.autoencoder import RNRMapModel
+
+LocateStart = Callable[[np.ndarray, np.ndarray, CameraTilt | None], tuple[np.ndarray, float]]
+"""A ``locate_goal`` of :mod:`rnr.navigation.methods` (rgb, depth m, tilt) -> (x, y, alpha) [3], confidence; it
+may raise :class:`GoalNotFound`."""
 
 
 def scene_from_bag(bag: Path, cfg: Config, name: str, T_align: np.ndarray | None = None
@@ -73,3 +83,64 @@ def occupancy_agreement(occ: OccupancyMap, truth: np.ndarray, truth_origin: tupl
     return {"obstacle_recall": float(called_occ[known_obstacles].mean()) if known_obstacles.any() else float("nan"),
             "free_precision": float((~true_obstacle[called_free]).mean()) if called_free.any() else float("nan"),
             "free_coverage": float(called_free[~true_obstacle].mean()) if (~true_obstacle).any() else float("nan")}
+
+
+def start_check(locate_start: LocateStart, rgb: np.ndarray, depth: np.ndarray, tilt: CameraTilt | None,
+                min_confidence: float, frame: int) -> dict:
+    """Locate one drive frame as RNR-Nav locates a goal image (its start check).
+
+    Returns the event ``{"frame", "found", "ms"}`` plus ``x, y, yaw, confidence`` when found, or ``reason``
+    (the :class:`GoalNotFound` reason, or ``low_confidence`` below ``min_confidence``) when not."""
+    t0 = time.perf_counter()
+    event: dict = {"frame": int(frame)}
+    try:
+        xya, confidence = locate_start(rgb, depth, tilt)
+    except GoalNotFound as err:
+        event.update(found=False, reason=err.reason)
+    else:
+        xya = np.asarray(xya, dtype=np.float64)
+        if xya.shape != (3,) or not np.isfinite(xya).all():
+            raise ValueError(f"locate_start must return a finite (x, y, alpha) [3], got {xya.tolist()}")
+        if not float(confidence) >= min_confidence:
+            event.update(found=False, reason="low_confidence", confidence=float(confidence))
+        else:
+            event.update(found=True, x=float(xya[0]), y=float(xya[1]), yaw=float(xya[2]), confidence=float(confidence))
+    event["ms"] = 1e3 * (time.perf_counter() - t0)
+    return event
+
+
+def replay_drive(localizer: Localizer, scene: SceneFrames, frames: np.ndarray, deltas: np.ndarray,
+                 locate_start: LocateStart | None = None, check_every: int = 0, min_confidence: float = -math.inf
+                 ) -> tuple[list[FrameRecord], list[dict]]:
+    """Step ``localizer`` through the recorded ``frames`` of a drive (odometry ``deltas`` [len(frames), 3], row 0
+    unused) the way RNR-Nav starts: with ``locate_start`` the first frame gets a :func:`start_check`, and when
+    it finds the pose the localizer restarts around it (``reset(pose)``, no odometry for that frame).  While
+    none has found it the check is tried again every ``check_every`` frames (0: the first frame only) and the
+    localizer runs from its own heatmaps meanwhile.  Without ``locate_start`` this is
+    :func:`rnr.evaluation.localization.run_sequence`.
+
+    Returns one record per frame (its ``ms`` includes that frame's check) and the start-check events."""
+    truth = planar_pose(scene.poses[frames])
+    localizer.reset()
+    records: list[FrameRecord] = []
+    events: list[dict] = []
+    found = False
+    for k, i in enumerate(frames):
+        rgb, depth, tilt = scene.rgb[i], scene.depth[i].astype(np.float32) / 1000.0, camera_tilt(scene.poses[i])
+        delta = None if k == 0 else deltas[k]
+        check_ms = 0.0
+        if locate_start is not None and not found and (k == 0 or (check_every > 0 and k % check_every == 0)):
+            event = start_check(locate_start, rgb, depth, tilt, min_confidence, int(i))
+            events.append(event)
+            check_ms = event["ms"]
+            if event["found"]:
+                found = True
+                localizer.reset(np.array([event["x"], event["y"], event["yaw"]]))
+                delta = None  # the localizer starts at this frame's pose: nothing to move it by
+        est = localizer.step(rgb, depth, delta, tilt=tilt)
+        xya = est.xya
+        records.append(FrameRecord(frame=int(i), estimate=xya, truth=truth[k],
+                                   e_dist=float(np.hypot(*(xya[:2] - truth[k, :2]))),
+                                   e_ori=float(angle_error_deg(xya[2], truth[k, 2])), ms=float(est.ms) + check_ms,
+                                   predict_only=bool(est.predict_only), converged=bool(est.converged)))
+    return records, events

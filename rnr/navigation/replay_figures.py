@@ -18,16 +18,21 @@ def occupancy_image(occ: OccupancyMap, cfg: Config) -> tuple[np.ndarray, list[fl
     return img, [x0, x1, y0, y1]
 
 
-def plot_replay(panels: list[tuple[str, OccupancyMap, list]], cfg: Config, path: Path) -> None:
-    """One panel per environment: the occupancy map, the true drive and the filter's estimates."""
+TRACK_COLOURS = ("#d62728", "#1f77b4", "#2ca02c")
+
+
+def plot_replay(panels: list[tuple[str, OccupancyMap, dict[str, list]]], cfg: Config, path: Path) -> None:
+    """One panel per environment: the occupancy map, the true drive and each replayed track's estimates
+    (``{label: frame records}``, all of the same frames)."""
     fig, axes = plt.subplots(1, len(panels), figsize=(6 * len(panels), 5), squeeze=False)
-    for ax, (kind, occ, records) in zip(axes[0], panels, strict=True):
+    for ax, (kind, occ, tracks) in zip(axes[0], panels, strict=True):
         img, ext = occupancy_image(occ, cfg)
         ax.imshow(img, extent=ext, origin="upper")
-        truth = np.stack([r.truth for r in records])
-        est = np.stack([r.estimate for r in records])
+        truth = np.stack([r.truth for r in next(iter(tracks.values()))])
         ax.plot(truth[:, 0], truth[:, 1], "k.-", lw=1, ms=3, label="reference (recorded poses)")
-        ax.plot(est[:, 0], est[:, 1], ".-", color="#d62728", lw=1, ms=3, label="RNR-Map++ w/ PF (replayed)")
+        for (label, records), colour in zip(tracks.items(), TRACK_COLOURS, strict=False):
+            est = np.stack([r.estimate for r in records])
+            ax.plot(est[:, 0], est[:, 1], ".-", color=colour, lw=1, ms=3, alpha=0.8, label=f"{label} (replayed)")
         ax.set_title(f"{kind}: replayed drive", fontsize=10)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")

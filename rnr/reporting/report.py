@@ -41,6 +41,14 @@ finite numbers and objects of them are copied into ``metrics.json``, anything el
                "optim_ratio": x,          # optim_ms / localization_pf_ms (paper 248 / 39.4 = 6.3)
                "device": "..."}}          # optional: what the timings ran on
 
+``reports/replay.json`` (stage ``replay_jackal``; optional in ``collect``, a row per replayed track)::
+
+    {"replay": {"laboratory": {"localization_pf": {"e_dist", "e_ori", "rr", "ms"},
+                               "localization_correlation": {...},
+                               "localization_nav": {..., "start_checks": [{"frame": int, "found": bool}, ...]},
+                               "occupancy": {"obstacle_recall", "free_precision", "free_coverage"}},
+                "corridor": {...}}}
+
 ``data/prepared/manifest.json`` (stage ``prepare_data``): scenes and frames kept / dropped per split.
 ``reports/stages/<stage>.json`` (optional): a ``seconds`` field becomes ``stages.<stage>.seconds``.
 
@@ -51,7 +59,8 @@ Output ``reports/metrics.json``::
     {"headline": {"recon_full_psnr", "loc_rr_pf", "nav_success", "loc_ms"},   # the proposed model's
      "recon": {...}, "localization": {method: {e_dist, e_ori, rr, ms}},
      "navigation": {method: {laboratory|corridor|total: {success, k, n}, loc_ms}},
-     "bench": {...}, "stages": {name: {"seconds": s}}}
+     "bench": {...}, "replay": {env: {track: {e_dist, e_ori, rr, ms}, occupancy: {...}}},
+     "stages": {name: {"seconds": s}}}
 """
 
 from __future__ import annotations
@@ -69,6 +78,7 @@ from rnr.reporting.navigation_table import navigation_latex, navigation_markdown
 from rnr.reporting.reading import reading, targets, targets_markdown
 from rnr.reporting.recon_table import METRICS as RECON_METRICS
 from rnr.reporting.recon_table import VARIANT_ORDER, map_contribution_markdown, table_markdown
+from rnr.reporting.replay_table import replay_markdown, replay_metrics
 
 # input name -> (path relative to the repository root, the stage that writes it)
 INPUTS = {
@@ -76,6 +86,7 @@ INPUTS = {
     "localization": ("reports/localization.json", "eval_localization"),
     "navigation": ("reports/navigation.json", "navigate"),
     "bench": ("reports/bench.json", "bench"),
+    "replay": ("reports/replay.json", "replay_jackal"),
     "manifest": ("data/prepared/manifest.json", "prepare_data"),
 }
 STAGES_DIR = "reports/stages"
@@ -145,7 +156,7 @@ def headline(metrics: dict[str, Any], proposed: str) -> dict[str, float | None]:
 
 def collect(raw: dict[str, Any], proposed: str, paths: dict[str, str] | None = None) -> Report:
     """Check the parsed inputs (``raw[name]`` for recon, localization, navigation, bench; optional
-    ``raw["stages"]`` = ``{stage: metrics}``) and nest them into the ``metrics.json`` layout."""
+    ``raw["replay"]`` and ``raw["stages"]`` = ``{stage: metrics}``) and nest them into the ``metrics.json`` layout."""
     paths = paths or {k: v[0] for k, v in INPUTS.items()}
     if proposed not in VARIANT_ORDER:
         raise ValueError(f"proposed variant {proposed!r} is not one of {VARIANT_ORDER}")
@@ -154,6 +165,8 @@ def collect(raw: dict[str, Any], proposed: str, paths: dict[str, str] | None = N
     nav = navigation_metrics(raw["navigation"], paths["navigation"])
     bench, device = bench_metrics(raw["bench"], paths["bench"])
     metrics: dict[str, Any] = {"headline": {}, "recon": recon, "localization": loc, "navigation": nav, "bench": bench}
+    if raw.get("replay") is not None:
+        metrics["replay"] = replay_metrics(raw["replay"], paths.get("replay", INPUTS["replay"][0]))
     seconds = stage_seconds(raw.get("stages", {}))
     if seconds:
         metrics["stages"] = seconds
@@ -253,6 +266,7 @@ def render_readme(report: Report, info: RunInfo) -> str:
         if all("map_gain_db" in m["recon"][t]["full"] for t in VARIANT_ORDER) else "",
         "## Table II: localization\n", localization_markdown(m["localization"], report.loc_notes),
         "## Table III: navigation\n", navigation_markdown(m["navigation"]),
+        *(("## Replay of the recorded Jackal drives\n", replay_markdown(m["replay"])) if "replay" in m else ()),
         "## Run times of the components\n", bench_markdown(m["bench"], report.bench_device),
         "## Figures\n", _figures(info),
         "## Stage times\n", _stage_times(m),
@@ -261,7 +275,8 @@ def render_readme(report: Report, info: RunInfo) -> str:
 
 
 def write_report(report: Report, info: RunInfo, out_dir: Path | str) -> list[Path]:
-    """Write ``metrics.json``, ``README.md`` and ``tables/{localization,navigation,bench}.{md,tex}`` atomically."""
+    """Write ``metrics.json``, ``README.md``, ``tables/{localization,navigation,bench}.{md,tex}`` and (with a
+    replay) ``tables/replay.md`` atomically."""
     out_dir = Path(out_dir)
     m = report.metrics
     files = {
@@ -273,6 +288,8 @@ def write_report(report: Report, info: RunInfo, out_dir: Path | str) -> list[Pat
         "tables/bench.tex": bench_latex(m["bench"]),
         "README.md": render_readme(report, info),
     }
+    if "replay" in m:
+        files["tables/replay.md"] = replay_markdown(m["replay"])
     written = []
     for name, text in files.items():
         atomic_write_text(out_dir / name, text)
@@ -289,13 +306,15 @@ def figures_in(out_dir: Path | str) -> list[str]:
 
 def render_from_metrics(metrics: dict[str, Any], out_dir: Path | str, proposed: str = "true_true",
                         info: RunInfo | None = None) -> Report:
-    """Check a metrics dict in the ``metrics.json`` layout (``headline`` / ``stages`` optional) and write the
-    report from it into ``out_dir``; returns the checked report."""
+    """Check a metrics dict in the ``metrics.json`` layout (``headline`` / ``replay`` / ``stages`` optional) and
+    write the report from it into ``out_dir``; returns the checked report."""
     missing = [k for k in ("recon", "localization", "navigation", "bench") if k not in metrics]
     if missing:
         raise DataError(f"metrics: missing section(s) {', '.join(missing)}")
     raw = {k: {k: metrics[k]} for k in ("recon", "localization", "navigation", "bench")}
     raw["stages"] = metrics.get("stages", {})
+    if "replay" in metrics:
+        raw["replay"] = {"replay": metrics["replay"]}
     report = collect(raw, proposed, paths={k: f"metrics[{k!r}]" for k in INPUTS})
     info = info or RunInfo(figures=figures_in(out_dir))
     write_report(report, info, out_dir)

@@ -53,6 +53,21 @@ def bench_json():
                       "scaling": {"map_128": 28.7}}}
 
 
+def replay_json():
+    def track(e_dist, rr, **extra):
+        return {"e_dist": e_dist, "e_ori": 12.5, "rr": rr, "ms": 51.6, "e_dist_median": 0.2, "frames": 300, **extra}
+
+    def env(rr_nav):
+        checks = [{"frame": 0, "found": False, "reason": "ambiguous"}, {"frame": 9, "found": True, "x": 1.0}]
+        return {"drive_frames": 300, "localization_pf": track(3.78, 0.237),
+                "localization_correlation": track(3.43, 0.107),
+                "localization_nav": track(0.15, rr_nav, start_checks=checks),
+                "occupancy": {"obstacle_recall": 0.44, "free_precision": 0.896, "free_coverage": 0.964,
+                              "shape": [4, 5]}}
+
+    return {"replay": {"laboratory": env(0.97), "corridor": env(0.9)}, "seconds": 126.0}
+
+
 def manifest_json():
     scene = {"name": "synth_test_000", "frames": list(range(198)), "dropped": {"invalid_pose": [67, 139]}}
     return {"splits": {"train": {"source": "synthetic", "scenes": [dict(scene, name="synth_train_000")]},
@@ -62,7 +77,7 @@ def manifest_json():
 def write_inputs(root: Path, **overrides) -> Path:
     files = {"reports/recon.json": recon_json(), "reports/localization.json": localization_json(),
              "reports/navigation.json": navigation_json(), "reports/bench.json": bench_json(),
-             "data/prepared/manifest.json": manifest_json(),
+             "reports/replay.json": replay_json(), "data/prepared/manifest.json": manifest_json(),
              "reports/stages/prepare_data.json": {"seconds": 320.5, "train": {"scenes": 24}},
              "reports/stages/train_autoencoder_true_true.json": {"seconds": 397.4, "steps": 600},
              "reports/stages/eval_recon_true_true.json": {"lpips_available": False, "lpips_reason": "no lpips"}}
@@ -167,6 +182,7 @@ def test_claims_are_unknown_not_met_when_a_number_is_missing():
 @pytest.mark.parametrize("name, stage", [("reports/localization.json", "eval_localization"),
                                          ("reports/navigation.json", "navigate"), ("reports/bench.json", "bench"),
                                          ("reports/recon.json", "recon_report"),
+                                         ("reports/replay.json", "replay_jackal"),
                                          ("data/prepared/manifest.json", "prepare_data")])
 def test_a_missing_input_names_the_file_and_its_stage(tmp_path, name, stage):
     write_inputs(tmp_path)
@@ -231,7 +247,7 @@ def test_render_from_a_metrics_dict_reproduces_the_stage_outputs(tmp_path):
     out = tmp_path / "again"
     render_from_metrics(copy.deepcopy(metrics), out, info=RunInfo(profile="default"))
     assert json.loads((out / "metrics.json").read_text()) == metrics
-    for name in ("localization.tex", "navigation.md", "navigation.tex", "bench.tex"):
+    for name in ("localization.tex", "navigation.md", "navigation.tex", "bench.tex", "replay.md"):
         assert (out / "tables" / name).read_text() == (tmp_path / "reports/tables" / name).read_text()
     # notes and the device are not metrics: the re-rendered tables lack only those
     first = (tmp_path / "reports/tables/localization.md").read_text().replace(" ¹", "").splitlines()
@@ -310,3 +326,48 @@ def test_the_cluster_read_out_row_appears_when_localization_json_has_it(tmp_path
     write_inputs(tmp_path)
     build(tmp_path)
     assert "cluster" not in (tables / "localization.md").read_text()
+
+
+def test_the_replayed_drives_land_in_metrics_and_the_readme(tmp_path):
+    write_inputs(tmp_path)
+    _, readme = build(tmp_path)
+    m = json.loads((tmp_path / "reports/metrics.json").read_text())
+    lab = m["replay"]["laboratory"]
+    assert lab["localization_pf"] == {"e_dist": 3.78, "e_ori": 12.5, "rr": 0.237, "ms": 51.6, "frames": 300}
+    assert lab["localization_nav"]["start_checks"] == 2 and lab["localization_nav"]["start_found_frame"] == 9
+    assert lab["occupancy"] == {"obstacle_recall": 0.44, "free_precision": 0.896, "free_coverage": 0.964}
+    table = (tmp_path / "reports/tables/replay.md").read_text()
+    assert "| Laboratory | RNR-Map++ w/ PF | 3.780 | 12.5 | 23.7 | 51.6 | – |" in table
+    assert "| Corridor | RNR-Nav + goal check (start check, depth on the occupancy map) | 0.150 | 12.5 | 90.0 | 51.6 " \
+           "| found at frame 9 (2 check(s)) |" in table
+    assert "| Laboratory | 0.440 | 0.896 | 0.964 |" in table
+    assert "## Replay of the recorded Jackal drives" in readme and table in readme
+
+
+def test_a_replay_without_the_rnr_nav_track_has_two_rows_and_bad_values_name_the_key(tmp_path):
+    data = replay_json()
+    for env in data["replay"].values():
+        del env["localization_nav"]
+    write_inputs(tmp_path, **{"reports/replay.json": data})
+    build(tmp_path)
+    table = (tmp_path / "reports/tables/replay.md").read_text()
+    assert "RNR-Nav" not in table and table.count("| Laboratory |") == 3  # two tracks and the occupancy row
+    data["replay"]["corridor"]["localization_pf"]["rr"] = 23.7
+    write_inputs(tmp_path, **{"reports/replay.json": data})
+    with pytest.raises(DataError, match=r"reports/replay.json: `replay.corridor.localization_pf.rr` = 23.7 is outside"):
+        collect(load_inputs(tmp_path), "true_true")
+    data["replay"]["corridor"]["localization_pf"]["rr"] = 0.2
+    data["replay"]["corridor"]["localization_pf"]["start_checks"] = [{"frame": 0}]
+    write_inputs(tmp_path, **{"reports/replay.json": data})
+    with pytest.raises(DataError, match="start_checks` must be a list of events with a boolean `found`"):
+        collect(load_inputs(tmp_path), "true_true")
+
+
+def test_metrics_without_a_replay_still_render(tmp_path):
+    write_inputs(tmp_path)
+    build(tmp_path)
+    metrics = json.loads((tmp_path / "reports/metrics.json").read_text())
+    del metrics["replay"]
+    render_from_metrics(metrics, tmp_path / "old", info=RunInfo(profile="default"))
+    assert not (tmp_path / "old/tables/replay.md").exists()
+    assert "Replay of the recorded" not in (tmp_path / "old/README.md").read_text()
