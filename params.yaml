@@ -105,7 +105,7 @@ localization:
   unet_levels: 2
   head_width: 16
   rotate_features: true   # F_q once, then rotate its features (one U-Net pass instead of R)
-  steps: 1500
+  steps: 3000           # 1500 until 2026-12-21 (README: "Localizer training: 3000 steps")
   lr: 0.001
   warmup_steps: 50       # then a half cosine down to lr_final_ratio * lr
   lr_final_ratio: 0.05

@@ -201,7 +201,7 @@ class LocalizationConfig:
     unet_levels: int = param(2, "down-sampling levels of the F_k / F_q U-Nets", ge=1, le=4)
     head_width: int = param(16, "channels of the F_E head over the R x U x V correlation volume", ge=1)
     rotate_features: bool = param(True, "run F_q once and rotate its features (same plain / weighted rule) instead of running F_q on R rotated query maps")
-    steps: int = param(1500, "training steps of each localizer", ge=1)
+    steps: int = param(3000, "training steps of each localizer (1500 until 2026-12-21: README, Localizer training)", ge=1)
     lr: float = param(1e-3, "Adam learning rate (the peak of the schedule)", gt=0)
     warmup_steps: int = param(50, "linear learning-rate warm-up over the first steps (at most a quarter of them)", ge=0)
     lr_final_ratio: float = param(0.05, "the learning rate decays by a half cosine to this fraction of lr at the last step (1 = constant)", ge=0, le=1)
