@@ -9,17 +9,18 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from rnr.config import Config
 from rnr.data.store import SceneFrames
-from rnr.evaluation.localization import FrameRecord
+from rnr.evaluation.localization import FrameRecord, run_sequence
 from rnr.evaluation.recon import build_scene_map
 from rnr.io.bags import read_jackal_bag
-from rnr.localization.api import Localizer
-from rnr.localization.pose import CameraTilt, angle_error_deg, body_delta, camera_tilt, planar_pose
+from rnr.localization.api import Estimate, Localizer
+from rnr.localization.pose import CameraTilt, body_delta
 from rnr.mapping import GlobalMap
 from rnr.navigation.navigator import GoalNotFound
 from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap
@@ -109,6 +110,41 @@ def start_check(locate_start: LocateStart, rgb: np.ndarray, depth: np.ndarray, t
     return event
 
 
+class StartChecked:
+    """A :class:`~rnr.localization.api.Localizer` that runs RNR-Nav's start check before the wrapped one: on the
+    first step, and while none has found the start every ``check_every`` steps (0: the first only), the frame
+    is located with ``locate_start`` (:func:`start_check`); when found, ``localizer`` restarts around that pose
+    and takes no odometry for the frame.  A step's ``ms`` includes its check; ``events`` holds the checks
+    (``frame`` = the step number since ``reset``)."""
+
+    def __init__(self, localizer: Localizer, locate_start: LocateStart, check_every: int = 0,
+                 min_confidence: float = -math.inf):
+        self.localizer, self.locate_start = localizer, locate_start
+        self.check_every, self.min_confidence = int(check_every), float(min_confidence)
+        self.reset()
+
+    def reset(self, initial: np.ndarray | None = None) -> None:
+        self.localizer.reset(initial)
+        self.events: list[dict] = []
+        self.found = initial is not None
+        self.steps = 0
+
+    def step(self, rgb: np.ndarray, depth: np.ndarray, odometry_delta: np.ndarray | None,
+             tilt: CameraTilt | None = None) -> Estimate:
+        k, self.steps = self.steps, self.steps + 1
+        check_ms = 0.0
+        if not self.found and (k == 0 or (self.check_every > 0 and k % self.check_every == 0)):
+            event = start_check(self.locate_start, rgb, depth, tilt, self.min_confidence, k)
+            self.events.append(event)
+            check_ms = event["ms"]
+            if event["found"]:
+                self.found = True
+                self.localizer.reset(np.array([event["x"], event["y"], event["yaw"]]))
+                odometry_delta = None  # the localizer starts at this frame's pose: nothing to move it by
+        est = self.localizer.step(rgb, depth, odometry_delta, tilt=tilt)
+        return replace(est, ms=float(est.ms) + check_ms)
+
+
 def replay_drive(localizer: Localizer, scene: SceneFrames, frames: np.ndarray, deltas: np.ndarray,
                  locate_start: LocateStart | None = None, check_every: int = 0, min_confidence: float = -math.inf
                  ) -> tuple[list[FrameRecord], list[dict]]:
@@ -116,31 +152,13 @@ def replay_drive(localizer: Localizer, scene: SceneFrames, frames: np.ndarray, d
     unused) the way RNR-Nav starts: with ``locate_start`` the first frame gets a :func:`start_check`, and when
     it finds the pose the localizer restarts around it (``reset(pose)``, no odometry for that frame).  While
     none has found it the check is tried again every ``check_every`` frames (0: the first frame only) and the
-    localizer runs from its own heatmaps meanwhile.  Without ``locate_start`` this is
+    localizer runs from its own heatmaps meanwhile (:class:`StartChecked`).  Without ``locate_start`` this is
     :func:`rnr.evaluation.localization.run_sequence`.
 
-    Returns one record per frame (its ``ms`` includes that frame's check) and the start-check events."""
-    truth = planar_pose(scene.poses[frames])
-    localizer.reset()
-    records: list[FrameRecord] = []
-    events: list[dict] = []
-    found = False
-    for k, i in enumerate(frames):
-        rgb, depth, tilt = scene.rgb[i], scene.depth[i].astype(np.float32) / 1000.0, camera_tilt(scene.poses[i])
-        delta = None if k == 0 else deltas[k]
-        check_ms = 0.0
-        if locate_start is not None and not found and (k == 0 or (check_every > 0 and k % check_every == 0)):
-            event = start_check(locate_start, rgb, depth, tilt, min_confidence, int(i))
-            events.append(event)
-            check_ms = event["ms"]
-            if event["found"]:
-                found = True
-                localizer.reset(np.array([event["x"], event["y"], event["yaw"]]))
-                delta = None  # the localizer starts at this frame's pose: nothing to move it by
-        est = localizer.step(rgb, depth, delta, tilt=tilt)
-        xya = est.xya
-        records.append(FrameRecord(frame=int(i), estimate=xya, truth=truth[k],
-                                   e_dist=float(np.hypot(*(xya[:2] - truth[k, :2]))),
-                                   e_ori=float(angle_error_deg(xya[2], truth[k, 2])), ms=float(est.ms) + check_ms,
-                                   predict_only=bool(est.predict_only), converged=bool(est.converged)))
-    return records, events
+    Returns one record per frame (its ``ms`` includes that frame's check) and the start-check events (``frame``:
+    the drive frame)."""
+    if locate_start is None:
+        return run_sequence(localizer, scene, frames, deltas), []
+    checked = StartChecked(localizer, locate_start, check_every, min_confidence)
+    records = run_sequence(checked, scene, frames, deltas)
+    return records, [dict(e, frame=int(frames[e["frame"]])) for e in checked.events]
