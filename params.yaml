@@ -104,6 +104,7 @@ localization:
   unet_width: 32
   unet_levels: 2
   head_width: 16
+  proposed_rotation: weighted  # eq. 8; plain = the original RNR-Map's rotation (ablation; rnr_map is always plain)
   rotate_features: true   # F_q once, then rotate its features (one U-Net pass instead of R)
   steps: 3000           # 1500 until 2026-12-21 (README: "Localizer training: 3000 steps")
   lr: 0.001

@@ -200,6 +200,7 @@ class LocalizationConfig:
     unet_width: int = param(32, "channels of the first F_k / F_q U-Net level (doubled per level)", ge=4)
     unet_levels: int = param(2, "down-sampling levels of the F_k / F_q U-Nets", ge=1, le=4)
     head_width: int = param(16, "channels of the F_E head over the R x U x V correlation volume", ge=1)
+    proposed_rotation: Literal["weighted", "plain"] = param("weighted", "query rotation of the proposed localizer: weighted = eq. 8 (RNR-Map++), plain = the original RNR-Map's (an ablation; rnr_map is always plain)")
     rotate_features: bool = param(True, "run F_q once and rotate its features (same plain / weighted rule) instead of running F_q on R rotated query maps")
     steps: int = param(3000, "training steps of each localizer (1500 until 2026-12-21: README, Localizer training)", ge=1)
     lr: float = param(1e-3, "Adam learning rate (the peak of the schedule)", gt=0)

@@ -28,8 +28,10 @@ QUERY_FRAME_OFFSET = 5
 
 
 def localizer_rotation(cfg: Config) -> str:
-    """The proposed localizer's rotation rule: ``weighted`` (eq. 8) with the weighted map, else ``plain``."""
-    return "weighted" if cfg.weight else "plain"
+    """The proposed localizer's rotation rule, as ``train_localizer`` trains it (``localization.proposed_rotation``)."""
+    from rnr.training.localizer import method_variant
+
+    return method_variant(cfg, "proposed")[1]
 
 
 def make_net(cfg: Config, device: torch.device, rotations: int | None = None) -> Any:

@@ -74,7 +74,7 @@ def method_variant(cfg: Config, method: str) -> tuple[Variant, str]:
     if method == "rnr_map":
         return Variant(weight=False, pe=False), "plain"
     if method == "proposed":
-        return Variant(weight=cfg.weight, pe=cfg.pe), "weighted"
+        return Variant(weight=cfg.weight, pe=cfg.pe), cfg.localization.proposed_rotation
     raise ValueError(f"unknown localizer method {method!r}; expected one of {METHODS}")
 
 

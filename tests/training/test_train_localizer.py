@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import torch
 
-from rnr.config import from_dict
+from rnr.config import ConfigError, from_dict
 from rnr.data.store import SceneFrames
 from rnr.errors import DataError
 from rnr.localization.pose import planar_pose
@@ -81,6 +81,23 @@ def test_rnr_map_uses_the_plain_variant_and_refuses_another_encoder(tiny_scene, 
     other = dataclasses.replace(short.localization, feature_dim=3)
     with pytest.raises(DataError, match="feature_dim"):
         load_localization_net(tmp_path / "m.pt", other)
+
+
+def test_proposed_rotation_switch_trains_the_proposed_encoder_with_plain_rotation(tiny_scene, tmp_path):
+    cfg = from_dict(TINY)
+    assert method_variant(cfg, "proposed") == (method_variant(cfg, "proposed")[0], "weighted")
+    plain = dataclasses.replace(cfg, localization=dataclasses.replace(cfg.localization, steps=2,
+                                                                      proposed_rotation="plain"))
+    variant, rotation = method_variant(plain, "proposed")
+    assert (variant.tag, rotation) == ("true_true", "plain")
+    assert method_variant(plain, "rnr_map")[1] == "plain"
+    out = train_localizer(plain, "proposed", [tiny_scene], _encoder(cfg, "proposed"), tmp_path / "p.pt",
+                          tmp_path / "p.ckpt")
+    assert out["rotation"] == "plain" and out["variant"] == "true_true"
+    net, header = load_localization_net(tmp_path / "p.pt", plain.localization)
+    assert net.rotation == "plain" and header["rotation"] == "plain"
+    with pytest.raises(ConfigError, match="localization.proposed_rotation"):
+        from_dict(TINY | {"localization": TINY.get("localization", {}) | {"proposed_rotation": "diagonal"}})
 
 
 def test_target_is_a_gaussian_over_cells_and_linear_between_yaw_bins():
