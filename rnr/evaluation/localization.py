@@ -103,6 +103,26 @@ def summarise(records: list[FrameRecord], success_m: float) -> dict[str, float]:
             "ms": float(np.median(ms)), "e_dist_median": float(np.median(d)), "frames": len(records)}
 
 
+def failure_headings(records: list[FrameRecord], success_m: float) -> dict[str, float | int | None]:
+    """How the failed frames (e_dist >= ``success_m``) are wrong in heading.
+
+    Each failure's yaw error (0-180 degrees) is put at its nearest multiple of 90 degrees: ``near_90`` and
+    ``near_180`` are the shares of failures that are a quarter or a half turn off (the pose of a twin of the
+    true view: a room that looks alike turned), ``near_0`` those with about the right heading at the wrong
+    place.  ``residual_deg`` is the median distance of the yaw errors from their multiple (small: the twins
+    are sharp).  Shares and the residual are None when no frame failed."""
+    e = np.array([r.e_dist for r in records], dtype=np.float64)
+    ori = np.array([r.e_ori for r in records], dtype=np.float64)[e >= success_m]
+    out: dict[str, float | int | None] = {"frames": len(records), "failures": int(len(ori))}
+    if len(ori) == 0:
+        return out | {"near_0": None, "near_90": None, "near_180": None, "residual_deg": None}
+    quarter = np.clip(np.rint(ori / 90.0), 0, 2)
+    for k, key in enumerate(("near_0", "near_90", "near_180")):
+        out[key] = float((quarter == k).mean())
+    out["residual_deg"] = float(np.median(np.abs(ori - 90.0 * quarter)))
+    return out
+
+
 def records_to_arrays(records: list[FrameRecord]) -> dict[str, np.ndarray]:
     """Per-frame arrays for saving (npz) and plotting: frame [T], estimate/truth [T, 3], e_dist, e_ori, ms [T]."""
     return {"frame": np.array([r.frame for r in records], dtype=np.int64),

@@ -29,6 +29,7 @@ from rnr.evaluation.localization import (
     METHODS,
     FrameRecord,
     evaluation_frames,
+    failure_headings,
     kidnapped_sequence,
     noisy_odometry,
     records_to_arrays,
@@ -154,6 +155,7 @@ def assemble(cfg: Config, results: list[SceneResult]) -> dict[str, Any]:
            "rotations": lc.rotations, "particles": cfg.particle_filter.particles,
            "loc_nerf_note": "Loc-NeRF weights particles by rendering this project's renderer conditioned on the "
                             "scene's RNR-Map++ (the paper's Loc-NeRF trains one NeRF per scene)"}
+    out["failure_headings"] = {m: failure_headings(pooled[m], lc.success_m) for m in CORRELATION_METHODS}
     pf, corr = table["rnr_map_pp_pf"], table["rnr_map_pp"]
     out["pf_reduction_e_dist"] = (corr["e_dist"] - pf["e_dist"]) / corr["e_dist"] if corr["e_dist"] > 0 else math.nan
     return out

@@ -56,6 +56,44 @@ def localization_metrics(data: Any, path: Path | str) -> tuple[dict[str, Any], d
     return out, notes
 
 
+FAILURE_METHODS = ("rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf")
+_SHARES = ("near_0", "near_90", "near_180")
+
+
+def failure_headings_metrics(data: Any, path: Path | str) -> dict[str, dict[str, float | int | None]] | None:
+    """The checked optional ``failure_headings`` block of ``reports/localization.json`` (None when absent):
+    per method ``frames``, ``failures`` and the shares ``near_0`` / ``near_90`` / ``near_180`` of the failures'
+    yaw errors and their ``residual_deg`` (see ``rnr.evaluation.localization.failure_headings``)."""
+    if not isinstance(data, dict) or "failure_headings" not in data:
+        return None
+    block = mapping(data, "failure_headings", path, "localization.json")
+    out = {}
+    for method in (m for m in FAILURE_METHODS if m in block):
+        entry = mapping(block, method, path, "failure_headings")
+        where = f"failure_headings.{method}"
+        frames = number(entry, "frames", path, where, lo=1)
+        failures = number(entry, "failures", path, where, lo=0, hi=frames)
+        row: dict[str, float | int | None] = {"frames": int(frames), "failures": int(failures)}
+        for key in _SHARES:
+            row[key] = number(entry, key, path, where, nullable=True, lo=0.0, hi=1.0)
+        row["residual_deg"] = number(entry, "residual_deg", path, where, nullable=True, lo=0.0, hi=45.0)
+        out[method] = row
+    return out
+
+
+def failure_headings_markdown(fh: dict[str, dict[str, float | int | None]]) -> str:
+    """How each method's failed frames (e_dist >= the RR threshold) are wrong in heading, as a table."""
+    rows = ["| Method | failed frames | heading off by ~0° | ~90° | ~180° | median off the multiple (°) |",
+            "|:--|--:|--:|--:|--:|--:|"]
+    for method, r in fh.items():
+        rows.append(f"| {METHOD_LABELS[method]} | {r['failures']} of {r['frames']} | "
+                    + " | ".join(fmt(r[k], 0, 100.0) + ("" if r[k] is None else " %") for k in _SHARES)
+                    + f" | {fmt(r['residual_deg'], 1)} |")
+    return ("\n".join(rows) + "\n\nEach failure's yaw error is put at its nearest multiple of 90°: a failure "
+            "~90° or ~180° off is the pose of a twin of the true view (a room that looks alike turned), one ~0° "
+            "off has about the right heading at the wrong place.\n")
+
+
 def shown_methods(loc: dict[str, Any]) -> list[str]:
     """The rows of the table: the paper's methods, then the optional ones that were run."""
     return [m for m in (*METHODS, *OPTIONAL_METHODS) if m in loc]

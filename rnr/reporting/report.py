@@ -16,7 +16,9 @@ finite numbers and objects of them are copied into ``metrics.json``, anything el
                                    "rr": fraction,       # frames with e_dist < localization.success_m, in [0, 1]
                                    "ms": ms,             # mean localization time per frame
                                    "note": "..."},       # optional: shown under the table (e.g. why n/a)
-                      "frames": int, ...}}               # optional extras (frames, scenes, rotations, ...)
+                      "frames": int, ...},               # optional extras (frames, scenes, rotations, ...)
+     "failure_headings": {"<method>": {"frames", "failures",  # optional: how failed frames are wrong in
+                                       "near_0", "near_90", "near_180", "residual_deg"}}}  # heading
 
     methods: rnr_map, rnr_map_pf, rnr_map_pp, rnr_map_pp_pf, loc_nerf (``rnr_map_pp`` = the proposed
     model picked by ``weight`` / ``pe``; ``_pf`` = with the particle filter); a value may be null
@@ -58,6 +60,7 @@ Output ``reports/metrics.json``::
 
     {"headline": {"recon_full_psnr", "loc_rr_pf", "nav_success", "loc_ms"},   # the proposed model's
      "recon": {...}, "localization": {method: {e_dist, e_ori, rr, ms}},
+     "localization_failures": {method: {frames, failures, near_0, near_90, near_180, residual_deg}},
      "navigation": {method: {laboratory|corridor|total: {success, k, n}, loc_ms}},
      "bench": {...}, "replay": {env: {track: {e_dist, e_ori, rr, ms}, occupancy: {...}}},
      "stages": {name: {"seconds": s}}}
@@ -73,7 +76,13 @@ from rnr.errors import DataError
 from rnr.io.atomic import atomic_write_json, atomic_write_text
 from rnr.reporting.bench_table import bench_latex, bench_markdown, bench_metrics
 from rnr.reporting.inputs import mapping, number, read_json, section
-from rnr.reporting.localization_table import localization_latex, localization_markdown, localization_metrics
+from rnr.reporting.localization_table import (
+    failure_headings_markdown,
+    failure_headings_metrics,
+    localization_latex,
+    localization_markdown,
+    localization_metrics,
+)
 from rnr.reporting.navigation_table import navigation_latex, navigation_markdown, navigation_metrics
 from rnr.reporting.reading import reading, targets, targets_markdown
 from rnr.reporting.recon_table import METRICS as RECON_METRICS
@@ -165,6 +174,9 @@ def collect(raw: dict[str, Any], proposed: str, paths: dict[str, str] | None = N
     nav = navigation_metrics(raw["navigation"], paths["navigation"])
     bench, device = bench_metrics(raw["bench"], paths["bench"])
     metrics: dict[str, Any] = {"headline": {}, "recon": recon, "localization": loc, "navigation": nav, "bench": bench}
+    failures = failure_headings_metrics(raw["localization"], paths["localization"])
+    if failures:
+        metrics["localization_failures"] = failures
     if raw.get("replay") is not None:
         metrics["replay"] = replay_metrics(raw["replay"], paths.get("replay", INPUTS["replay"][0]))
     seconds = stage_seconds(raw.get("stages", {}))
@@ -265,6 +277,8 @@ def render_readme(report: Report, info: RunInfo) -> str:
         "How much the renders owe to the map:\n", map_contribution_markdown({"recon": m["recon"]})
         if all("map_gain_db" in m["recon"][t]["full"] for t in VARIANT_ORDER) else "",
         "## Table II: localization\n", localization_markdown(m["localization"], report.loc_notes),
+        *(("How the failed frames are wrong:\n", failure_headings_markdown(m["localization_failures"]))
+          if "localization_failures" in m else ()),
         "## Table III: navigation\n", navigation_markdown(m["navigation"]),
         *(("## Replay of the recorded Jackal drives\n", replay_markdown(m["replay"])) if "replay" in m else ()),
         "## Run times of the components\n", bench_markdown(m["bench"], report.bench_device),
@@ -313,6 +327,8 @@ def render_from_metrics(metrics: dict[str, Any], out_dir: Path | str, proposed: 
         raise DataError(f"metrics: missing section(s) {', '.join(missing)}")
     raw = {k: {k: metrics[k]} for k in ("recon", "localization", "navigation", "bench")}
     raw["stages"] = metrics.get("stages", {})
+    if "localization_failures" in metrics:
+        raw["localization"]["failure_headings"] = metrics["localization_failures"]
     if "replay" in metrics:
         raw["replay"] = {"replay": metrics["replay"]}
     report = collect(raw, proposed, paths={k: f"metrics[{k!r}]" for k in INPUTS})

@@ -7,7 +7,14 @@ import pytest
 
 from rnr.data.store import SceneFrames
 from rnr.data.synthetic import poses_from_angles
-from rnr.evaluation.localization import evaluation_frames, noisy_odometry, run_sequence, summarise
+from rnr.evaluation.localization import (
+    FrameRecord,
+    evaluation_frames,
+    failure_headings,
+    noisy_odometry,
+    run_sequence,
+    summarise,
+)
 from rnr.localization.api import Estimate, check_odometry
 from rnr.localization.pose import apply_delta, planar_pose
 
@@ -103,3 +110,21 @@ def test_read_outs_record_the_same_pass_another_way_and_fall_back_to_the_step():
     assert all(o.e_dist < 1e-9 for o in other[:2]) and all(abs(o.e_dist - 1.0) < 1e-9 for o in other[2:])
     assert all(o.ms >= r.ms == 1.0 for o, r in zip(other, records, strict=True))
     assert summarise(records, 0.5)["rr"] == 1.0 and summarise(other, 0.5)["rr"] == pytest.approx(0.2)
+
+
+def _frame(e_dist: float, e_ori: float) -> FrameRecord:
+    return FrameRecord(frame=0, estimate=np.zeros(3), truth=np.zeros(3), e_dist=e_dist, e_ori=e_ori, ms=1.0,
+                       predict_only=False, converged=True)
+
+
+def test_failure_headings_put_each_failure_at_its_nearest_quarter_turn():
+    records = [_frame(0.1, 170.0)]  # a success: not counted whatever its heading
+    records += [_frame(2.0, 3.0), _frame(1.0, 88.0), _frame(0.5, 95.0), _frame(3.0, 179.0), _frame(0.7, 140.0)]
+    out = failure_headings(records, 0.5)
+    assert out["frames"] == 6 and out["failures"] == 5  # e_dist 0.5 fails: RR counts e_dist < 0.5
+    assert out["near_0"] == pytest.approx(0.2) and out["near_90"] == pytest.approx(0.4)
+    assert out["near_180"] == pytest.approx(0.4)  # 140 is nearer 180 than 90
+    assert out["residual_deg"] == pytest.approx(3.0)  # median of 3, 2, 5, 1, 40
+    assert out["near_0"] + out["near_90"] + out["near_180"] == pytest.approx(1.0)
+    none = failure_headings([_frame(0.1, 90.0)], 0.5)
+    assert none["failures"] == 0 and none["near_90"] is None and none["residual_deg"] is None

@@ -81,6 +81,9 @@ def test_assembled_table_pools_frames_and_repeats_on_the_baselines_frames(setup)
     assert set(out["per_scene"]) == {s.name for s in scenes} and len(out["kidnapping"]["scenes"]) == 2
     pp, pf = out["details"]["rnr_map_pp"]["e_dist"], out["details"]["rnr_map_pp_pf"]["e_dist"]
     assert out["pf_reduction_e_dist"] == pytest.approx((pp - pf) / pp)
+    for m in ("rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf"):
+        fh, d = out["failure_headings"][m], out["details"][m]
+        assert fh["frames"] == d["frames"] and fh["failures"] == round(d["frames"] * (1 - d["rr"]))
 
 
 def test_the_same_seeded_scene_evaluates_identically_twice(setup):

@@ -37,7 +37,11 @@ def localization_json(rr_pf=0.982):
                              "rnr_map_pp": row(0.338, 11.7, 0.902, 22.6),
                              "rnr_map_pp_pf": row(0.131, 4.52, rr_pf, 28.7),
                              "loc_nerf": dict(row(1.205, 38.9, 0.517, 1873.0), note="100 particles at most on the CPU"),
-                             "frames": 600, "scenes": 6}}
+                             "frames": 600, "scenes": 6},
+            "failure_headings": {"rnr_map": {"frames": 600, "failures": 83, "near_0": 0.3, "near_90": 0.4,
+                                             "near_180": 0.3, "residual_deg": 4.2},
+                                 "rnr_map_pp_pf": {"frames": 600, "failures": 0, "near_0": None, "near_90": None,
+                                                   "near_180": None, "residual_deg": None}}}
 
 
 def navigation_json(nav_k_lab=17):
@@ -371,3 +375,25 @@ def test_metrics_without_a_replay_still_render(tmp_path):
     render_from_metrics(metrics, tmp_path / "old", info=RunInfo(profile="default"))
     assert not (tmp_path / "old/tables/replay.md").exists()
     assert "Replay of the recorded" not in (tmp_path / "old/README.md").read_text()
+
+
+def test_the_failures_headings_land_in_metrics_and_the_readme_and_bad_values_name_the_key(tmp_path):
+    write_inputs(tmp_path)
+    _, readme = build(tmp_path)
+    m = json.loads((tmp_path / "reports/metrics.json").read_text())
+    assert m["localization_failures"]["rnr_map"] == {"frames": 600, "failures": 83, "near_0": 0.3, "near_90": 0.4,
+                                                     "near_180": 0.3, "residual_deg": 4.2}
+    assert "| RNR-Map | 83 of 600 | 30 % | 40 % | 30 % | 4.2 |" in readme
+    assert "| RNR-Map++ w/ PF | 0 of 600 | n/a | n/a | n/a | n/a |" in readme
+    render_from_metrics(m, tmp_path / "again", info=RunInfo(profile="default"))
+    assert "| RNR-Map | 83 of 600 | 30 % | 40 % | 30 % | 4.2 |" in (tmp_path / "again/README.md").read_text()
+    data = localization_json()
+    data["failure_headings"]["rnr_map"]["failures"] = 601
+    write_inputs(tmp_path, **{"reports/localization.json": data})
+    with pytest.raises(DataError, match=r"`failure_headings.rnr_map.failures` = 601 is outside"):
+        collect(load_inputs(tmp_path), "true_true")
+    del data["failure_headings"]
+    write_inputs(tmp_path, **{"reports/localization.json": data})
+    _, readme = build(tmp_path)
+    assert "localization_failures" not in json.loads((tmp_path / "reports/metrics.json").read_text())
+    assert "How the failed frames are wrong" not in readme
