@@ -123,6 +123,33 @@ def failure_headings(records: list[FrameRecord], success_m: float) -> dict[str, 
     return out
 
 
+def paired_comparison(a: list[FrameRecord], b: list[FrameRecord], success_m: float) -> dict[str, float | int]:
+    """Method ``b`` against method ``a`` on the same frames (a and b in the same order, same frame indices).
+
+    ``only_a`` / ``only_b``: frames that one succeeds on (e_dist < ``success_m``) and the other fails;
+    ``rr_p``: the exact two-sided McNemar test of those discordant frames (binomial, p = 1/2);
+    ``e_dist_diff``: mean of b's e_dist minus a's (m; negative = b more accurate); ``b_closer``: frames where
+    b's error is smaller; ``e_dist_p``: the two-sided Wilcoxon signed-rank test of the paired errors.  Both
+    tests take the frames as independent, which frames of one sequence are not: the true p-values are larger,
+    so a large p here means the difference is within chance."""
+    from scipy.stats import binomtest, wilcoxon
+
+    if len(a) != len(b) or [r.frame for r in a] != [r.frame for r in b]:
+        raise ValueError("paired_comparison: the two methods must have run on the same frames in the same order")
+    if not a:
+        raise ValueError("paired_comparison: no frames were evaluated")
+    da = np.array([r.e_dist for r in a], dtype=np.float64)
+    db = np.array([r.e_dist for r in b], dtype=np.float64)
+    ok_a, ok_b = da < success_m, db < success_m
+    only_a, only_b = int((ok_a & ~ok_b).sum()), int((ok_b & ~ok_a).sum())
+    rr_p = binomtest(only_a, only_a + only_b, 0.5).pvalue if only_a + only_b else 1.0
+    diff = db - da
+    e_dist_p = wilcoxon(diff).pvalue if np.any(diff != 0) else 1.0
+    return {"frames": len(a), "rr_a": float(ok_a.mean()), "rr_b": float(ok_b.mean()), "only_a": only_a,
+            "only_b": only_b, "rr_p": float(rr_p), "e_dist_diff": float(diff.mean()),
+            "b_closer": int((diff < 0).sum()), "e_dist_p": float(e_dist_p)}
+
+
 def records_to_arrays(records: list[FrameRecord]) -> dict[str, np.ndarray]:
     """Per-frame arrays for saving (npz) and plotting: frame [T], estimate/truth [T, 3], e_dist, e_ori, ms [T]."""
     return {"frame": np.array([r.frame for r in records], dtype=np.int64),

@@ -32,6 +32,7 @@ from rnr.evaluation.localization import (
     failure_headings,
     kidnapped_sequence,
     noisy_odometry,
+    paired_comparison,
     records_to_arrays,
     recovery_frames,
     run_sequence,
@@ -50,6 +51,8 @@ ALL_METHODS = (*METHODS, *EXTRA_METHODS)
 CORRELATION_METHODS = {"rnr_map": ("rnr_map", False), "rnr_map_pf": ("rnr_map", True),
                        "rnr_map_pp": ("proposed", False), "rnr_map_pp_pf": ("proposed", True)}
 """Table II row -> (localizer / autoencoder key, with the particle filter)."""
+PAIRED = (("rnr_map", "rnr_map_pp"), ("rnr_map_pf", "rnr_map_pp_pf"))
+"""(a, b) pairs of ``assemble``'s paired comparisons: RNR-Map++ against RNR-Map, without and with the filter."""
 CLUSTER_READ_OUT = "rnr_map_pp_pf_cluster"
 """The extra row: ``rnr_map_pp_pf``'s filter read out as its heaviest cluster (as ``estimate: cluster`` reports)."""
 
@@ -156,6 +159,7 @@ def assemble(cfg: Config, results: list[SceneResult]) -> dict[str, Any]:
            "loc_nerf_note": "Loc-NeRF weights particles by rendering this project's renderer conditioned on the "
                             "scene's RNR-Map++ (the paper's Loc-NeRF trains one NeRF per scene)"}
     out["failure_headings"] = {m: failure_headings(pooled[m], lc.success_m) for m in CORRELATION_METHODS}
+    out["paired"] = {f"{b}_vs_{a}": paired_comparison(pooled[a], pooled[b], lc.success_m) for a, b in PAIRED}
     pf, corr = table["rnr_map_pp_pf"], table["rnr_map_pp"]
     out["pf_reduction_e_dist"] = (corr["e_dist"] - pf["e_dist"]) / corr["e_dist"] if corr["e_dist"] > 0 else math.nan
     return out

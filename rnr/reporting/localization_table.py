@@ -94,6 +94,46 @@ def failure_headings_markdown(fh: dict[str, dict[str, float | int | None]]) -> s
             "off has about the right heading at the wrong place.\n")
 
 
+PAIRS = {"rnr_map_pp_vs_rnr_map": ("rnr_map", "rnr_map_pp"),
+         "rnr_map_pp_pf_vs_rnr_map_pf": ("rnr_map_pf", "rnr_map_pp_pf")}
+
+
+def paired_metrics(data: Any, path: Path | str) -> dict[str, dict[str, float | int]] | None:
+    """The checked optional ``paired`` block of ``reports/localization.json`` (None when absent): per pair
+    ``frames``, ``rr_a``, ``rr_b``, ``only_a``, ``only_b``, ``rr_p``, ``e_dist_diff``, ``b_closer``, ``e_dist_p``
+    (see ``rnr.evaluation.localization.paired_comparison``)."""
+    if not isinstance(data, dict) or "paired" not in data:
+        return None
+    block = mapping(data, "paired", path, "localization.json")
+    out = {}
+    for pair in (k for k in PAIRS if k in block):
+        entry, where = mapping(block, pair, path, "paired"), f"paired.{pair}"
+        frames = number(entry, "frames", path, where, lo=1)
+        row: dict[str, float | int] = {"frames": int(frames)}
+        for key in ("only_a", "only_b", "b_closer"):
+            row[key] = int(number(entry, key, path, where, lo=0, hi=frames))
+        for key in ("rr_a", "rr_b", "rr_p", "e_dist_p"):
+            row[key] = number(entry, key, path, where, lo=0.0, hi=1.0)
+        row["e_dist_diff"] = number(entry, "e_dist_diff", path, where)
+        out[pair] = row
+    return out
+
+
+def paired_markdown(pairs: dict[str, dict[str, float | int]]) -> str:
+    """RNR-Map++ against RNR-Map frame by frame, without and with the filter, as a table."""
+    rows = ["| RNR-Map++ against | RR (RNR-Map → RNR-Map++) | succeeds alone (RNR-Map / RNR-Map++) | McNemar p | "
+            "mean e_dist change | RNR-Map++ closer on | Wilcoxon p |", "|:--|--:|--:|--:|--:|--:|--:|"]
+    for pair, r in pairs.items():
+        a = METHOD_LABELS[PAIRS[pair][0]]
+        rows.append(f"| {a} | {fmt(r['rr_a'], 1, 100.0)} → {fmt(r['rr_b'], 1, 100.0)} % | "
+                    f"{r['only_a']} / {r['only_b']} frames | {r['rr_p']:.3f} | {r['e_dist_diff']:+.3f} m | "
+                    f"{r['b_closer']} of {r['frames']} frames | {r['e_dist_p']:.3g} |")
+    return ("\n".join(rows) + "\n\nThe same frames, odometry and seeds for both. McNemar: the exact binomial "
+            "test of the frames that only one method gets within the RR threshold; Wilcoxon: the signed-rank test "
+            "of the paired distance errors. Both take the frames as independent, which frames of one sequence "
+            "are not, so the real p-values are larger: a large p means the difference is within chance.\n")
+
+
 def shown_methods(loc: dict[str, Any]) -> list[str]:
     """The rows of the table: the paper's methods, then the optional ones that were run."""
     return [m for m in (*METHODS, *OPTIONAL_METHODS) if m in loc]

@@ -18,7 +18,9 @@ finite numbers and objects of them are copied into ``metrics.json``, anything el
                                    "note": "..."},       # optional: shown under the table (e.g. why n/a)
                       "frames": int, ...},               # optional extras (frames, scenes, rotations, ...)
      "failure_headings": {"<method>": {"frames", "failures",  # optional: how failed frames are wrong in
-                                       "near_0", "near_90", "near_180", "residual_deg"}}}  # heading
+                                       "near_0", "near_90", "near_180", "residual_deg"}},  # heading
+     "paired": {"rnr_map_pp_vs_rnr_map" | "rnr_map_pp_pf_vs_rnr_map_pf":  # optional: b against a, frame by
+                {"frames", "rr_a", "rr_b", "only_a", "only_b", "rr_p", "e_dist_diff", "b_closer", "e_dist_p"}}}
 
     methods: rnr_map, rnr_map_pf, rnr_map_pp, rnr_map_pp_pf, loc_nerf (``rnr_map_pp`` = the proposed
     model picked by ``weight`` / ``pe``; ``_pf`` = with the particle filter); a value may be null
@@ -61,6 +63,7 @@ Output ``reports/metrics.json``::
     {"headline": {"recon_full_psnr", "loc_rr_pf", "nav_success", "loc_ms"},   # the proposed model's
      "recon": {...}, "localization": {method: {e_dist, e_ori, rr, ms}},
      "localization_failures": {method: {frames, failures, near_0, near_90, near_180, residual_deg}},
+     "localization_paired": {pair: {frames, rr_a, rr_b, only_a, only_b, rr_p, e_dist_diff, b_closer, e_dist_p}},
      "navigation": {method: {laboratory|corridor|total: {success, k, n}, loc_ms}},
      "bench": {...}, "replay": {env: {track: {e_dist, e_ori, rr, ms}, occupancy: {...}}},
      "stages": {name: {"seconds": s}}}
@@ -82,6 +85,8 @@ from rnr.reporting.localization_table import (
     localization_latex,
     localization_markdown,
     localization_metrics,
+    paired_markdown,
+    paired_metrics,
 )
 from rnr.reporting.navigation_table import navigation_latex, navigation_markdown, navigation_metrics
 from rnr.reporting.reading import reading, targets, targets_markdown
@@ -177,6 +182,9 @@ def collect(raw: dict[str, Any], proposed: str, paths: dict[str, str] | None = N
     failures = failure_headings_metrics(raw["localization"], paths["localization"])
     if failures:
         metrics["localization_failures"] = failures
+    pairs = paired_metrics(raw["localization"], paths["localization"])
+    if pairs:
+        metrics["localization_paired"] = pairs
     if raw.get("replay") is not None:
         metrics["replay"] = replay_metrics(raw["replay"], paths.get("replay", INPUTS["replay"][0]))
     seconds = stage_seconds(raw.get("stages", {}))
@@ -279,6 +287,8 @@ def render_readme(report: Report, info: RunInfo) -> str:
         "## Table II: localization\n", localization_markdown(m["localization"], report.loc_notes),
         *(("How the failed frames are wrong:\n", failure_headings_markdown(m["localization_failures"]))
           if "localization_failures" in m else ()),
+        *(("RNR-Map++ against RNR-Map, frame by frame:\n", paired_markdown(m["localization_paired"]))
+          if "localization_paired" in m else ()),
         "## Table III: navigation\n", navigation_markdown(m["navigation"]),
         *(("## Replay of the recorded Jackal drives\n", replay_markdown(m["replay"])) if "replay" in m else ()),
         "## Run times of the components\n", bench_markdown(m["bench"], report.bench_device),
@@ -329,6 +339,8 @@ def render_from_metrics(metrics: dict[str, Any], out_dir: Path | str, proposed: 
     raw["stages"] = metrics.get("stages", {})
     if "localization_failures" in metrics:
         raw["localization"]["failure_headings"] = metrics["localization_failures"]
+    if "localization_paired" in metrics:
+        raw["localization"]["paired"] = metrics["localization_paired"]
     if "replay" in metrics:
         raw["replay"] = {"replay": metrics["replay"]}
     report = collect(raw, proposed, paths={k: f"metrics[{k!r}]" for k in INPUTS})

@@ -12,6 +12,7 @@ from rnr.evaluation.localization import (
     evaluation_frames,
     failure_headings,
     noisy_odometry,
+    paired_comparison,
     run_sequence,
     summarise,
 )
@@ -112,8 +113,8 @@ def test_read_outs_record_the_same_pass_another_way_and_fall_back_to_the_step():
     assert summarise(records, 0.5)["rr"] == 1.0 and summarise(other, 0.5)["rr"] == pytest.approx(0.2)
 
 
-def _frame(e_dist: float, e_ori: float) -> FrameRecord:
-    return FrameRecord(frame=0, estimate=np.zeros(3), truth=np.zeros(3), e_dist=e_dist, e_ori=e_ori, ms=1.0,
+def _frame(e_dist: float, e_ori: float, frame: int = 0) -> FrameRecord:
+    return FrameRecord(frame=frame, estimate=np.zeros(3), truth=np.zeros(3), e_dist=e_dist, e_ori=e_ori, ms=1.0,
                        predict_only=False, converged=True)
 
 
@@ -128,3 +129,24 @@ def test_failure_headings_put_each_failure_at_its_nearest_quarter_turn():
     assert out["near_0"] + out["near_90"] + out["near_180"] == pytest.approx(1.0)
     none = failure_headings([_frame(0.1, 90.0)], 0.5)
     assert none["failures"] == 0 and none["near_90"] is None and none["residual_deg"] is None
+
+
+def test_paired_comparison_counts_discordant_frames_and_tests_them():
+    a = [_frame(d, 0.0, i) for i, d in enumerate([0.1, 0.2, 0.9, 0.3, 1.5, 0.4])]
+    b = [_frame(d, 0.0, i) for i, d in enumerate([0.2, 0.6, 0.1, 0.8, 0.7, 0.3])]
+    out = paired_comparison(a, b, 0.5)
+    assert out["frames"] == 6 and out["only_a"] == 2 and out["only_b"] == 1  # frames 1, 3 / frame 2
+    assert out["rr_a"] == pytest.approx(4 / 6) and out["rr_b"] == pytest.approx(3 / 6)
+    assert out["rr_p"] == pytest.approx(1.0)  # 2 against 1 discordant frames: nothing
+    assert out["e_dist_diff"] == pytest.approx(np.mean([0.1, 0.4, -0.8, 0.5, -0.8, -0.1]))
+    assert out["b_closer"] == 3 and 0.0 < out["e_dist_p"] <= 1.0
+    lopsided = paired_comparison([_frame(0.1, 0.0, i) for i in range(12)], [_frame(2.0, 0.0, i) for i in range(12)],
+                                 0.5)
+    assert lopsided["only_a"] == 12 and lopsided["rr_p"] == pytest.approx(2 * 0.5 ** 12)
+    assert lopsided["e_dist_p"] < 0.01 and lopsided["b_closer"] == 0
+    same = paired_comparison(a, a, 0.5)
+    assert same["rr_p"] == 1.0 and same["e_dist_p"] == 1.0 and same["e_dist_diff"] == 0.0
+    with pytest.raises(ValueError, match="same frames"):
+        paired_comparison(a, b[:5], 0.5)
+    with pytest.raises(ValueError, match="same frames"):
+        paired_comparison(a, [_frame(0.1, 0.0, i + 1) for i in range(6)], 0.5)

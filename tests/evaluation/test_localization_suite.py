@@ -84,6 +84,10 @@ def test_assembled_table_pools_frames_and_repeats_on_the_baselines_frames(setup)
     for m in ("rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf"):
         fh, d = out["failure_headings"][m], out["details"][m]
         assert fh["frames"] == d["frames"] and fh["failures"] == round(d["frames"] * (1 - d["rr"]))
+    for a, b in (("rnr_map", "rnr_map_pp"), ("rnr_map_pf", "rnr_map_pp_pf")):
+        pair = out["paired"][f"{b}_vs_{a}"]
+        assert pair["rr_a"] == out["details"][a]["rr"] and pair["rr_b"] == out["details"][b]["rr"]
+        assert pair["e_dist_diff"] == pytest.approx(out["details"][b]["e_dist"] - out["details"][a]["e_dist"])
 
 
 def test_the_same_seeded_scene_evaluates_identically_twice(setup):

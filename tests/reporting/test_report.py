@@ -41,7 +41,10 @@ def localization_json(rr_pf=0.982):
             "failure_headings": {"rnr_map": {"frames": 600, "failures": 83, "near_0": 0.3, "near_90": 0.4,
                                              "near_180": 0.3, "residual_deg": 4.2},
                                  "rnr_map_pp_pf": {"frames": 600, "failures": 0, "near_0": None, "near_90": None,
-                                                   "near_180": None, "residual_deg": None}}}
+                                                   "near_180": None, "residual_deg": None}},
+            "paired": {"rnr_map_pp_vs_rnr_map": {"frames": 600, "rr_a": 0.861, "rr_b": 0.902, "only_a": 20,
+                                                 "only_b": 45, "rr_p": 0.0027, "e_dist_diff": -0.074,
+                                                 "b_closer": 350, "e_dist_p": 1.2e-5}}}
 
 
 def navigation_json(nav_k_lab=17):
@@ -397,3 +400,24 @@ def test_the_failures_headings_land_in_metrics_and_the_readme_and_bad_values_nam
     _, readme = build(tmp_path)
     assert "localization_failures" not in json.loads((tmp_path / "reports/metrics.json").read_text())
     assert "How the failed frames are wrong" not in readme
+
+
+def test_the_paired_comparison_lands_in_metrics_and_the_readme_and_bad_values_name_the_key(tmp_path):
+    write_inputs(tmp_path)
+    _, readme = build(tmp_path)
+    m = json.loads((tmp_path / "reports/metrics.json").read_text())
+    assert m["localization_paired"]["rnr_map_pp_vs_rnr_map"]["only_b"] == 45
+    row = "| RNR-Map | 86.1 → 90.2 % | 20 / 45 frames | 0.003 | -0.074 m | 350 of 600 frames | 1.2e-05 |"
+    assert row in readme
+    render_from_metrics(m, tmp_path / "again", info=RunInfo(profile="default"))
+    assert row in (tmp_path / "again/README.md").read_text()
+    data = localization_json()
+    data["paired"]["rnr_map_pp_vs_rnr_map"]["rr_p"] = 1.5
+    write_inputs(tmp_path, **{"reports/localization.json": data})
+    with pytest.raises(DataError, match=r"`paired.rnr_map_pp_vs_rnr_map.rr_p` = 1.5 is outside"):
+        collect(load_inputs(tmp_path), "true_true")
+    del data["paired"]["rnr_map_pp_vs_rnr_map"]["b_closer"]
+    data["paired"]["rnr_map_pp_vs_rnr_map"]["rr_p"] = 0.5
+    write_inputs(tmp_path, **{"reports/localization.json": data})
+    with pytest.raises(DataError, match=r"missing key `paired.rnr_map_pp_vs_rnr_map.b_closer`"):
+        collect(load_inputs(tmp_path), "true_true")
