@@ -22,6 +22,7 @@ from rnr.bench.components import ComponentResult, _device, time_call
 from rnr.bench.inputs import UNTRAINED_NOTE, BenchInputs, bench_inputs, build_map, fresh_encoder, map_frames
 from rnr.config import Config
 from rnr.mapping import GlobalMap, MapEncoder
+from rnr.training.localizer import method_variant
 
 QUERY_FRAME_OFFSET = 5
 """The query frame is this many frames after the first map frame (not a map frame by default)."""
@@ -29,8 +30,6 @@ QUERY_FRAME_OFFSET = 5
 
 def localizer_rotation(cfg: Config) -> str:
     """The proposed localizer's rotation rule, as ``train_localizer`` trains it (``localization.proposed_rotation``)."""
-    from rnr.training.localizer import method_variant
-
     return method_variant(cfg, "proposed")[1]
 
 
