@@ -31,9 +31,11 @@ from rnr.evaluation.seed_study import (
     lane_dir,
     markdown,
     params_seed,
+    parse_override,
     prepare_lane,
     read_results,
     run_lane,
+    run_script,
     summarise,
 )
 from rnr.io.atomic import atomic_write_json, atomic_write_text
@@ -55,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
                                                                          "tables/recon_seeds.md go")
     args = ap.parse_args(argv)
     own = params_seed(REPO)
-    overrides = dict(_key_value(text) for text in args.overrides)
+    overrides = dict(parse_override(text) for text in args.overrides)
     if args.command == "run":
         for seed in args.seeds:
             if seed == own and not overrides:
@@ -77,16 +79,5 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _key_value(text: str) -> tuple[str, str]:
-    key, sep, value = text.partition("=")
-    if not sep or not key:
-        raise SystemExit(f"--set {text!r}: expected KEY=VALUE, e.g. train_autoencoder.steps=1800")
-    return key, value
-
-
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except (KeyError, ValueError, FileNotFoundError, FileExistsError) as exc:
-        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-        sys.exit(f"seed_study: {message}")
+    run_script(main, "seed_study")

@@ -21,7 +21,14 @@ import sys
 from pathlib import Path
 
 from rnr.config import load_params
-from rnr.evaluation.seed_study import params_seed, prepare_lane, result_path, variant_args
+from rnr.evaluation.seed_study import (
+    params_seed,
+    parse_override,
+    prepare_lane,
+    result_path,
+    run_script,
+    variant_args,
+)
 from rnr.evaluation.training_length import (
     lane_for_steps,
     length_markdown,
@@ -86,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
     if any(k <= 0 for k in args.steps):
         raise ValueError(f"--steps {args.steps}: every count must be positive")
     if args.command == "run":
-        overrides = dict(_key_value(text) for text in args.overrides)
+        overrides = dict(parse_override(text) for text in args.overrides)
         if "train_autoencoder.steps" in overrides:
             raise ValueError("train_autoencoder.steps is set by --steps")
         lanes = {k: prepare_lane(REPO, lane_for_steps(runs, k), seed, {**overrides, "train_autoencoder.steps": str(k)})
@@ -113,16 +120,5 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _key_value(text: str) -> tuple[str, str]:
-    key, sep, value = text.partition("=")
-    if not sep or not key:
-        raise SystemExit(f"--set {text!r}: expected KEY=VALUE, e.g. train_autoencoder.logit_l2=0.05")
-    return key, value
-
-
 if __name__ == "__main__":
-    try:
-        sys.exit(main())
-    except (KeyError, ValueError, FileNotFoundError, FileExistsError) as exc:
-        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-        sys.exit(f"training_length: {message}")
+    run_script(main, "training_length")

@@ -21,6 +21,7 @@ import math
 import os
 import shutil
 import subprocess
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -42,6 +43,25 @@ def variant_args(tag: str) -> tuple[str, str]:
         raise ValueError(f"unknown variant {tag!r}; expected one of {', '.join(VARIANT_ORDER)}")
     weight, pe = tag.split("_")
     return weight, pe
+
+
+def parse_override(text: str) -> tuple[str, str]:
+    """A ``--set`` argument ``"KEY=VALUE"`` -> ``(KEY, VALUE)``; anything else is a ValueError."""
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise ValueError(f"--set {text!r}: expected KEY=VALUE, e.g. train_autoencoder.logit_l2=0.05")
+    return key, value
+
+
+def run_script(main: Callable[[], int], name: str) -> None:
+    """Run a lane script's ``main`` and exit with its code; its expected errors become one line naming ``name``."""
+    import sys
+
+    try:
+        sys.exit(main())
+    except (KeyError, ValueError, FileNotFoundError, FileExistsError) as exc:
+        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        sys.exit(f"{name}: {message}")
 
 
 def lane_dir(runs: Path, seed: int) -> Path:

@@ -18,12 +18,10 @@ from rnr.evaluation.training_length import (
 )
 from rnr.training.autoencoder import Variant, load_model, train_autoencoder
 from tests.conftest import tiny_room
+from tests.training.test_autoencoder import TINY as AUTOENCODER_TINY
 
-TINY = {
-    "model": {"map": {"size": 48}, "encoder": {"width": 8, "latent_dim": 8, "pe_bands": 2},
-              "renderer": {"layers": 2, "width": 16, "pe_bands": 2, "samples": 8}},
-    "train_autoencoder": {"steps": 7, "rays": 64, "clip_frames": 4, "clip_stride": 1, "checkpoint_every": 2},
-}
+TINY = {**AUTOENCODER_TINY, "train_autoencoder": {**AUTOENCODER_TINY["train_autoencoder"], "steps": 7,
+                                                   "checkpoint_every": 2}}
 
 
 @pytest.fixture(scope="module")
