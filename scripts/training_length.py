@@ -16,6 +16,7 @@ Run it with nothing else on the CPU: the stages use every core.
 from __future__ import annotations
 
 import argparse
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -65,7 +66,7 @@ def train_variant(lanes: dict[int, Path], tag: str) -> None:
     history = last.pop("history")
     for k, lane_k in lanes.items():
         tail = [h for h in history if h["step"] < k][-max(1, k // 10):]
-        stats = {"variant": tag, "steps": k, "trained_in": str(lane.relative_to(REPO)),
+        stats = {"variant": tag, "steps": k, "trained_in": os.path.relpath(lane, REPO),
                  "seconds_per_step": [leg["seconds_per_step"] for leg in legs],
                  "final_loss": round(sum(h["loss"] for h in tail) / len(tail), 5)}
         if variant.weight and "logit_std" in tail[0]:
@@ -89,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
                     help="table: where training_length.json, tables/recon_steps.md and figures/recon_steps.png go")
     args = ap.parse_args(argv)
     seed = params_seed(REPO) if args.seed is None else args.seed
-    runs = args.runs / f"seed{seed}"
+    runs = args.runs.resolve() / f"seed{seed}"  # absolute: lanes are named relative to the repository
     if any(k <= 0 for k in args.steps):
         raise ValueError(f"--steps {args.steps}: every count must be positive")
     if args.command == "run":
