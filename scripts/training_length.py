@@ -56,14 +56,14 @@ def train_variant(lanes: dict[int, Path], tag: str) -> None:
     variant = Variant(weight=weight == "true", pe=pe == "true")
     model = lane / "models" / "autoencoder" / f"{tag}.pt"
     snapshots = {k: lanes[k] / "models" / "autoencoder" / f"{tag}.pt" for k in lanes if k != longest}
+    checkpoint = lane / "checkpoints" / "autoencoder" / f"{tag}.ckpt"
+    legs: list[dict] = []
     if model.is_file() and all(p.is_file() for p in snapshots.values()):
         print(f"{tag}: trained to {longest} steps already, skipped", flush=True)
-        return
-    scenes = load_split(lane / "data" / "resized", "train", cfg.runtime.scene_cache)
-    legs = train_with_snapshots(cfg, variant, scenes, model, lane / "checkpoints" / "autoencoder" / f"{tag}.ckpt",
-                                snapshots)
-    last = legs[-1]
-    history = last.pop("history")
+    else:
+        scenes = load_split(lane / "data" / "resized", "train", cfg.runtime.scene_cache)
+        legs = train_with_snapshots(cfg, variant, scenes, model, checkpoint, snapshots)
+    history = training_history(checkpoint)  # the whole run's, also when training was skipped
     for k, lane_k in lanes.items():
         tail = [h for h in history if h["step"] < k][-max(1, k // 10):]
         stats = {"variant": tag, "steps": k, "trained_in": os.path.relpath(lane, REPO),
@@ -73,6 +73,8 @@ def train_variant(lanes: dict[int, Path], tag: str) -> None:
             stats["logit_std"] = round(sum(h["logit_std"] for h in tail) / len(tail), 4)
             stats["logit_saturated"] = round(sum(h["logit_saturated"] for h in tail) / len(tail), 4)
         atomic_write_json(lane_k / "reports" / "stages" / f"train_autoencoder_{tag}.json", stats)
+    if not legs:
+        return
     leg_times = ", ".join(f"{leg['seconds']} s" for leg in legs)
     print(f"{tag}: trained to {longest} steps ({leg_times} per leg), models at {sorted(lanes)} steps", flush=True)
 
