@@ -135,6 +135,10 @@ class EncoderConfig:
     logit_bound: float = param(5.0, "weight logits are bound * tanh(raw / bound): beta ratios stay within exp(2 bound)", gt=0)
     center_logits: bool = param(False, "subtract each image's mean raw logit before the bound: softmax ignores the "
                                        "common mode, which otherwise drifts into the tanh bound and leaves beta uniform")
+    pe_init: Literal["shared", "zero"] = param("shared", "initial stem weights of the positional-encoding channels: shared = "
+                                               "PyTorch's default over all input channels (the 6 L PE channels then "
+                                               "shrink the RGB-D weights' initial scale by sqrt(in channels / 4)); zero = "
+                                               "RGB-D weights as in the encoder without PE, PE weights 0 (README: PE init)")
 
 
 @dataclass

@@ -18,6 +18,10 @@ bound within about 100 steps and stays there (every logit at +bound: beta unifor
 hard mask), where tanh passes no gradient.  ``train_autoencoder.logit_l2`` (a restoring force),
 ``train_autoencoder.logit_lr_scale`` and ``center_logits`` are the remedies measured in the README
 ("The weight head").
+
+``pe_init``: with ``shared`` (PyTorch's default) the PE channels set the stem's initial scale; with
+``zero`` (:func:`init_stem_without_pe`) the RGB-D weights start as in the encoder without PE and the
+PE weights at 0.
 """
 
 from __future__ import annotations
@@ -47,6 +51,24 @@ class ResidualBlock(nn.Module):
         return F.leaky_relu(y + self.skip(x), 0.2)
 
 
+def init_stem_without_pe(stem: nn.Conv2d, rgbd_channels: int) -> None:
+    """Re-initialise ``stem`` [w, rgbd + P, 3, 3] so that its RGB-D weights and bias are drawn as
+    PyTorch draws them for a conv over the RGB-D channels alone, and its P positional-encoding
+    weights are 0.
+
+    PyTorch's default bound is 1 / sqrt(fan_in), so adding 6 L = 36 PE channels to 4 RGB-D ones
+    shrinks every initial RGB-D weight 3.2 x, while the PE channels (sin / cos in [-1, 1]) carry most
+    of the stem's input variance.  With this init a PE encoder starts as the encoder without PE, and
+    the PE weights still get gradients (their inputs are not 0), so they grow as far as they help.
+    """
+    with torch.random.fork_rng(devices=[]):  # the layers built after the stem draw what they drew before
+        plain = nn.Conv2d(rgbd_channels, stem.out_channels, stem.kernel_size, padding=stem.padding)
+    with torch.no_grad():
+        stem.weight.zero_()
+        stem.weight[:, :rgbd_channels] = plain.weight
+        stem.bias.copy_(plain.bias)
+
+
 class MapEncoder(nn.Module):
     """Encoder of F_reg: (rgb, depth, gamma(q)) -> (C_t [B, D, H, W], B_t [B, H, W] or None).
 
@@ -66,6 +88,8 @@ class MapEncoder(nn.Module):
         self.latent_head = nn.Conv2d(w, cfg.latent_dim, 1)
         self.logit_head = nn.Conv2d(w, 1, 1) if weight else None
         self.logit_bound, self.center_logits = cfg.logit_bound, cfg.center_logits
+        if pe and cfg.pe_init == "zero":
+            init_stem_without_pe(self.stem, rgbd_channels=4)
         if self.logit_head is not None:
             nn.init.zeros_(self.logit_head.weight)
             nn.init.zeros_(self.logit_head.bias)

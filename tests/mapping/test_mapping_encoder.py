@@ -77,3 +77,30 @@ def test_centred_logits_ignore_the_heads_common_mode():
             torch.testing.assert_close(before.mean(dim=(1, 2)), torch.zeros(2), atol=0.5, rtol=0)
         else:
             assert after.std() < 0.1 * before.std() and after.min() > 0.99 * CFG.logit_bound
+
+
+def test_zero_pe_init_starts_as_the_encoder_without_pe():
+    """pe_init=zero: at initialisation the position features change nothing, the RGB-D weights have the
+    scale of an encoder without PE (not the 3x smaller one PyTorch's default gives 40 input channels),
+    the PE weights still get gradients, and the layers after the stem are drawn as with pe_init=shared."""
+    torch.manual_seed(0)
+    rgb, depth = torch.rand(1, 3, 9, 11), 1 + torch.rand(1, 1, 9, 11)
+    cfg = EncoderConfig(latent_dim=4, width=16, pe_bands=6, pe_init="zero")
+    torch.manual_seed(1)
+    enc = MapEncoder(cfg, weight=True, pe=True)
+    torch.manual_seed(1)
+    shared = MapEncoder(EncoderConfig(latent_dim=4, width=16, pe_bands=6), weight=True, pe=True)
+    torch.manual_seed(1)
+    plain = MapEncoder(EncoderConfig(latent_dim=4, width=16, pe_bands=6), weight=True, pe=False)
+    pos_a, pos_b = torch.rand(1, 36, 9, 11) * 2 - 1, torch.rand(1, 36, 9, 11) * 2 - 1
+    with torch.no_grad():
+        assert torch.equal(enc(rgb, depth, pos_a)[0], enc(rgb, depth, pos_b)[0])
+        assert not torch.allclose(shared(rgb, depth, pos_a)[0], shared(rgb, depth, pos_b)[0])
+    assert torch.count_nonzero(enc.stem.weight[:, 4:]) == 0
+    ratio = enc.stem.weight[:, :4].std() / shared.stem.weight[:, :4].std()
+    assert 2.5 < ratio < 4.0  # sqrt(40 / 4) = 3.16
+    assert 0.8 < enc.stem.weight[:, :4].std() / plain.stem.weight.std() < 1.25
+    assert torch.equal(enc.full.conv1.weight, shared.full.conv1.weight)
+    latents, _ = enc(rgb, depth, pos_a)
+    latents.square().mul(torch.rand_like(latents)).sum().backward()
+    assert enc.stem.weight.grad[:, 4:].abs().sum() > 0
