@@ -558,6 +558,13 @@ def from_dict(data: dict[str, Any]) -> Config:
     return _build(Config, data, "")
 
 
+def section_from_dict(cls: type, data: dict[str, Any], prefix: str) -> Any:
+    """Build one section (``cls``, e.g. :class:`ModelConfig` at ``prefix`` ``"model"``) strictly from a
+    possibly partial mapping: keys it lacks take their defaults, unknown keys are a ConfigError.  Used to
+    read a configuration saved before a key existed as what that version ran: the key's default."""
+    return _build(cls, data, prefix)
+
+
 def to_dict(cfg: Any) -> dict[str, Any]:
     """A plain nested mapping of ``cfg`` (what ``params.yaml`` holds)."""
     return dataclasses.asdict(cfg)

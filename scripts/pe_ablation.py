@@ -28,7 +28,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--lane", type=Path, default=REPO,
                     help="a repository or lane with params.yaml, models/ and data/resized")
-    ap.add_argument("--variant", default="false_true", choices=[t for t in VARIANT_ORDER if t.endswith("_true")])
+    ap.add_argument("--variant", default="false_true", choices=VARIANT_ORDER,
+                    help="a PE variant; one without PE only with --masks all (the reference)")
     ap.add_argument("--split", default="test", choices=("test", "train"))
     ap.add_argument("--scenes", type=int, default=0, help="the first N scenes of the split (0 = all)")
     ap.add_argument("--stride", type=int, default=20, help="render every N-th frame of each scene")

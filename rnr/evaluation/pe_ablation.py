@@ -64,11 +64,14 @@ def masked_position(encoder: MapEncoder, mask: Tensor) -> Iterator[MapEncoder]:
 def evaluate_masks(model: RNRMapModel, scenes: Sequence[SceneFrames], cfg: Config, masks: Sequence[str],
                    stride: int) -> dict[str, dict[str, Any]]:
     """Per mask: mean PSNR / SSIM over every ``stride``-th frame of ``scenes``, each rendered from the scene's
-    map (its map frames) built with that mask, and the frame count."""
+    map (its map frames) built with that mask, and the frame count.  ``all`` masks nothing, so it also
+    evaluates a model without PE (every other mask needs a PE encoder)."""
     out = {}
     for keep in masks:
         rows = []
-        with masked_position(model.encoder, pe_channel_mask(model.encoder.pe_bands, keep)):
+        unmasked = keep == "all"  # also the reference of an encoder without PE
+        with (contextlib.nullcontext() if unmasked
+              else masked_position(model.encoder, pe_channel_mask(model.encoder.pe_bands, keep))):
             for scene in scenes:
                 gmap, _ = build_scene_map(model, scene, cfg)
                 rows += [image_metrics(render_frame(model, gmap, scene, i)[0], scene.rgb[i])

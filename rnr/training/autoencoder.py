@@ -27,7 +27,7 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from rnr.config import Config, ModelConfig, TrainAutoencoderConfig, to_dict
+from rnr.config import Config, ConfigError, ModelConfig, TrainAutoencoderConfig, section_from_dict, to_dict
 from rnr.data.store import LazyScenes, SceneFrames, load_scene
 from rnr.errors import DataError
 from rnr.io.atomic import atomic_write_bytes
@@ -42,7 +42,7 @@ from rnr.mapping import (
     weighted_map,
 )
 from rnr.rendering import MapRenderer, camera_rays
-from rnr.training.checkpoint import load_checkpoint, restore, save_checkpoint, step_rng
+from rnr.training.checkpoint import differing_keys, load_checkpoint, restore, save_checkpoint, step_rng
 from rnr.training.distributed import DistContext, all_reduce_sum, barrier, shard_clips
 
 
@@ -429,10 +429,13 @@ def load_model(path: Path, cfg: ModelConfig, variant: Variant) -> RNRMapModel:
         raise DataError(f"{path}: not a readable model ({err})") from None
     if blob.get("variant") != variant.tag:
         raise DataError(f"{path}: weights of variant {blob.get('variant')}, expected {variant.tag}")
-    if blob.get("model") != to_dict(cfg):
-        theirs = blob.get("model") or {}
-        keys = sorted(k for k in set(theirs) | set(to_dict(cfg)) if theirs.get(k) != to_dict(cfg).get(k))
-        raise DataError(f"{path}: made with a different model configuration (model.{', model.'.join(keys)})")
+    try:  # a model saved before a key existed was made with that key's default
+        theirs = to_dict(section_from_dict(ModelConfig, blob.get("model") or {}, "model"))
+    except ConfigError as err:
+        raise DataError(f"{path}: made with a model configuration this version cannot read ({err})") from None
+    if theirs != to_dict(cfg):
+        keys = differing_keys(theirs, to_dict(cfg), "model")
+        raise DataError(f"{path}: made with a different model configuration ({', '.join(keys)})")
     model = RNRMapModel(cfg, variant)
     model.load_state_dict(blob["state"])
     model.eval()

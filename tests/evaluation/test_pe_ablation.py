@@ -62,3 +62,7 @@ def test_evaluate_masks_renders_the_same_frames_from_each_masked_map():
     plain, _ = build_scene_map(model, scene, cfg)
     assert not torch.equal(blank.S, plain.S)  # the PE channels do reach the map
     assert set(MASKS) >= set(out)
+    no_pe = RNRMapModel(cfg.model, Variant(weight=False, pe=False)).eval()
+    assert evaluate_masks(no_pe, [scene], cfg, ["all"], stride=5)["all"]["frames"] == 3
+    with pytest.raises(ValueError, match="pe=False"):
+        evaluate_masks(no_pe, [scene], cfg, ["height"], stride=5)

@@ -18,6 +18,7 @@ from rnr.training.autoencoder import (
     logit_l2_penalty,
     parameter_groups,
     sample_clip,
+    save_model,
     train_autoencoder,
     training_step,
 )
@@ -76,8 +77,28 @@ def test_model_file_refuses_another_variant_or_configuration(tiny_scene, tmp_pat
     with pytest.raises(DataError, match="variant true_false, expected false_false"):
         load_model(tmp_path / "m.pt", cfg.model, Variant(False, False))
     bigger = dataclasses.replace(cfg.model, encoder=dataclasses.replace(cfg.model.encoder, width=16))
-    with pytest.raises(DataError, match="model.encoder"):
+    with pytest.raises(DataError, match=r"\(model\.encoder\.width\)"):
         load_model(tmp_path / "m.pt", bigger, Variant(True, False))
+
+
+def test_model_saved_before_a_key_existed_loads_as_that_keys_default(tmp_path):
+    """A model file whose configuration lacks a later key (``encoder.pe_init``) was made with its
+    default: it loads under the default and is refused, naming the key, under another value; a key this
+    version does not know is refused too."""
+    cfg = from_dict(TINY)
+    variant = Variant(False, True)
+    save_model(tmp_path / "m.pt", RNRMapModel(cfg.model, variant), variant, cfg.model)
+    blob = torch.load(tmp_path / "m.pt", weights_only=True)
+    del blob["model"]["encoder"]["pe_init"]
+    torch.save(blob, tmp_path / "old.pt")
+    load_model(tmp_path / "old.pt", cfg.model, variant)
+    zero = dataclasses.replace(cfg.model, encoder=dataclasses.replace(cfg.model.encoder, pe_init="zero"))
+    with pytest.raises(DataError, match=r"old\.pt: made with .* \(model\.encoder\.pe_init\)"):
+        load_model(tmp_path / "old.pt", zero, variant)
+    blob["model"]["encoder"]["pe_sparkle"] = 1
+    torch.save(blob, tmp_path / "new.pt")
+    with pytest.raises(DataError, match=r"new\.pt: .*cannot read .*model\.encoder\.pe_sparkle"):
+        load_model(tmp_path / "new.pt", cfg.model, variant)
 
 
 def test_training_reduces_the_loss(tiny_scene, tmp_path):
