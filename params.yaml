@@ -69,7 +69,7 @@ model:
     pe_bands: 6          # L in eq. 5
     logit_bound: 5.0     # weight logits bounded to +-5 (beta ratios <= e^10)
     center_logits: false # true: subtract each image's mean raw logit (softmax ignores it; README: weight head)
-    pe_init: shared      # zero: PE stem weights start at 0, RGB-D weights as without PE (README: PE init)
+    pe_init: shared      # zero: PE stem weights start at 0, RGB-D weights as without PE (README: What the encoder's PE does here)
   renderer:
     layers: 4            # GSN: 8 (configs/paper.yaml)
     width: 64            # GSN: 128

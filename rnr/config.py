@@ -138,7 +138,7 @@ class EncoderConfig:
     pe_init: Literal["shared", "zero"] = param("shared", "initial stem weights of the positional-encoding channels: shared = "
                                                "PyTorch's default over all input channels (the 6 L PE channels then "
                                                "shrink the RGB-D weights' initial scale by sqrt(in channels / 4)); zero = "
-                                               "RGB-D weights as in the encoder without PE, PE weights 0 (README: PE init)")
+                                               "RGB-D weights as in the encoder without PE, PE weights 0 (README: \"What the encoder's PE does here\")")
 
 
 @dataclass
