@@ -16,10 +16,10 @@ from pathlib import Path
 
 from rnr.config import load_params
 from rnr.evaluation.pe_ablation import MASKS, evaluate_masks
-from rnr.evaluation.seed_study import run_script, variant_args
+from rnr.evaluation.seed_study import run_script, variant_from_tag
 from rnr.io.atomic import atomic_write_json
 from rnr.reporting.recon_table import VARIANT_ORDER
-from rnr.training.autoencoder import Variant, load_model, load_split
+from rnr.training.autoencoder import load_model, load_split
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -36,12 +36,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--masks", nargs="+", default=["all", "none", "height", "cell"], choices=MASKS)
     ap.add_argument("--out", type=Path, default=None, help="write the results here (JSON)")
     args = ap.parse_args(argv)
+    if args.stride < 1 or args.scenes < 0:
+        raise ValueError(f"--stride {args.stride} must be >= 1 and --scenes {args.scenes} >= 0")
     cfg = load_params(args.lane / "params.yaml")
-    weight, pe = variant_args(args.variant)
     model = load_model(args.lane / "models" / "autoencoder" / f"{args.variant}.pt", cfg.model,
-                       Variant(weight=weight == "true", pe=pe == "true"))
-    scenes = load_split(args.lane / "data" / "resized", args.split)
-    scenes = scenes[:args.scenes] if args.scenes else scenes
+                       variant_from_tag(args.variant))
+    split = load_split(args.lane / "data" / "resized", args.split, cache=1)  # reads only the scenes drawn
+    scenes = [split[i] for i in range(min(args.scenes or len(split), len(split)))]
     results = evaluate_masks(model, scenes, cfg, args.masks, args.stride)
     for keep, row in results.items():
         print(f"{args.variant} {args.split} PE channels kept: {keep:9s} Full PSNR {row['psnr']:.2f} dB "

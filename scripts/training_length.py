@@ -29,6 +29,7 @@ from rnr.evaluation.seed_study import (
     result_path,
     run_script,
     variant_args,
+    variant_from_tag,
 )
 from rnr.evaluation.training_length import (
     lane_for_steps,
@@ -41,7 +42,7 @@ from rnr.evaluation.training_length import (
 )
 from rnr.io.atomic import atomic_write_json, atomic_write_text
 from rnr.reporting.recon_table import VARIANT_ORDER
-from rnr.training.autoencoder import Variant, load_split
+from rnr.training.autoencoder import load_split
 
 REPO = Path(__file__).resolve().parents[1]
 EVAL_STAGES = ("build_maps", "eval_recon")
@@ -52,8 +53,7 @@ def train_variant(lanes: dict[int, Path], tag: str) -> None:
     longest = max(lanes)
     lane = lanes[longest]
     cfg = load_params(lane / "params.yaml")
-    weight, pe = variant_args(tag)
-    variant = Variant(weight=weight == "true", pe=pe == "true")
+    variant = variant_from_tag(tag)
     model = lane / "models" / "autoencoder" / f"{tag}.pt"
     snapshots = {k: lanes[k] / "models" / "autoencoder" / f"{tag}.pt" for k in lanes if k != longest}
     checkpoint = lane / "checkpoints" / "autoencoder" / f"{tag}.ckpt"

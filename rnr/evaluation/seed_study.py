@@ -29,6 +29,7 @@ import numpy as np
 import yaml
 
 from rnr.reporting.recon_table import PAPER_TABLE_I, VARIANT_LABELS, VARIANT_ORDER
+from rnr.training.autoencoder import Variant
 
 BASELINE = "false_false"
 """Every variant's Full PSNR is compared with RNR-Map's (no weight, no PE) of the same seed."""
@@ -43,6 +44,12 @@ def variant_args(tag: str) -> tuple[str, str]:
         raise ValueError(f"unknown variant {tag!r}; expected one of {', '.join(VARIANT_ORDER)}")
     weight, pe = tag.split("_")
     return weight, pe
+
+
+def variant_from_tag(tag: str) -> Variant:
+    """``"true_false"`` -> ``Variant(weight=True, pe=False)``; other tags are errors (as :func:`variant_args`)."""
+    weight, pe = variant_args(tag)
+    return Variant(weight=weight == "true", pe=pe == "true")
 
 
 def parse_override(text: str) -> tuple[str, str]:
