@@ -26,7 +26,14 @@ from rnr.data.store import SceneFrames
 from rnr.errors import DataError
 from rnr.evaluation.seed_study import BASELINE, read_results
 from rnr.reporting.recon_table import PAPER_TABLE_I, VARIANT_LABELS, VARIANT_ORDER
-from rnr.training.autoencoder import RNRMapModel, Variant, checkpoint_config, save_model, train_autoencoder
+from rnr.training.autoencoder import (
+    CHECKPOINT_SECTIONS,
+    RNRMapModel,
+    Variant,
+    checkpoint_config,
+    save_model,
+    train_autoencoder,
+)
 from rnr.training.checkpoint import load_checkpoint
 
 
@@ -40,14 +47,14 @@ def checkpoint_step(checkpoint_path: Path, cfg: Config, variant: Variant) -> int
     if not Path(checkpoint_path).exists():
         return 0
     try:
-        return int(load_checkpoint(checkpoint_path, checkpoint_config(cfg, variant))["step"])
+        return int(load_checkpoint(checkpoint_path, checkpoint_config(cfg, variant), CHECKPOINT_SECTIONS)["step"])
     except DataError:
         return 0
 
 
 def snapshot_model(checkpoint_path: Path, model_path: Path, cfg: Config, variant: Variant) -> int:
     """Write the model held by a training checkpoint as a model file (what ``load_model`` reads); its step."""
-    blob = load_checkpoint(checkpoint_path, checkpoint_config(cfg, variant))
+    blob = load_checkpoint(checkpoint_path, checkpoint_config(cfg, variant), CHECKPOINT_SECTIONS)
     model = RNRMapModel(cfg.model, variant)
     model.load_state_dict(blob["modules"]["model"])
     save_model(model_path, model, variant, cfg.model)

@@ -27,7 +27,16 @@ import torch
 from torch import nn
 from tqdm import tqdm
 
-from rnr.config import Config, ConfigError, ModelConfig, TrainAutoencoderConfig, section_from_dict, to_dict
+from rnr.config import (
+    Config,
+    ConfigError,
+    DataConfig,
+    ModelConfig,
+    SyntheticConfig,
+    TrainAutoencoderConfig,
+    section_from_dict,
+    to_dict,
+)
 from rnr.data.store import LazyScenes, SceneFrames, load_scene
 from rnr.errors import DataError
 from rnr.io.atomic import atomic_write_bytes
@@ -318,6 +327,11 @@ def load_split(resized_dir: Path, split: str, cache: int = 0) -> Sequence[SceneF
     return [load_scene(p) for p in paths]
 
 
+CHECKPOINT_SECTIONS = {"model": ModelConfig, "train": TrainAutoencoderConfig, "data": DataConfig,
+                       "synthetic": SyntheticConfig}
+"""The config classes of :func:`checkpoint_config`'s sections (saved ones are read with their defaults)."""
+
+
 def checkpoint_config(cfg: Config, variant: Variant) -> dict[str, Any]:
     """What a checkpoint must agree with to be resumed."""
     return {"seed": cfg.seed, "variant": variant.tag, "model": to_dict(cfg.model),
@@ -362,7 +376,7 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
     say = print if ctx.is_main else (lambda *_: None)
     if checkpoint_path.exists():
         try:
-            blob = load_checkpoint(checkpoint_path, ck_cfg)
+            blob = load_checkpoint(checkpoint_path, ck_cfg, CHECKPOINT_SECTIONS)
         except DataError as err:
             say(f"train_autoencoder[{variant.tag}]: starting afresh: {err}")
         else:

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from rnr.config import ConfigError, section_from_dict, to_dict
 from rnr.errors import DataError
 from rnr.io.atomic import atomic_write_bytes
 
@@ -42,8 +43,14 @@ def save_checkpoint(path: Path | str, step: int, modules: dict[str, torch.nn.Mod
     atomic_write_bytes(path, buf.getvalue())
 
 
-def load_checkpoint(path: Path | str, config: dict[str, Any]) -> dict[str, Any]:
-    """Read a checkpoint safely; one made under another configuration is refused, naming the keys."""
+def load_checkpoint(path: Path | str, config: dict[str, Any],
+                    sections: dict[str, type] | None = None) -> dict[str, Any]:
+    """Read a checkpoint safely; one made under another configuration is refused, naming the keys.
+
+    ``sections`` maps keys of ``config`` to their config classes (``{"model": ModelConfig}``): the saved
+    value of each is read through :func:`rnr.config.section_from_dict` before the comparison, so a
+    checkpoint saved before a key existed resumes when the key is at its default (what that run used),
+    and an unknown saved key is a clear refusal."""
     path = Path(path)
     try:
         blob = torch.load(path, map_location="cpu", weights_only=True)
@@ -51,10 +58,23 @@ def load_checkpoint(path: Path | str, config: dict[str, Any]) -> dict[str, Any]:
         raise DataError(f"{path}: not a readable checkpoint ({err})") from None
     if not isinstance(blob, dict) or "step" not in blob:
         raise DataError(f"{path}: not a checkpoint of this project")
-    if blob.get("config") != config:
-        keys = differing_keys(blob.get("config") or {}, config)
+    saved = normalised_sections(path, blob.get("config") or {}, sections or {})
+    if saved != config:
+        keys = differing_keys(saved, config)
         raise DataError(f"{path}: made with a different configuration (differs in: {', '.join(keys)})")
     return blob
+
+
+def normalised_sections(path: Path, saved: dict[str, Any], sections: dict[str, type]) -> dict[str, Any]:
+    """``saved`` with each key of ``sections`` rebuilt from its class: missing keys at their defaults."""
+    out = dict(saved)
+    for key, cls in sections.items():
+        if isinstance(out.get(key), dict):
+            try:
+                out[key] = to_dict(section_from_dict(cls, out[key], key))
+            except ConfigError as err:
+                raise DataError(f"{path}: made with a configuration this version cannot read ({err})") from None
+    return out
 
 
 def differing_keys(saved: Any, expected: Any, prefix: str = "") -> list[str]:

@@ -49,7 +49,7 @@ from torch import Tensor
 from torch.nn.parallel import DistributedDataParallel
 from tqdm import tqdm
 
-from rnr.config import Config, LocalizationConfig, MapConfig, to_dict
+from rnr.config import Config, DataConfig, LocalizationConfig, MapConfig, ModelConfig, SyntheticConfig, to_dict
 from rnr.data.store import SceneFrames
 from rnr.device import resolve_device
 from rnr.errors import DataError
@@ -353,6 +353,11 @@ def evaluate(net: LocalizationNet, data: list[SceneData]) -> dict[str, float]:
             "heldout_top1_0.5m": round(float(h05.mean()), 4)}
 
 
+CHECKPOINT_SECTIONS = {"model": ModelConfig, "localization": LocalizationConfig, "data": DataConfig,
+                       "synthetic": SyntheticConfig}
+"""The config classes of :func:`checkpoint_config`'s sections (saved ones are read with their defaults)."""
+
+
 def checkpoint_config(cfg: Config, method: str) -> dict[str, Any]:
     variant, rotation = method_variant(cfg, method)
     return {"seed": cfg.seed, "method": method, "variant": variant.tag, "rotation": rotation,
@@ -397,7 +402,7 @@ def train_localizer(cfg: Config, method: str, scenes: Sequence[SceneFrames], enc
     start = 0
     if checkpoint_path.exists():
         try:
-            blob = load_checkpoint(checkpoint_path, ck_cfg)
+            blob = load_checkpoint(checkpoint_path, ck_cfg, CHECKPOINT_SECTIONS)
         except DataError as err:
             say(f"train_localizer[{method}]: starting afresh: {err}")
         else:

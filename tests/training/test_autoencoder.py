@@ -70,6 +70,28 @@ def test_checkpoint_of_another_configuration_is_not_resumed(tiny_scene, tmp_path
     assert result["steps"] == other.train_autoencoder.steps
 
 
+def test_checkpoint_saved_before_a_key_existed_resumes_as_that_keys_default(tiny_scene, tmp_path, capsys):
+    """A checkpoint whose saved configuration lacks a later key (``encoder.pe_init``,
+    ``train.logit_l2``) was made with the key's default: training resumes from it, to the same result
+    as the uninterrupted run; a saved key this version does not know makes it start afresh, naming it."""
+    cfg = from_dict(TINY)
+    variant = Variant(weight=True, pe=True)
+    full = train_autoencoder(cfg, variant, [tiny_scene], tmp_path / "a.pt", tmp_path / "a.ckpt")
+    train_autoencoder(cfg, variant, [tiny_scene], tmp_path / "b.pt", tmp_path / "b.ckpt", stop_after=4)
+    blob = torch.load(tmp_path / "b.ckpt", weights_only=True)
+    assert 0 < blob["step"] < cfg.train_autoencoder.steps
+    del blob["config"]["model"]["encoder"]["pe_init"], blob["config"]["train"]["logit_l2"]
+    torch.save(blob, tmp_path / "b.ckpt")
+    capsys.readouterr()
+    resumed = train_autoencoder(cfg, variant, [tiny_scene], tmp_path / "b.pt", tmp_path / "b.ckpt")
+    assert f"resuming from step {blob['step']}" in capsys.readouterr().out
+    assert resumed["history"] == full["history"]
+    blob["config"]["model"]["encoder"]["pe_sparkle"] = 1
+    torch.save(blob, tmp_path / "c.ckpt")
+    train_autoencoder(cfg, variant, [tiny_scene], tmp_path / "c.pt", tmp_path / "c.ckpt", stop_after=1)
+    assert "starting afresh" in (out := capsys.readouterr().out) and "model.encoder.pe_sparkle" in out
+
+
 def test_model_file_refuses_another_variant_or_configuration(tiny_scene, tmp_path):
     cfg = from_dict(TINY)
     train_autoencoder(cfg, Variant(True, False), [tiny_scene], tmp_path / "m.pt", tmp_path / "m.ckpt")
