@@ -181,6 +181,9 @@ class TrainAutoencoderConfig:
                                        "parameter by about lr a step, however small its gradient)", gt=0)
     logit_l2: float = param(0.0, "weight of an L2 penalty on the weight logits (mean over the registered pixels): "
                                  "a restoring force against the head's random walk into the tanh bound (README: weight head)", ge=0)
+    height_decorrelation: float = param(0.0, "weight of a penalty on the share of the latents' variance within map "
+                                             "cells that the pixels' heights alone explain (rnr.mapping.height_share; "
+                                             "README: What the encoder's PE does here)", ge=0)
     checkpoint_every: int = param(100, "steps between checkpoints (a killed run resumes from the last one)", ge=1)
     clips_per_step: int = param(1, "clips per step (each rays rays); torchrun processes share them, the result does not depend on their number", ge=1)
 

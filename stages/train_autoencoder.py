@@ -37,7 +37,8 @@ def main(cfg: Config) -> str:
     atomic_write_json(METRICS, summary)
     return (f"{VARIANT.label} ({VARIANT.tag}): {summary['steps']} steps in {summary['seconds']} s "
             f"({summary['seconds_per_step']} s/step) on {ctx.world_size} x {ctx.device.type}, "
-            f"final loss {summary['final_loss']}, batch PSNR {summary['final_psnr']} dB{weight_head_text(summary)}")
+            f"final loss {summary['final_loss']}, batch PSNR {summary['final_psnr']} dB{weight_head_text(summary)}"
+            + (f", latents' height R² within cells {summary['height_r2_cell']}" if "height_r2_cell" in summary else ""))
 
 
 def weight_head_text(summary: dict) -> str:

@@ -3,6 +3,7 @@ registration F_reg (eqs. 1-4, 6-7) and global map fusion (M = S / N)."""
 
 from rnr.mapping.encoder import MapEncoder
 from rnr.mapping.fusion import GlobalMap, MapConfigError, weighted_map
+from rnr.mapping.height_share import height_features, height_r2
 from rnr.mapping.positional import gamma, gamma_channels_first, pixel_position_encoding, position_channels
 from rnr.mapping.registration import (
     LocalMaps,
@@ -19,7 +20,7 @@ from rnr.mapping.weights import logit_spread, mean_spread, pixel_weights
 
 __all__ = [
     "GlobalMap", "LocalMaps", "MapConfigError", "MapEncoder", "MapGrid", "backproject_frames", "gamma",
-    "gamma_channels_first", "grid_for_scene", "logit_spread", "mean_spread", "pixel_position_encoding",
-    "pixel_weights", "position_channels", "register", "register_frames", "register_reference",
-    "registration_cells", "registration_mask", "weighted_map",
+    "gamma_channels_first", "grid_for_scene", "height_features", "height_r2", "logit_spread", "mean_spread",
+    "pixel_position_encoding", "pixel_weights", "position_channels", "register", "register_frames",
+    "register_reference", "registration_cells", "registration_mask", "weighted_map",
 ]

@@ -174,13 +174,19 @@ def register_reference(latents: Tensor, beta: Tensor, points_world: Tensor, dept
 class LocalMaps:
     """Per-frame output of F_reg: S [B, D, U, V], N [B, U, V] and ``count`` [B] registered pixels;
     ``logits`` [B, H, W] (None without ``weight``) and ``mask`` [B, H, W] bool (the registered
-    pixels) for diagnostics such as :func:`rnr.mapping.weights.logit_spread`."""
+    pixels) for diagnostics such as :func:`rnr.mapping.weights.logit_spread`; ``latents`` [B, D, H, W]
+    (C_t), ``heights`` [B, H, W] (each pixel's floor-relative height, metres) and ``cells`` [B, H, W]
+    int64 (its flat cell index u V + v, meaningful where ``mask`` is set) for
+    :func:`rnr.mapping.height_share.height_r2`."""
 
     S: Tensor
     N: Tensor
     count: Tensor
     logits: Tensor | None = None
     mask: Tensor | None = None
+    latents: Tensor | None = None
+    heights: Tensor | None = None
+    cells: Tensor | None = None
 
 
 def register_frames(encoder: MapEncoder, rgb: Tensor, depth: Tensor, K: Tensor, T_wc: Tensor, grid: MapGrid,
@@ -204,4 +210,5 @@ def register_frames(encoder: MapEncoder, rgb: Tensor, depth: Tensor, K: Tensor, 
                 if encoder.pe else None)
     latents, logits = encoder(rgb, depth.unsqueeze(1), position)
     S, N = register(latents, pixel_weights(logits, mask), points, depth, grid, cfg, cells)
-    return LocalMaps(S=S, N=N, count=mask.sum(dim=(1, 2)), logits=logits, mask=mask)
+    return LocalMaps(S=S, N=N, count=mask.sum(dim=(1, 2)), logits=logits, mask=mask, latents=latents,
+                     heights=points[..., 2], cells=cells[1] * grid.size + cells[2])

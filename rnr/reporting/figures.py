@@ -32,12 +32,15 @@ def _smooth(values: np.ndarray, window: int) -> np.ndarray:
 
 
 def plot_loss_curve(history: list[dict[str, float]], path: Path, title: str) -> None:
-    """Training loss and batch PSNR against the step (raw and a moving average), and the weight
-    head's logit spread when the history has it (a flat 0 there means beta stayed uniform)."""
+    """Training loss and batch PSNR against the step (raw and a moving average), the weight head's
+    logit spread (a flat 0 there means beta stayed uniform) and the latents' within-cell height R²
+    when the history has them."""
     steps = np.array([h["step"] for h in history])
     panels = [("loss", "loss (L1 rgb + w L1 depth)"), ("psnr", "batch PSNR [dB]")]
     if history and "logit_std" in history[0]:
         panels.append(("logit_std", "weight logit std over valid pixels"))
+    if history and "height_r2_cell" in history[0]:
+        panels.append(("height_r2_cell", "latent variance within cells explained by height (R²)"))
     fig, axes = plt.subplots(1, len(panels), figsize=(5 * len(panels), 3.4))
     for ax, (key, label) in zip(axes, panels, strict=True):
         values = np.array([h[key] for h in history])

@@ -45,6 +45,7 @@ from rnr.mapping import (
     MapEncoder,
     MapGrid,
     grid_for_scene,
+    height_r2,
     logit_spread,
     mean_spread,
     register_frames,
@@ -206,20 +207,23 @@ def _piece_generator(draw: ClipDraw, first: int, samples: int, device: torch.dev
 class ClipPieces(nn.Module):
     """One process's forward pass of a step: for each piece (a clip and a range of its rays), build
     the clip's map from its context frames and render that range of rays.  It wraps the model so
-    that DistributedDataParallel sees one forward per step.  After a forward, :attr:`logit_stats`
+    that DistributedDataParallel sees one forward per step.  After a forward, :attr:`diagnostics`
     holds the weight head's :func:`~rnr.mapping.logit_spread` over this process's context frames
-    (empty without ``weight``).  With ``logit_l2`` > 0 each prediction also holds ``logit_penalty``
-    (a scalar): ``logit_l2`` x the mean squared weight logit over the clip's registered pixels, times
-    the piece's share of the clip's rays, so the pieces of a clip add up to one penalty."""
+    (none without ``weight``), and ``height_r2`` and ``height_r2_cell``, the mean
+    :func:`~rnr.mapping.height_r2` of its clips over all their pixels and within cells.
+    With ``logit_l2`` > 0 each prediction also holds ``logit_penalty`` (a scalar): ``logit_l2`` x the
+    mean squared weight logit over the clip's registered pixels, times the piece's share of the clip's
+    rays, so the pieces of a clip add up to one penalty; with ``height_decorrelation`` > 0 likewise
+    ``height_penalty``, that weight x the clip's ``height_r2_cell``."""
 
-    def __init__(self, model: RNRMapModel, logit_l2: float = 0.0):
+    def __init__(self, model: RNRMapModel, logit_l2: float = 0.0, height_decorrelation: float = 0.0):
         super().__init__()
-        self.model, self.logit_l2 = model, logit_l2
-        self.logit_stats: dict[str, float] = {}
+        self.model, self.logit_l2, self.height_decorrelation = model, logit_l2, height_decorrelation
+        self.diagnostics: dict[str, float] = {}
 
     def forward(self, draws: dict[int, ClipDraw], pieces: list[tuple[int, int, int]],
                 device: torch.device) -> list[dict[str, torch.Tensor]]:
-        model, preds, spreads = self.model, [], []
+        model, preds, spreads, r2s = self.model, [], [], []
         for c, first, stop in pieces:
             draw = draws[c]
             rgb, depth, poses = (t.to(device) for t in frames_to_tensors(draw.scene, draw.context))
@@ -232,12 +236,27 @@ class ClipPieces(nn.Module):
             pred = model.renderer.render_rays(M, draw.grid.origin_xy, draw.grid.cell_size, rays["origins"],
                                               rays["dirs"], rays["z_scale"], stratified=True, generator=gen,
                                               chunk=stop - first)
+            share = (stop - first) / len(draw.rays["rgb"])
             if self.logit_l2 > 0 and local.logits is not None:
-                share = (stop - first) / len(draw.rays["rgb"])
                 pred["logit_penalty"] = self.logit_l2 * share * logit_l2_penalty(local.logits, local.mask)
+            bands = model.encoder.pe_bands
+            with torch.no_grad():
+                r2 = float(height_r2(local.latents, local.heights, local.mask, bands))
+            with torch.set_grad_enabled(torch.is_grad_enabled() and self.height_decorrelation > 0):
+                r2_cell = height_r2(local.latents, local.heights, local.mask, bands, local.cells)
+            if self.height_decorrelation > 0:
+                pred["height_penalty"] = (self.height_decorrelation * share * r2_cell).float()
+            r2s.append((r2, float(r2_cell.detach())))
             preds.append(pred)
-        self.logit_stats = mean_spread(spreads)
+        self.diagnostics = mean_spread(spreads)
+        if r2s:
+            self.diagnostics.update(height_r2=float(np.mean([r[0] for r in r2s])),
+                                    height_r2_cell=float(np.mean([r[1] for r in r2s])))
         return preds
+
+
+PENALTIES = ("logit_penalty", "height_penalty")
+"""The keys of :class:`ClipPieces`' predictions that training_step adds to the loss, in this order."""
 
 
 def logit_l2_penalty(logits: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
@@ -289,16 +308,16 @@ def training_step(model: RNRMapModel, scenes: Sequence[SceneFrames], cfg: TrainA
     (DDP-wrapped) :class:`ClipPieces` of ``model``; the statistics are all-reduced.
     """
     ctx = ctx or DistContext()
-    forward = forward or ClipPieces(model, cfg.logit_l2)
+    forward = forward or ClipPieces(model, cfg.logit_l2, cfg.height_decorrelation)
     clips = cfg.clips_per_step
     pieces = shard_clips(clips, cfg.rays, ctx.rank, ctx.world_size)
     draws = {c: draw_clip(scenes, cfg, model.cfg, seed, step, c) for c, _, _ in pieces}
     preds = forward(draws, pieces, ctx.device)
     parts = [piece_loss(pred, draws[c].rays, first, stop, cfg.depth_weight)
              for pred, (c, first, stop) in zip(preds, pieces, strict=True)]
-    penalties = [pred["logit_penalty"] for pred in preds if "logit_penalty" in pred]
+    penalties = [pred[k] for pred in preds for k in PENALTIES if k in pred]
     if clips == 1 and not ctx.is_distributed:  # the plain single-clip step, exactly as it always was
-        return (parts[0][0] + penalties[0] if penalties else parts[0][0]), parts[0][2]
+        return sum(penalties, parts[0][0]), parts[0][2]
     loss = torch.stack([p[0] for p in parts]).sum() / clips
     if penalties:
         loss = loss + torch.stack(penalties).sum() / clips
@@ -383,7 +402,7 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
             restore(blob, modules, optimizer)
             start, history = blob["step"], blob["history"]
             say(f"train_autoencoder[{variant.tag}]: resuming from step {start} ({checkpoint_path})")
-    pieces = ClipPieces(model, tcfg.logit_l2)  # no logits without weight: no penalty
+    pieces = ClipPieces(model, tcfg.logit_l2, tcfg.height_decorrelation)  # no logits without weight: no logit penalty
     forward: nn.Module = pieces
     if ctx.is_distributed:
         forward = DistributedDataParallel(pieces, device_ids=None)
@@ -400,7 +419,7 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
         if tcfg.grad_clip > 0:
             torch.nn.utils.clip_grad_norm_(model.parameters(), tcfg.grad_clip)
         optimizer.step()
-        history.append({"step": step, **stats, **pieces.logit_stats})  # logit stats: this process's clips
+        history.append({"step": step, **stats, **pieces.diagnostics})  # diagnostics: this process's clips
         if step % 10 == 0:
             bar.set_postfix(loss=f"{stats['loss']:.4f}", psnr=f"{stats['psnr']:.2f}")
         if ctx.is_main and ((step + 1) % tcfg.checkpoint_every == 0 or step + 1 == end):
@@ -418,6 +437,8 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
         "final_psnr": round(float(np.mean([h["psnr"] for h in tail])), 3),
         **({k: round(float(np.nanmean([h[k] for h in tail])), 4) for k in ("logit_std", "logit_saturated")}
            if variant.weight and tail and "logit_std" in tail[0] else {}),
+        **({k: round(float(np.mean([h[k] for h in tail])), 4) for k in ("height_r2", "height_r2_cell")}
+           if tail and "height_r2" in tail[0] else {}),
         "processes": ctx.world_size,
         "threads": torch.get_num_threads(),  # CPU reductions (conv / matmul backward) differ in the last bits per count
         "history": history,

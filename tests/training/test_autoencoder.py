@@ -9,7 +9,9 @@ import torch
 from rnr.config import from_dict
 from rnr.data.store import SceneFrames
 from rnr.errors import DataError
+from rnr.mapping import height_r2
 from rnr.training.autoencoder import (
+    ClipPieces,
     RNRMapModel,
     Variant,
     draw_clip,
@@ -176,6 +178,28 @@ def test_a_step_with_logit_l2_adds_the_penalty_of_each_clip_once(tiny_scene, cli
         expected.append(float(logit_l2_penalty(local.logits, local.mask)))
     assert min(expected) > 0
     assert float((penalised - plain).detach()) == pytest.approx(0.5 * np.mean(expected), rel=1e-4)
+    assert stats["loss"] == pytest.approx(float(plain.detach()), rel=1e-5)  # the statistics: reconstruction only
+
+
+def test_a_step_with_height_decorrelation_adds_its_weight_times_the_height_r2(tiny_scene):
+    """The step's loss grows by height_decorrelation x the clip's within-cell height_r2 over its context
+    frames, which the step also reports with the pooled one (for any variant, without the penalty too)."""
+    def config(w):
+        return from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "height_decorrelation": w}})
+    model = RNRMapModel(config(0).model, Variant(False, True))
+    pieces = ClipPieces(model)
+    plain, _ = training_step(model, [tiny_scene], config(0.0).train_autoencoder, 0, 5, forward=pieces)
+    r2, r2_cell = pieces.diagnostics["height_r2"], pieces.diagnostics["height_r2_cell"]
+    penalised, stats = training_step(model, [tiny_scene], config(0.5).train_autoencoder, 0, 5)
+    draw = draw_clip([tiny_scene], config(0.5).train_autoencoder, model.cfg, 0, 5, 0)
+    rgb, depth, poses = frames_to_tensors(draw.scene, draw.context)
+    with torch.no_grad():
+        local = model.build_map(rgb, depth, torch.from_numpy(draw.scene.K.astype(np.float32)), poses, draw.grid)[2]
+    bands = model.encoder.pe_bands
+    pooled = float(height_r2(local.latents, local.heights, local.mask, bands))
+    expected = float(height_r2(local.latents, local.heights, local.mask, bands, local.cells))
+    assert 0 < expected < 1 and r2_cell == pytest.approx(expected, rel=1e-9) and r2 == pytest.approx(pooled, rel=1e-9)
+    assert float((penalised - plain).detach()) == pytest.approx(0.5 * expected, rel=1e-4)
     assert stats["loss"] == pytest.approx(float(plain.detach()), rel=1e-5)  # the statistics: reconstruction only
 
 
