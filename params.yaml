@@ -82,6 +82,8 @@ model:
 train_autoencoder:
   steps: 600
   lr: 0.001
+  warmup_steps: 0
+  lr_final_ratio: 1.0    # 1 = constant lr; < 1: half-cosine decay to this fraction (README: training length)
   clip_frames: 8         # context frames build the map; the others are unseen targets
   clip_stride: 3
   context_every: 2

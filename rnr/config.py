@@ -169,7 +169,11 @@ class TrainAutoencoderConfig:
     """Autoencoder training of encoder + renderer on clips of the training scenes."""
 
     steps: int = param(600, "optimisation steps per Weight x PE variant", ge=1)
-    lr: float = param(1e-3, "Adam learning rate", gt=0)
+    lr: float = param(1e-3, "Adam learning rate (the peak of the schedule)", gt=0)
+    warmup_steps: int = param(0, "linear learning-rate warm-up over the first steps (0 = none)", ge=0)
+    lr_final_ratio: float = param(1.0, "the learning rate decays by a half cosine to this fraction of lr at the last "
+                                       "step (1 = constant, the default; README: Table I against training length)",
+                                  ge=0, le=1)
     clip_frames: int = param(8, "frames per clip (context frames build the map, the rest are unseen targets)", ge=2)
     clip_stride: int = param(3, "frames skipped between consecutive clip frames", ge=1)
     context_every: int = param(2, "every n-th clip frame is a context frame (seen by the map)", ge=1)

@@ -98,3 +98,11 @@ def test_a_lane_of_another_step_count_is_refused(tmp_path):
     lane.rename(lane_for_steps(tmp_path, 1200))
     with pytest.raises(ValueError, match="not a lane of train_autoencoder.steps=1200"):
         read_length_results(tmp_path, [1200], 0, ["false_false"])
+
+
+def test_snapshots_of_a_decaying_learning_rate_are_refused(tiny_scene, tmp_path):
+    cfg = from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "lr_final_ratio": 0.1}})
+    with pytest.raises(ValueError, match="lr_final_ratio"):
+        train_with_snapshots(cfg, Variant(False, False), [tiny_scene], tmp_path / "m.pt", tmp_path / "m.ckpt",
+                             {3: tmp_path / "s3.pt"})
+    assert not (tmp_path / "m.ckpt").exists()

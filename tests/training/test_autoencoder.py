@@ -24,6 +24,7 @@ from rnr.training.autoencoder import (
     train_autoencoder,
     training_step,
 )
+from rnr.training.schedule import warmup_cosine
 from tests.conftest import tiny_room
 
 TINY = {
@@ -213,3 +214,21 @@ def test_logit_l2_holds_the_head_nearer_uniform(tiny_scene, tmp_path):
     free, held = run(0.0, "free"), run(1.0, "held")
     print(f"logit std, last 5 steps: free {free:.4f}, held {held:.4f}")
     assert free > 0 and held < 0.5 * free
+
+
+def test_a_decaying_schedule_sets_each_groups_lr_and_resumes_to_the_same_result(tiny_scene, tmp_path):
+    """warmup_steps / lr_final_ratio scale every parameter group's lr (the weight head's keeps its
+    logit_lr_scale) by warmup_cosine of the step, and a killed run resumes onto the same schedule."""
+    cfg = from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "warmup_steps": 2,
+                                                    "lr_final_ratio": 0.1, "logit_lr_scale": 0.5}})
+    variant = Variant(weight=True, pe=False)
+    full = train_autoencoder(cfg, variant, [tiny_scene], tmp_path / "a.pt", tmp_path / "a.ckpt")
+    blob = torch.load(tmp_path / "a.ckpt", weights_only=True)
+    last = warmup_cosine(cfg.train_autoencoder.steps - 1, cfg.train_autoencoder.steps, 2, 0.1)
+    lrs = [g["lr"] for g in blob["optimizer"]["param_groups"]]
+    assert lrs == pytest.approx([1e-3 * last, 0.5e-3 * last]) and last == pytest.approx(0.1)
+    train_autoencoder(cfg, variant, [tiny_scene], tmp_path / "b.pt", tmp_path / "b.ckpt", stop_after=4)
+    resumed = train_autoencoder(cfg, variant, [tiny_scene], tmp_path / "b.pt", tmp_path / "b.ckpt")
+    assert resumed["history"] == full["history"]
+    constant = train_autoencoder(from_dict(TINY), variant, [tiny_scene], tmp_path / "c.pt", tmp_path / "c.ckpt")
+    assert constant["history"] != full["history"]
