@@ -69,8 +69,8 @@ def train_with_snapshots(cfg: Config, variant: Variant, scenes: Sequence[SceneFr
     Resumes from ``checkpoint_path`` like :func:`train_autoencoder`; a count the checkpoint has already
     passed must have its model file already (else :class:`DataError`: it cannot be recovered).  Returns
     each leg's training summary (its ``history`` removed but for the last leg's)."""
-    total = cfg.train_autoencoder.steps
     tcfg = cfg.train_autoencoder
+    total = tcfg.steps
     if snapshots and (tcfg.warmup_steps or tcfg.lr_final_ratio != 1.0):
         raise ValueError("train_autoencoder.lr_final_ratio / warmup_steps: a schedule over the total steps makes the "
                          "model at an earlier step differ from a run of that many steps; snapshot only a constant lr")

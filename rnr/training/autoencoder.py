@@ -407,7 +407,6 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
     forward: nn.Module = pieces
     if ctx.is_distributed:
         forward = DistributedDataParallel(pieces, device_ids=None)
-    constant_lr = tcfg.warmup_steps == 0 and tcfg.lr_final_ratio == 1.0  # the default: lr as Adam was given it
     base_lrs = [g.get("lr", tcfg.lr) for g in parameter_groups(model, tcfg)]
     t0 = time.perf_counter()
     end = tcfg.steps if stop_after is None else min(tcfg.steps, start + stop_after)
@@ -415,10 +414,11 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
                disable=not ctx.is_main)
     for step in bar:
         loss, stats = training_step(model, scenes, tcfg, cfg.seed, step, ctx, forward)
-        if not constant_lr:  # a function of the step only, so a resumed run continues the same schedule
-            scale = warmup_cosine(step, tcfg.steps, tcfg.warmup_steps, tcfg.lr_final_ratio)
-            for group, base in zip(optimizer.param_groups, base_lrs, strict=True):
-                group["lr"] = base * scale
+        # a function of the step only, so a resumed run continues the same schedule; the default (no warm-up,
+        # ratio 1) gives exactly 1.0, the constant rate
+        scale = warmup_cosine(step, tcfg.steps, tcfg.warmup_steps, tcfg.lr_final_ratio)
+        for group, base in zip(optimizer.param_groups, base_lrs, strict=True):
+            group["lr"] = base * scale
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         if not math.isfinite(stats["loss"]):  # the step's loss over all processes: every rank stops
