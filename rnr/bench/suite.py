@@ -109,8 +109,11 @@ def run_bench(cfg: Config, device: torch.device | str | None = None,
     add(matmul)
     fast = fast_paths(cfg, cpu_case)
     add(fast)
+    fast_float32 = fast_paths(cfg, cpu_case, "float32")
+    add(fast_float32)
     roofline = roofline_summary(width_results, matmul, cfg.model.encoder.width)
     roofline["bfloat16"] = fast_summary(fast, results)
+    roofline["float32_channels_last"] = fast_summary(fast_float32, results)
     scaling = scaling_curves(cfg, dev, case)
     for name, point in scaling["points"].items():
         log(f"{name:<26} {point['median_ms']:12.3f} ms  (n={point['n']})")
@@ -183,6 +186,13 @@ def markdown_table(report: dict[str, Any]) -> str:
                  f"faster), localization step w/ PF {cell(fast.get('localization_pf_step_fast_bfloat16'), 3)} ms "
                  f"(x{cell(fast.get('localization_pf_ms_speedup'))}); latent cosine to float32 min "
                  f"{cell(fast.get('latent_cos_min'), 4)}, median {cell(fast.get('latent_cos_median'), 5)}."]
+    fast32 = roof.get("float32_channels_last") or {}
+    if fast32:
+        rows += ["", "float32 + channels-last encoder (`inference.channels_last: true`; no rounding beyond float32's): "
+                 f"F_reg {cell(fast32.get('f_reg_fast_float32'), 3)} ms (x{cell(fast32.get('f_reg_ms_speedup'))} "
+                 f"faster), localization step w/ PF {cell(fast32.get('localization_pf_step_fast_float32'), 3)} ms "
+                 f"(x{cell(fast32.get('localization_pf_ms_speedup'))}); latent cosine to the default layout min "
+                 f"{cell(fast32.get('latent_cos_min'), 6)}."]
     s = report["scaling"]
     rows += ["", "| scaling | fit |", "|:--|:--|"]
     ms = s["map_size"]

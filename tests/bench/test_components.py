@@ -152,6 +152,10 @@ def test_suite_report_table_and_figures(cfg, tmp_path):
     assert roof["encoder_gflop"] > 0 and 0 < roof["encoder_fraction_of_matmul"]
     assert fast["f_reg_ms_speedup"] > 0 and -1 <= fast["latent_cos_min"] <= fast["latent_cos_median"] <= 1 + 1e-6
     assert "bfloat16 + channels-last encoder" in table and "| encoder width |" in table
+    # float32 channels-last changes the convolutions' summation order only: latents agree to float32 rounding
+    fast32 = roof["float32_channels_last"]
+    assert fast32["latent_cos_min"] > 0.99999 and fast32["localization_pf_ms_speedup"] > 0
+    assert "float32 + channels-last encoder" in table
     from rnr.inference.fast_encoder import cpu_bfloat16_native
 
     env = report["environment"]
