@@ -379,7 +379,7 @@ class InferenceConfig:
     (``rnr/inference/fast_encoder.py``).  Training always runs in float32."""
 
     dtype: Literal["float32", "bfloat16"] = param("float32", "float32 (the reported tables) or bfloat16 autocast of the encoder's convolutions (2-3x faster on CPUs with AMX and on recent GPUs; latent cosine to float32 >= 0.99)")
-    channels_last: bool = param(False, "channels-last memory for the encoder (about 1.4x on oneDNN CPUs, latents within 1e-6 of the default layout, not bit-equal)")
+    channels_last: bool = param(False, "channels-last memory for the encoder (on a Zen 3 CPU in float32: the encoder 1.3x, a localization step 1.1x faster; latents within 1e-6 of the default layout, not bit-equal)")
 
 
 @dataclass
