@@ -1,0 +1,57 @@
+"""How much colour a trained encoder's latents carry, read out linearly (:mod:`rnr.evaluation.colour_probe`).
+
+For each of the first ``--scenes`` scenes of a split, encodes the scene's map frames (the 10 % the maps
+are built from) and prints the share of the colours' variance that a linear fit on the latents explains,
+pixel by pixel and cell by cell (each cell's mean latent against its pixels' mean colour), as the mean
+over the scenes:
+
+    python scripts/colour_probe.py --lane runs/cosine/seed2/steps1200 --variants false_false true_true
+
+Not a DVC stage; ``--out`` writes the results as JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from rnr.config import load_params
+from rnr.evaluation.colour_probe import scene_colour_r2
+from rnr.evaluation.seed_study import run_script, variant_from_tag
+from rnr.io.atomic import atomic_write_json
+from rnr.reporting.recon_table import VARIANT_ORDER
+from rnr.training.autoencoder import load_model, load_split
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--lane", type=Path, default=REPO,
+                    help="a repository or lane with params.yaml, models/ and data/resized")
+    ap.add_argument("--variants", nargs="+", default=list(VARIANT_ORDER), choices=VARIANT_ORDER)
+    ap.add_argument("--split", default="test", choices=("test", "train"))
+    ap.add_argument("--scenes", type=int, default=3, help="the first N scenes of the split (0 = all)")
+    ap.add_argument("--out", type=Path, default=None, help="write the results here (JSON)")
+    args = ap.parse_args(argv)
+    if args.scenes < 0:
+        raise ValueError(f"--scenes {args.scenes} must be >= 0")
+    cfg = load_params(args.lane / "params.yaml")
+    split = load_split(args.lane / "data" / "resized", args.split, cache=1)
+    scenes = range(min(args.scenes or len(split), len(split)))
+    results = {}
+    for tag in args.variants:
+        model = load_model(args.lane / "models" / "autoencoder" / f"{tag}.pt", cfg.model, variant_from_tag(tag))
+        rows = [scene_colour_r2(model, split[i], cfg) for i in scenes]
+        results[tag] = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]} | {"scenes": len(rows)}
+        print(f"{tag} {args.split}: colour variance explained linearly by the latents {results[tag]['colour_r2']:.3f} "
+              f"per pixel, {results[tag]['colour_r2_cell']:.3f} per cell ({len(rows)} scenes)", flush=True)
+    if args.out:
+        atomic_write_json(args.out, {"lane": str(args.lane), "split": args.split, "variants": results})
+    return 0
+
+
+if __name__ == "__main__":
+    run_script(main, "colour_probe")
