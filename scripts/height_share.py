@@ -1,9 +1,12 @@
-"""How much of a trained encoder's latents the pixels' heights alone explain (:mod:`rnr.evaluation.height_share`).
+"""What a trained encoder's latents hold: how much of them the pixels' heights alone explain
+(:mod:`rnr.evaluation.height_share`), and how much of the pixels' colour a linear fit on them recovers
+(:mod:`rnr.evaluation.colour_probe`).
 
 For each of the first ``--scenes`` scenes of a split, encodes the scene's map frames (the 10 % the maps
-are built from) and prints the share of the latents' variance that a linear fit on gamma(z) explains,
-over all registered pixels and within map cells (each cell centred on its mean over all map frames),
-as the mean over the scenes:
+are built from) and prints, as the mean over the scenes, the share of the latents' variance that a linear
+fit on gamma(z) explains, over all registered pixels and within map cells (each cell centred on its mean
+over all map frames), and the share of the colours' variance that a linear fit on the latents explains,
+per pixel and per cell (a cell's mean latent against its pixels' mean colour):
 
     python scripts/height_share.py --lane runs/training_length/seed0/steps2400 --variants false_false false_true
 
@@ -18,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from rnr.config import load_params
+from rnr.evaluation.colour_probe import scene_colour_r2
 from rnr.evaluation.height_share import scene_height_share
 from rnr.evaluation.seed_study import run_script, variant_from_tag
 from rnr.io.atomic import atomic_write_json
@@ -44,10 +48,11 @@ def main(argv: list[str] | None = None) -> int:
     results = {}
     for tag in args.variants:
         model = load_model(args.lane / "models" / "autoencoder" / f"{tag}.pt", cfg.model, variant_from_tag(tag))
-        rows = [scene_height_share(model, split[i], cfg) for i in scenes]
-        results[tag] = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]} | {"scenes": len(rows)}
-        print(f"{tag} {args.split}: latents' variance explained by height {results[tag]['height_r2']:.3f} over all "
-              f"pixels, {results[tag]['height_r2_cell']:.3f} within cells ({len(rows)} scenes)", flush=True)
+        rows = [scene_height_share(model, split[i], cfg) | scene_colour_r2(model, split[i], cfg) for i in scenes]
+        r = results[tag] = {k: float(np.mean([row[k] for row in rows])) for k in rows[0]} | {"scenes": len(rows)}
+        print(f"{tag} {args.split}: latents' variance explained by height {r['height_r2']:.3f} over all pixels, "
+              f"{r['height_r2_cell']:.3f} within cells; colour variance explained by the latents {r['colour_r2']:.3f} "
+              f"per pixel, {r['colour_r2_cell']:.3f} per cell ({len(rows)} scenes)", flush=True)
     if args.out:
         atomic_write_json(args.out, {"lane": str(args.lane), "split": args.split, "variants": results})
     return 0

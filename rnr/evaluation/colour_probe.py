@@ -1,6 +1,6 @@
 """The colour a trained encoder's latents carry over a scene's map frames (:mod:`rnr.mapping.colour_probe`).
 
-``scripts/colour_probe.py`` prints it for a lane's models; the README ("What the encoder's PE does here")
+``scripts/height_share.py`` prints it for a lane's models; the README ("What the encoder's PE does here")
 has the figures."""
 
 from __future__ import annotations

@@ -1,9 +1,11 @@
-"""scene_height_share: the height share of an encoder's latents over a scene's map frames."""
+"""scene_height_share and scene_colour_r2: what an encoder's latents hold over a scene's map frames
+(rnr.evaluation.height_share, rnr.evaluation.colour_probe)."""
 
 import pytest
 import torch
 
 from rnr.config import from_dict
+from rnr.evaluation.colour_probe import scene_colour_r2
 from rnr.evaluation.height_share import scene_height_share
 from rnr.evaluation.pe_ablation import pe_channel_mask
 from rnr.mapping.encoder import MapEncoder
@@ -29,15 +31,31 @@ def scene():
     return room
 
 
-def test_latents_that_are_the_heights_encoding_are_explained_in_full(scene):
-    model = RNRMapModel(CFG.model, Variant(False, True))
-    model.encoder = HeightEcho(CFG.model.encoder, weight=False, pe=True)
-    share = scene_height_share(model, scene, CFG)
-    assert share["height_r2"] == pytest.approx(1.0, abs=1e-9)
-    assert share["height_r2_cell"] == pytest.approx(1.0, abs=1e-9)
+class ColourEcho(MapEncoder):
+    """An encoder whose latents are the pixel's colour (zero-padded): linear in the colour by design."""
+
+    def forward(self, rgb, depth_m, position=None):
+        return torch.cat([rgb, torch.zeros_like(rgb[:, :1]).expand(-1, self.latent_dim - 3, -1, -1)], 1), None
 
 
-def test_an_untrained_encoder_gives_shares_between_zero_and_one(scene):
+@pytest.mark.parametrize("echo, pe, probe, keys", [
+    (HeightEcho, True, scene_height_share, ("height_r2", "height_r2_cell")),
+    (ColourEcho, False, scene_colour_r2, ("colour_r2", "colour_r2_cell")),
+], ids=["height", "colour"])
+def test_latents_that_echo_the_probed_quantity_explain_it_in_full(scene, echo, pe, probe, keys):
+    model = RNRMapModel(CFG.model, Variant(False, pe))
+    model.encoder = echo(CFG.model.encoder, weight=False, pe=pe)
+    result = probe(model, scene, CFG)
+    for key in keys:
+        assert result[key] == pytest.approx(1.0, abs=1e-9), key
+
+
+@pytest.mark.parametrize("probe, keys", [
+    (scene_height_share, ("height_r2", "height_r2_cell")),
+    (scene_colour_r2, ("colour_r2", "colour_r2_cell")),
+], ids=["height", "colour"])
+def test_an_untrained_encoder_gives_shares_between_zero_and_one(scene, probe, keys):
     torch.manual_seed(0)
-    share = scene_height_share(RNRMapModel(CFG.model, Variant(False, False)), scene, CFG)
-    assert 0 < share["height_r2_cell"] < 1 and 0 < share["height_r2"] < 1
+    result = probe(RNRMapModel(CFG.model, Variant(False, False)), scene, CFG)
+    for key in keys:
+        assert 0 < result[key] < 1, key
