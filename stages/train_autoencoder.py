@@ -38,7 +38,8 @@ def main(cfg: Config) -> str:
     return (f"{VARIANT.label} ({VARIANT.tag}): {summary['steps']} steps in {summary['seconds']} s "
             f"({summary['seconds_per_step']} s/step) on {ctx.world_size} x {ctx.device.type}, "
             f"final loss {summary['final_loss']}, batch PSNR {summary['final_psnr']} dB{weight_head_text(summary)}"
-            + (f", latents' height R² within cells {summary['height_r2_cell']}" if "height_r2_cell" in summary else ""))
+            + (f", latents' height R² within cells {summary['height_r2_cell']}" if "height_r2_cell" in summary else "")
+            + (f", colour R² from latents {summary['colour_r2']}" if "colour_r2" in summary else ""))
 
 
 def weight_head_text(summary: dict) -> str:

@@ -41,6 +41,8 @@ def plot_loss_curve(history: list[dict[str, float]], path: Path, title: str) -> 
         panels.append(("logit_std", "weight logit std over valid pixels"))
     if history and "height_r2_cell" in history[0]:
         panels.append(("height_r2_cell", "latent variance within cells explained by height (R²)"))
+    if history and "colour_r2" in history[0]:
+        panels.append(("colour_r2", "context colour explained linearly by latents (R²)"))
     fig, axes = plt.subplots(1, len(panels), figsize=(5 * len(panels), 3.4))
     for ax, (key, label) in zip(axes, panels, strict=True):
         values = np.array([h[key] for h in history])

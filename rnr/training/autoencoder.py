@@ -51,6 +51,7 @@ from rnr.mapping import (
     register_frames,
     weighted_map,
 )
+from rnr.mapping.colour_probe import colour_r2
 from rnr.rendering import MapRenderer, camera_rays
 from rnr.training.checkpoint import differing_keys, load_checkpoint, restore, save_checkpoint, step_rng
 from rnr.training.distributed import DistContext, all_reduce_sum, barrier, shard_clips
@@ -210,8 +211,10 @@ class ClipPieces(nn.Module):
     the clip's map from its context frames and render that range of rays.  It wraps the model so
     that DistributedDataParallel sees one forward per step.  After a forward, :attr:`diagnostics`
     holds the weight head's :func:`~rnr.mapping.logit_spread` over this process's context frames
-    (none without ``weight``), and ``height_r2`` and ``height_r2_cell``, the mean
-    :func:`~rnr.mapping.height_r2` of its clips over all their pixels and within cells.
+    (none without ``weight``), ``height_r2`` and ``height_r2_cell``, the mean
+    :func:`~rnr.mapping.height_r2` of its clips over all their pixels and within cells, and ``colour_r2``
+    and ``colour_r2_cell``, the mean :func:`~rnr.mapping.colour_probe.colour_r2` (how much of the context
+    frames' colour a linear fit on their latents recovers, per pixel and per cell).
     With ``logit_l2`` > 0 each prediction also holds ``logit_penalty`` (a scalar): ``logit_l2`` x the
     mean squared weight logit over the clip's registered pixels, times the piece's share of the clip's
     rays, so the pieces of a clip add up to one penalty; with ``height_decorrelation`` > 0 likewise
@@ -247,12 +250,15 @@ class ClipPieces(nn.Module):
                 r2_cell = height_r2(local.latents, local.heights, local.mask, bands, local.cells)
             if self.height_decorrelation > 0:
                 pred["height_penalty"] = (self.height_decorrelation * share * r2_cell).float()
-            r2s.append((r2, float(r2_cell.detach())))
+            with torch.no_grad():
+                colour = (colour_r2(local.latents, rgb, local.mask),
+                          colour_r2(local.latents, rgb, local.mask, local.cells))
+            r2s.append((r2, float(r2_cell.detach()), *colour))
             preds.append(pred)
         self.diagnostics = mean_spread(spreads)
         if r2s:
-            self.diagnostics.update(height_r2=float(np.mean([r[0] for r in r2s])),
-                                    height_r2_cell=float(np.mean([r[1] for r in r2s])))
+            names = ("height_r2", "height_r2_cell", "colour_r2", "colour_r2_cell")
+            self.diagnostics.update({k: float(np.mean([r[i] for r in r2s])) for i, k in enumerate(names)})
         return preds
 
 
@@ -444,8 +450,8 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
         "final_psnr": round(float(np.mean([h["psnr"] for h in tail])), 3),
         **({k: round(float(np.nanmean([h[k] for h in tail])), 4) for k in ("logit_std", "logit_saturated")}
            if variant.weight and tail and "logit_std" in tail[0] else {}),
-        **({k: round(float(np.mean([h[k] for h in tail])), 4) for k in ("height_r2", "height_r2_cell")}
-           if tail and "height_r2" in tail[0] else {}),
+        **{k: round(float(np.mean([h[k] for h in tail])), 4)
+           for k in ("height_r2", "height_r2_cell", "colour_r2", "colour_r2_cell") if tail and k in tail[0]},
         "processes": ctx.world_size,
         "threads": torch.get_num_threads(),  # CPU reductions (conv / matmul backward) differ in the last bits per count
         "history": history,

@@ -10,6 +10,7 @@ from rnr.config import from_dict
 from rnr.data.store import SceneFrames
 from rnr.errors import DataError
 from rnr.mapping import height_r2
+from rnr.mapping.colour_probe import colour_r2
 from rnr.training.autoencoder import (
     ClipPieces,
     RNRMapModel,
@@ -200,6 +201,10 @@ def test_a_step_with_height_decorrelation_adds_its_weight_times_the_height_r2(ti
     pooled = float(height_r2(local.latents, local.heights, local.mask, bands))
     expected = float(height_r2(local.latents, local.heights, local.mask, bands, local.cells))
     assert 0 < expected < 1 and r2_cell == pytest.approx(expected, rel=1e-9) and r2 == pytest.approx(pooled, rel=1e-9)
+    # the colour probe of the same context frames, logged beside the height share
+    assert pieces.diagnostics["colour_r2"] == pytest.approx(colour_r2(local.latents, rgb, local.mask), rel=1e-9)
+    assert pieces.diagnostics["colour_r2_cell"] == pytest.approx(
+        colour_r2(local.latents, rgb, local.mask, local.cells), rel=1e-9)
     assert float((penalised - plain).detach()) == pytest.approx(0.5 * expected, rel=1e-4)
     assert stats["loss"] == pytest.approx(float(plain.detach()), rel=1e-5)  # the statistics: reconstruction only
 
