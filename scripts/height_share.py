@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from rnr.config import load_params
-from rnr.evaluation.colour_probe import scene_colour_r2
-from rnr.evaluation.height_share import scene_height_share
+from rnr.evaluation.colour_probe import colour_shares
+from rnr.evaluation.height_share import height_shares, register_map_frames
 from rnr.evaluation.seed_study import run_script, variant_from_tag
 from rnr.io.atomic import atomic_write_json
 from rnr.reporting.recon_table import VARIANT_ORDER
@@ -48,7 +48,10 @@ def main(argv: list[str] | None = None) -> int:
     results = {}
     for tag in args.variants:
         model = load_model(args.lane / "models" / "autoencoder" / f"{tag}.pt", cfg.model, variant_from_tag(tag))
-        rows = [scene_height_share(model, split[i], cfg) | scene_colour_r2(model, split[i], cfg) for i in scenes]
+        rows = []
+        for i in scenes:  # one encoding of the map frames serves both probes
+            rgb, local = register_map_frames(model, split[i], cfg)
+            rows.append(height_shares(local, model.encoder.pe_bands) | colour_shares(local, rgb))
         r = results[tag] = {k: float(np.mean([row[k] for row in rows])) for k in rows[0]} | {"scenes": len(rows)}
         print(f"{tag} {args.split}: latents' variance explained by height {r['height_r2']:.3f} over all pixels, "
               f"{r['height_r2_cell']:.3f} within cells; colour variance explained by the latents {r['colour_r2']:.3f} "

@@ -16,14 +16,7 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-
-def group_means(values: Tensor, groups: Tensor) -> Tensor:
-    """``values`` [N, C] averaged per group: ``groups`` [N] int ids -> [G, C], one row per distinct id."""
-    _, inverse = torch.unique(groups, return_inverse=True)
-    k = int(inverse.max()) + 1
-    sums = values.new_zeros(k, values.shape[1]).index_add(0, inverse, values)
-    counts = torch.bincount(inverse, minlength=k).to(values.dtype).unsqueeze(1)
-    return sums / counts
+from rnr.mapping.height_share import group_means
 
 
 def colour_r2(latents: Tensor, rgb: Tensor, mask: Tensor, cells: Tensor | None = None,
@@ -38,8 +31,8 @@ def colour_r2(latents: Tensor, rgb: Tensor, mask: Tensor, cells: Tensor | None =
     lat = latents.permute(0, 2, 3, 1)[mask].double()  # [N, D]
     col = rgb.permute(0, 2, 3, 1)[mask].double()  # [N, 3]
     if cells is not None and lat.shape[0] > 0:
-        ids = cells[mask]
-        lat, col = group_means(lat, ids), group_means(col, ids)
+        means, _ = group_means(torch.cat([lat, col], dim=1), cells[mask])  # one grouping for both
+        lat, col = means[:, :-3], means[:, -3:]
     n, d = lat.shape
     if n < d + 2:
         return 0.0

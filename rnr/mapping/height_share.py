@@ -59,10 +59,17 @@ def height_r2(latents: Tensor, heights_m: Tensor, mask: Tensor, bands: int, cell
     return explained / total.clamp_min(1e-12)
 
 
-def _centre_on_groups(values: Tensor, groups: Tensor) -> Tensor:
-    """``values`` [N, C] minus the mean of their group (``groups`` [N] int ids)."""
+def group_means(values: Tensor, groups: Tensor) -> tuple[Tensor, Tensor]:
+    """``values`` [N, C] averaged per group (``groups`` [N] int ids): the means [G, C], one row per distinct
+    id in ascending order, and each value's row ``inverse`` [N]."""
     _, inverse = torch.unique(groups, return_inverse=True)
     k = int(inverse.max()) + 1
     sums = values.new_zeros(k, values.shape[1]).index_add(0, inverse, values)
     counts = torch.bincount(inverse, minlength=k).to(values.dtype).unsqueeze(1)
-    return values - (sums / counts)[inverse]
+    return sums / counts, inverse
+
+
+def _centre_on_groups(values: Tensor, groups: Tensor) -> Tensor:
+    """``values`` [N, C] minus the mean of their group (``groups`` [N] int ids)."""
+    means, inverse = group_means(values, groups)
+    return values - means[inverse]

@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 import torch
 
-from rnr.mapping.colour_probe import colour_r2, group_means
+from rnr.mapping.colour_probe import colour_r2
+from rnr.mapping.height_share import group_means
 
 
 def _batch(seed: int, colour_from_latents: bool):
@@ -47,7 +48,7 @@ def test_cells_fit_their_mean_latents_to_their_mean_colours():
     lat = latents.permute(0, 2, 3, 1)[mask].double()
     col = rgb.permute(0, 2, 3, 1)[mask].double()
     ids = cells[mask]
-    means_lat, means_col = group_means(lat, ids), group_means(col, ids)
+    means_lat, means_col = group_means(lat, ids)[0], group_means(col, ids)[0]
     first = int(torch.unique(ids)[0])
     assert torch.allclose(means_lat[0], lat[ids == first].mean(0))
     n = means_lat.shape[0]
