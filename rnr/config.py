@@ -188,6 +188,9 @@ class TrainAutoencoderConfig:
     height_decorrelation: float = param(0.0, "weight of a penalty on the share of the latents' variance within map "
                                              "cells that the pixels' heights alone explain (rnr.mapping.height_share; "
                                              "README: What the encoder's PE does here)", ge=0)
+    colour_retention: float = param(0.0, "weight of a penalty 1 - R^2 of a linear read-out of the context pixels' colour "
+                                         "from their latents (rnr.mapping.colour_probe, a ridge fit; README: colour "
+                                         "retention)", ge=0)
     checkpoint_every: int = param(100, "steps between checkpoints (a killed run resumes from the last one)", ge=1)
     clips_per_step: int = param(1, "clips per step (each rays rays); torchrun processes share them, the result does not depend on their number", ge=1)
 

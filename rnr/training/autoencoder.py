@@ -51,7 +51,7 @@ from rnr.mapping import (
     register_frames,
     weighted_map,
 )
-from rnr.mapping.colour_probe import colour_r2
+from rnr.mapping.colour_probe import colour_r2, colour_share
 from rnr.rendering import MapRenderer, camera_rays
 from rnr.training.checkpoint import differing_keys, load_checkpoint, restore, save_checkpoint, step_rng
 from rnr.training.distributed import DistContext, all_reduce_sum, barrier, shard_clips
@@ -218,11 +218,15 @@ class ClipPieces(nn.Module):
     With ``logit_l2`` > 0 each prediction also holds ``logit_penalty`` (a scalar): ``logit_l2`` x the
     mean squared weight logit over the clip's registered pixels, times the piece's share of the clip's
     rays, so the pieces of a clip add up to one penalty; with ``height_decorrelation`` > 0 likewise
-    ``height_penalty``, that weight x the clip's ``height_r2_cell``."""
+    ``height_penalty``, that weight x the clip's ``height_r2_cell``; with ``colour_retention`` > 0
+    ``colour_penalty``, that weight x (1 - the ridge :func:`~rnr.mapping.colour_probe.colour_share` of the
+    context pixels), which keeps their colour linearly readable from their latents."""
 
-    def __init__(self, model: RNRMapModel, logit_l2: float = 0.0, height_decorrelation: float = 0.0):
+    def __init__(self, model: RNRMapModel, logit_l2: float = 0.0, height_decorrelation: float = 0.0,
+                 colour_retention: float = 0.0):
         super().__init__()
         self.model, self.logit_l2, self.height_decorrelation = model, logit_l2, height_decorrelation
+        self.colour_retention = colour_retention
         self.diagnostics: dict[str, float] = {}
 
     def forward(self, draws: dict[int, ClipDraw], pieces: list[tuple[int, int, int]],
@@ -250,6 +254,9 @@ class ClipPieces(nn.Module):
                 r2_cell = height_r2(local.latents, local.heights, local.mask, bands, local.cells)
             if self.height_decorrelation > 0:
                 pred["height_penalty"] = (self.height_decorrelation * share * r2_cell).float()
+            if self.colour_retention > 0:
+                kept = colour_share(local.latents, rgb, local.mask, ridge=COLOUR_RIDGE)
+                pred["colour_penalty"] = (self.colour_retention * share * (1 - kept)).float()
             with torch.no_grad():
                 colour = (colour_r2(local.latents, rgb, local.mask),
                           colour_r2(local.latents, rgb, local.mask, local.cells))
@@ -262,7 +269,10 @@ class ClipPieces(nn.Module):
         return preds
 
 
-PENALTIES = ("logit_penalty", "height_penalty")
+COLOUR_RIDGE = 1e-3
+"""Ridge of the colour-retention fit, relative to the latents' mean variance (bounds its gradient)."""
+
+PENALTIES = ("logit_penalty", "height_penalty", "colour_penalty")
 """The keys of :class:`ClipPieces`' predictions that training_step adds to the loss, in this order."""
 
 
@@ -315,7 +325,7 @@ def training_step(model: RNRMapModel, scenes: Sequence[SceneFrames], cfg: TrainA
     (DDP-wrapped) :class:`ClipPieces` of ``model``; the statistics are all-reduced.
     """
     ctx = ctx or DistContext()
-    forward = forward or ClipPieces(model, cfg.logit_l2, cfg.height_decorrelation)
+    forward = forward or ClipPieces(model, cfg.logit_l2, cfg.height_decorrelation, cfg.colour_retention)
     clips = cfg.clips_per_step
     pieces = shard_clips(clips, cfg.rays, ctx.rank, ctx.world_size)
     draws = {c: draw_clip(scenes, cfg, model.cfg, seed, step, c) for c, _, _ in pieces}
@@ -409,7 +419,8 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
             restore(blob, modules, optimizer)
             start, history = blob["step"], blob["history"]
             say(f"train_autoencoder[{variant.tag}]: resuming from step {start} ({checkpoint_path})")
-    pieces = ClipPieces(model, tcfg.logit_l2, tcfg.height_decorrelation)  # no logits without weight: no logit penalty
+    # no logits without weight: no logit penalty
+    pieces = ClipPieces(model, tcfg.logit_l2, tcfg.height_decorrelation, tcfg.colour_retention)
     forward: nn.Module = pieces
     if ctx.is_distributed:
         forward = DistributedDataParallel(pieces, device_ids=None)

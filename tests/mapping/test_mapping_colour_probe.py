@@ -1,10 +1,11 @@
-"""colour_r2: the share of colour variance a linear fit on the latents explains, against a NumPy reference."""
+"""colour_r2 / colour_share: the share of colour variance a linear (or ridge) fit on the latents explains,
+against NumPy references, and the ridge share's gradient (what colour_retention trains on)."""
 
 import numpy as np
 import pytest
 import torch
 
-from rnr.mapping.colour_probe import colour_r2
+from rnr.mapping.colour_probe import colour_r2, colour_share
 from rnr.mapping.height_share import group_means
 
 
@@ -62,3 +63,40 @@ def test_too_few_samples_give_zero():
     few = torch.zeros_like(mask)
     few[0, 0, :5] = True
     assert colour_r2(latents, rgb, few) == 0.0
+
+
+def _ridge_reference(latents, rgb, mask, ridge):
+    """Explained share of a ridge fit on centred data, penalty ridge x mean latent variance, in NumPy."""
+    x = latents.permute(0, 2, 3, 1)[mask].double().numpy()
+    y = rgb.permute(0, 2, 3, 1)[mask].double().numpy()
+    x, y = x - x.mean(0), y - y.mean(0)
+    n, d = x.shape
+    cxx, cxy = x.T @ x / n, x.T @ y / n
+    coef = np.linalg.solve(cxx + ridge * np.trace(cxx) / d * np.eye(d), cxy)
+    return float((cxy * coef).sum() / ((y ** 2).sum() / n))
+
+
+@pytest.mark.parametrize("linear", [True, False])
+def test_ridge_share_equals_its_reference_and_tends_to_least_squares(linear):
+    latents, rgb, mask, _ = _batch(4, colour_from_latents=linear)
+    ridged = float(colour_share(latents, rgb, mask, ridge=1e-2))
+    assert ridged == pytest.approx(_ridge_reference(latents, rgb, mask, 1e-2), abs=1e-12)
+    assert ridged < colour_r2(latents, rgb, mask)  # shrinkage explains less
+    assert float(colour_share(latents, rgb, mask, ridge=1e-9)) == pytest.approx(colour_r2(latents, rgb, mask), abs=1e-6)
+
+
+def test_ridge_share_gradient_matches_finite_differences_and_raises_the_share():
+    """The gradient is finite and a step along it explains more colour (what the penalty asks of an encoder)."""
+    latents, rgb, mask, _ = _batch(5, colour_from_latents=False)
+    latents = latents.double().requires_grad_(True)
+    share = colour_share(latents, rgb, mask, ridge=1e-3)
+    (grad,) = torch.autograd.grad(share, latents)
+    assert torch.isfinite(grad).all() and float(grad[~mask.unsqueeze(1).expand_as(grad)].abs().max()) == 0.0
+    direction = torch.randn(latents.shape, generator=torch.Generator().manual_seed(6), dtype=torch.float64)
+    eps = 1e-6
+    with torch.no_grad():
+        numeric = (colour_share(latents + eps * direction, rgb, mask, ridge=1e-3)
+                   - colour_share(latents - eps * direction, rgb, mask, ridge=1e-3)) / (2 * eps)
+        assert float((grad * direction).sum()) == pytest.approx(float(numeric), rel=1e-5)
+        stepped = colour_share(latents + 0.5 * grad / grad.norm() * latents.norm(), rgb, mask, ridge=1e-3)
+    assert float(stepped) > float(share.detach())

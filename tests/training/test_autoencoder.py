@@ -10,8 +10,9 @@ from rnr.config import from_dict
 from rnr.data.store import SceneFrames
 from rnr.errors import DataError
 from rnr.mapping import height_r2
-from rnr.mapping.colour_probe import colour_r2
+from rnr.mapping.colour_probe import colour_r2, colour_share
 from rnr.training.autoencoder import (
+    COLOUR_RIDGE,
     ClipPieces,
     RNRMapModel,
     Variant,
@@ -207,6 +208,35 @@ def test_a_step_with_height_decorrelation_adds_its_weight_times_the_height_r2(ti
         colour_r2(local.latents, rgb, local.mask, local.cells), rel=1e-9)
     assert float((penalised - plain).detach()) == pytest.approx(0.5 * expected, rel=1e-4)
     assert stats["loss"] == pytest.approx(float(plain.detach()), rel=1e-5)  # the statistics: reconstruction only
+
+
+def test_a_step_with_colour_retention_adds_its_weight_times_the_colour_left_unexplained(tiny_scene):
+    """The step's loss grows by colour_retention x (1 - the ridge colour share of the context pixels)."""
+    def config(w):
+        return from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "colour_retention": w}})
+    model = RNRMapModel(config(0).model, Variant(True, True))
+    plain, _ = training_step(model, [tiny_scene], config(0.0).train_autoencoder, 0, 5)
+    penalised, stats = training_step(model, [tiny_scene], config(0.5).train_autoencoder, 0, 5)
+    draw = draw_clip([tiny_scene], config(0.5).train_autoencoder, model.cfg, 0, 5, 0)
+    rgb, depth, poses = frames_to_tensors(draw.scene, draw.context)
+    with torch.no_grad():
+        local = model.build_map(rgb, depth, torch.from_numpy(draw.scene.K.astype(np.float32)), poses, draw.grid)[2]
+        kept = float(colour_share(local.latents, rgb, local.mask, ridge=COLOUR_RIDGE))
+    assert 0 < kept < 1
+    assert float((penalised - plain).detach()) == pytest.approx(0.5 * (1 - kept), rel=1e-4)
+    assert stats["loss"] == pytest.approx(float(plain.detach()), rel=1e-5)  # the statistics: reconstruction only
+
+
+def test_colour_retention_keeps_more_colour_in_the_latents(tiny_scene, tmp_path):
+    def run(w, name):
+        cfg = from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "steps": 30, "lr": 3e-3,
+                                                        "checkpoint_every": 30, "colour_retention": w}})
+        result = train_autoencoder(cfg, Variant(True, True), [tiny_scene], tmp_path / f"{name}.pt",
+                                   tmp_path / f"{name}.ckpt")
+        return np.mean([h["colour_r2"] for h in result["history"][-5:]])
+    free, kept = run(0.0, "free"), run(1.0, "kept")
+    print(f"colour R², last 5 steps: free {free:.3f}, with colour_retention {kept:.3f}")
+    assert kept > free + 0.05 and kept > 0.5
 
 
 def test_logit_l2_holds_the_head_nearer_uniform(tiny_scene, tmp_path):
