@@ -227,26 +227,23 @@ def test_a_step_with_colour_retention_adds_its_weight_times_the_colour_left_unex
     assert stats["loss"] == pytest.approx(float(plain.detach()), rel=1e-5)  # the statistics: reconstruction only
 
 
+def _short_run_tail(scene, tmp_path, key: str, value: float, diagnostic: str) -> float:
+    """Mean ``diagnostic`` over the last 5 of 30 RNR-Map++ training steps with ``train_autoencoder.<key>`` = value."""
+    cfg = from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "steps": 30, "lr": 3e-3,
+                                                    "checkpoint_every": 30, key: value}})
+    name = f"{key}_{value}"
+    result = train_autoencoder(cfg, Variant(True, True), [scene], tmp_path / f"{name}.pt", tmp_path / f"{name}.ckpt")
+    return float(np.mean([h[diagnostic] for h in result["history"][-5:]]))
+
+
 def test_colour_retention_keeps_more_colour_in_the_latents(tiny_scene, tmp_path):
-    def run(w, name):
-        cfg = from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "steps": 30, "lr": 3e-3,
-                                                        "checkpoint_every": 30, "colour_retention": w}})
-        result = train_autoencoder(cfg, Variant(True, True), [tiny_scene], tmp_path / f"{name}.pt",
-                                   tmp_path / f"{name}.ckpt")
-        return np.mean([h["colour_r2"] for h in result["history"][-5:]])
-    free, kept = run(0.0, "free"), run(1.0, "kept")
+    free, kept = (_short_run_tail(tiny_scene, tmp_path, "colour_retention", w, "colour_r2") for w in (0.0, 1.0))
     print(f"colour R², last 5 steps: free {free:.3f}, with colour_retention {kept:.3f}")
     assert kept > free + 0.05 and kept > 0.5
 
 
 def test_logit_l2_holds_the_head_nearer_uniform(tiny_scene, tmp_path):
-    def run(l2, name):
-        cfg = from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "steps": 30, "lr": 3e-3,
-                                                        "checkpoint_every": 30, "logit_l2": l2}})
-        result = train_autoencoder(cfg, Variant(True, True), [tiny_scene], tmp_path / f"{name}.pt",
-                                   tmp_path / f"{name}.ckpt")
-        return np.mean([h["logit_std"] for h in result["history"][-5:]])
-    free, held = run(0.0, "free"), run(1.0, "held")
+    free, held = (_short_run_tail(tiny_scene, tmp_path, "logit_l2", l2, "logit_std") for l2 in (0.0, 1.0))
     print(f"logit std, last 5 steps: free {free:.4f}, held {held:.4f}")
     assert free > 0 and held < 0.5 * free
 
