@@ -11,7 +11,6 @@ measured.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import statistics
 import time
 from pathlib import Path
@@ -19,15 +18,8 @@ from pathlib import Path
 import torch
 import yaml
 
-from rnr.config import load_params
+from rnr.config import TrainAutoencoderConfig, load_params, section_from_dict, to_dict
 from rnr.training.autoencoder import ClipPieces, RNRMapModel, Variant, load_split, training_step
-
-
-def _with(section, key: str, value: str):
-    """``section`` (a frozen or plain dataclass) with ``key`` set to ``value`` (parsed as YAML)."""
-    if not any(f.name == key for f in dataclasses.fields(section)):
-        raise SystemExit(f"no param {key!r} in {type(section).__name__}")
-    return dataclasses.replace(section, **{key: yaml.safe_load(value)})
 
 
 def main() -> None:
@@ -45,7 +37,9 @@ def main() -> None:
         raise SystemExit(f"--set {args.set!r}: expected train_autoencoder.KEY=VALUE")
     cfg = load_params(args.params)
     base = cfg.train_autoencoder
-    other = _with(base, name, value)
+    # validated like params.yaml: an unknown key or a value out of range is a ConfigError naming it
+    other = section_from_dict(TrainAutoencoderConfig, {**to_dict(base), name: yaml.safe_load(value)},
+                              "train_autoencoder")
     weight, pe = (part == "true" for part in args.variant.split("_"))
     torch.manual_seed(cfg.seed)
     model = RNRMapModel(cfg.model, Variant(weight, pe))
