@@ -93,7 +93,7 @@ train_autoencoder:
   logit_lr_scale: 1.0    # weight-logit head's lr / lr; 0.1 keeps it off the tanh bound (README: weight head)
   logit_l2: 0.0          # L2 penalty on the weight logits: a restoring force against their random walk (README)
   height_decorrelation: 0.0 # penalty on the latents' within-cell variance explained by height alone (README: PE)
-  colour_retention: 0.0   # penalty 1 - R² of a linear colour read-out of the context pixels' latents (README)
+  colour_retention: 0.1   # penalty 1 - R² of a linear colour read-out of the context pixels' latents (README)
   checkpoint_every: 100
   clips_per_step: 1      # torchrun processes share a step's clips and rays
 
@@ -252,7 +252,7 @@ bags:                          # name a real Jackal's topics here to replay its 
 
 inference:               # precision of the trained encoders in build_maps, eval_localization, replay, navigate
   dtype: float32         # float32 | bfloat16 (autocast; about 2x faster F_reg on CPUs with AMX, see bench)
-  channels_last: false
+  channels_last: true    # float32 channels-last: 0.77x the encoder time on AVX2 (README)
 
 bench:
   warmup: 3

@@ -188,7 +188,7 @@ class TrainAutoencoderConfig:
     height_decorrelation: float = param(0.0, "weight of a penalty on the share of the latents' variance within map "
                                              "cells that the pixels' heights alone explain (rnr.mapping.height_share; "
                                              "README: What the encoder's PE does here)", ge=0)
-    colour_retention: float = param(0.0, "weight of a penalty 1 - R^2 of a linear read-out of the context pixels' colour "
+    colour_retention: float = param(0.1, "weight of a penalty 1 - R^2 of a linear read-out of the context pixels' colour "
                                          "from their latents (rnr.mapping.colour_probe, a ridge fit; README: colour "
                                          "retention)", ge=0)
     checkpoint_every: int = param(100, "steps between checkpoints (a killed run resumes from the last one)", ge=1)
@@ -382,7 +382,7 @@ class InferenceConfig:
     (``rnr/inference/fast_encoder.py``).  Training always runs in float32."""
 
     dtype: Literal["float32", "bfloat16"] = param("float32", "float32 (the reported tables) or bfloat16 autocast of the encoder's convolutions (2-3x faster on CPUs with AMX and on recent GPUs; latent cosine to float32 >= 0.99)")
-    channels_last: bool = param(False, "channels-last memory for the encoder (on a Zen 3 CPU in float32: the encoder 1.3x, a localization step 1.1x faster; latents within 1e-6 of the default layout, not bit-equal)")
+    channels_last: bool = param(True, "channels-last memory for the encoder (on a Zen 3 CPU in float32: the encoder 1.3x, a localization step 1.1x faster; latents within 1e-6 of the default layout, not bit-equal)")
 
 
 @dataclass
