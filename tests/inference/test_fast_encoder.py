@@ -75,11 +75,18 @@ def _tiny_model(inference):
     return cfg, RNRMapModel(cfg.model, Variant(weight=True, pe=True)).eval()
 
 
-def test_the_default_inference_params_leave_the_model_untouched():
-    cfg, model = _tiny_model({})
+def test_float32_in_the_default_layout_leaves_the_model_untouched():
+    cfg, model = _tiny_model({"channels_last": False})
     encoder = model.encoder
-    assert (cfg.inference.dtype, cfg.inference.channels_last) == ("float32", False)
     assert with_inference_precision(model, cfg.inference) is model and model.encoder is encoder
+
+
+def test_the_default_inference_params_run_the_encoder_channels_last_in_float32():
+    """The default since 2026-12-22 (its latents equal the encoder's within float32 rounding: the test above)."""
+    cfg, model = _tiny_model({})
+    assert (cfg.inference.dtype, cfg.inference.channels_last) == ("float32", True)
+    assert with_inference_precision(model, cfg.inference) is model
+    assert isinstance(model.encoder, InferenceEncoder) and model.encoder.channels_last
 
 
 def test_a_bfloat16_inference_param_builds_a_map_close_to_the_float32_one():
