@@ -165,7 +165,7 @@ def test_a_step_with_logit_l2_adds_the_penalty_of_each_clip_once(tiny_scene, cli
     """The step's loss grows by logit_l2 x the clips' mean penalty over their context frames."""
     def config(l2):
         return from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "logit_l2": l2,
-                                                        "clips_per_step": clips}})
+                                                        "clips_per_step": clips, "colour_retention": 0.0}})
     model = RNRMapModel(config(0).model, Variant(True, True))
     with torch.no_grad():  # a trained-looking head (it starts at zero, where the penalty is 0)
         model.encoder.logit_head.weight.normal_(0, 0.5, generator=torch.Generator().manual_seed(3))
@@ -188,7 +188,8 @@ def test_a_step_with_height_decorrelation_adds_its_weight_times_the_height_r2(ti
     """The step's loss grows by height_decorrelation x the clip's within-cell height_r2 over its context
     frames, which the step also reports with the pooled one (for any variant, without the penalty too)."""
     def config(w):
-        return from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "height_decorrelation": w}})
+        return from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "height_decorrelation": w,
+                                                        "colour_retention": 0.0}})
     model = RNRMapModel(config(0).model, Variant(False, True))
     pieces = ClipPieces(model)
     plain, _ = training_step(model, [tiny_scene], config(0.0).train_autoencoder, 0, 5, forward=pieces)

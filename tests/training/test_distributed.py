@@ -52,7 +52,7 @@ def test_shares_of_a_step_sum_to_the_whole_step(scenes, clips, world):
     """The reference: the whole step in one piece per clip.  Every rank's pieces (computed here one
     rank after another) must give the same loss and, summed, the same gradient."""
     cfg = from_dict({**TINY_PARAMS, "train_autoencoder": {**TINY_PARAMS["train_autoencoder"],
-                                                          "clips_per_step": clips}})
+                                                          "clips_per_step": clips, "colour_retention": 0.0}})
     tcfg = cfg.train_autoencoder
     torch.manual_seed(0)
     model = RNRMapModel(cfg.model, Variant(True, True))
