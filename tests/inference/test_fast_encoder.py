@@ -82,7 +82,8 @@ def test_float32_in_the_default_layout_leaves_the_model_untouched():
 
 
 def test_the_default_inference_params_run_the_encoder_channels_last_in_float32():
-    """The default since 2026-12-22 (its latents equal the encoder's within float32 rounding: the test above)."""
+    """The default since 2026-12-22 (its latents equal the encoder's within float32 rounding:
+    test_channels_last_float32_equals_the_encoder)."""
     cfg, model = _tiny_model({})
     assert (cfg.inference.dtype, cfg.inference.channels_last) == ("float32", True)
     assert with_inference_precision(model, cfg.inference) is model
