@@ -74,7 +74,7 @@ def cpu_bfloat16_native() -> bool | None:
 
 
 def inference_encoder(encoder: MapEncoder, dtype: str = "float32", channels_last: bool = False) -> nn.Module:
-    """``encoder`` itself for float32 without channels-last (the stages' path, bit for bit), otherwise an
+    """``encoder`` itself for float32 without channels-last (bit for bit the training path), otherwise an
     :class:`InferenceEncoder` around it (which moves its weights to channels-last memory).  Warns when
     bfloat16 is asked for on a CPU that only emulates it (:func:`cpu_bfloat16_native`)."""
     if dtype == "float32" and not channels_last:
@@ -89,6 +89,7 @@ def inference_encoder(encoder: MapEncoder, dtype: str = "float32", channels_last
 
 def with_inference_precision(model: RNRMapModel, cfg: InferenceConfig) -> RNRMapModel:
     """``model`` with its encoder replaced by ``inference_encoder(encoder, cfg.dtype, cfg.channels_last)``
-    (in place; returned for chaining).  The default params leave the model untouched."""
+    (in place; returned for chaining).  The default params (float32, channels-last) wrap the encoder;
+    ``dtype: float32`` with ``channels_last: false`` leaves the model untouched."""
     model.encoder = inference_encoder(model.encoder, cfg.dtype, cfg.channels_last)
     return model
