@@ -152,57 +152,54 @@ stages:
       - reports/figures/weight_maps.png:
           cache: false
   train_localizer:
-    desc: Correlation localizer (F_k, F_q, F_E) on a frozen encoder; rnr_map = false_false + plain rotation, proposed = weight/pe + weighted rotation (eq. 8)
-    matrix:
-      method: [rnr_map, proposed]
-    cmd: python -m stages.train_localizer ${item.method}
-    deps:
-      - data/resized
-      - models/autoencoder/false_false.pt
-      - models/autoencoder/true_false.pt
-      - models/autoencoder/false_true.pt
-      - models/autoencoder/true_true.pt
-      - stages/train_localizer.py
-      - stages/_common.py
-      - rnr/training/localizer.py
-      - rnr/training/schedule.py
-      - rnr/training/autoencoder.py
-      - rnr/training/checkpoint.py
-      - rnr/device.py
-      - rnr/localization/query.py
-      - rnr/localization/rotation.py
-      - rnr/localization/unet.py
-      - rnr/localization/correlation.py
-      - rnr/localization/net.py
-      - rnr/localization/heatmap.py
-      - rnr/localization/pose.py
-      - rnr/mapping
-      - rnr/data/store.py
-      - rnr/reporting/figures.py
-    params: [seed, weight, pe, model, localization]
-    outs:
-      - models/localizer/${item.method}.pt
-      - checkpoints/localizer/${item.method}.ckpt:
-          persist: true
-    metrics:
-      - reports/stages/train_localizer_${item.method}.json:
-          cache: false
-    plots:
-      - reports/figures/loss_localizer_${item.method}.png:
-          cache: false
+    foreach:  # each method depends on its own autoencoder only, so `-S weight=false` leaves rnr_map cached
+      rnr_map:
+        autoencoder: false_false
+      proposed:
+        autoencoder: ${weight}_${pe}
+    do:
+      desc: Correlation localizer (F_k, F_q, F_E) on a frozen encoder; rnr_map = false_false + plain rotation, proposed = weight/pe + weighted rotation (eq. 8)
+      cmd: python -m stages.train_localizer ${key}
+      deps:
+        - data/resized
+        - models/autoencoder/${item.autoencoder}.pt
+        - stages/train_localizer.py
+        - stages/_common.py
+        - rnr/training/localizer.py
+        - rnr/training/schedule.py
+        - rnr/training/autoencoder.py
+        - rnr/training/checkpoint.py
+        - rnr/device.py
+        - rnr/localization/query.py
+        - rnr/localization/rotation.py
+        - rnr/localization/unet.py
+        - rnr/localization/correlation.py
+        - rnr/localization/net.py
+        - rnr/localization/heatmap.py
+        - rnr/localization/pose.py
+        - rnr/mapping
+        - rnr/data/store.py
+        - rnr/reporting/figures.py
+      params: [seed, model, localization]  # weight and pe: in the proposed method's autoencoder path
+      outs:
+        - models/localizer/${key}.pt
+        - checkpoints/localizer/${key}.ckpt:
+            persist: true
+      metrics:
+        - reports/stages/train_localizer_${key}.json:
+            cache: false
+      plots:
+        - reports/figures/loss_localizer_${key}.png:
+            cache: false
   eval_localization:
     desc: Table II on the test scenes - RNR-Map and RNR-Map++ with and without the particle filter, Loc-NeRF; kidnapping; times side by side
     cmd: python -m stages.eval_localization
     deps:
       - data/resized
       - data/maps/false_false
-      - data/maps/true_false
-      - data/maps/false_true
-      - data/maps/true_true
+      - data/maps/${weight}_${pe}
       - models/autoencoder/false_false.pt
-      - models/autoencoder/true_false.pt
-      - models/autoencoder/false_true.pt
-      - models/autoencoder/true_true.pt
+      - models/autoencoder/${weight}_${pe}.pt
       - models/localizer/rnr_map.pt
       - models/localizer/proposed.pt
       - stages/eval_localization.py
@@ -259,9 +256,7 @@ stages:
       - rnr/geometry.py
       - data/bags
       - models/autoencoder/false_false.pt
-      - models/autoencoder/true_false.pt
-      - models/autoencoder/false_true.pt
-      - models/autoencoder/true_true.pt
+      - models/autoencoder/${weight}_${pe}.pt
       - models/localizer/proposed.pt
       - stages/replay_jackal.py
       - stages/_common.py
@@ -294,9 +289,7 @@ stages:
       - rnr/geometry.py
       - data/jackal
       - models/autoencoder/false_false.pt
-      - models/autoencoder/true_false.pt
-      - models/autoencoder/false_true.pt
-      - models/autoencoder/true_true.pt
+      - models/autoencoder/${weight}_${pe}.pt
       - models/localizer/rnr_map.pt
       - models/localizer/proposed.pt
       - stages/navigate.py

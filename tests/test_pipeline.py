@@ -104,6 +104,32 @@ def test_a_pulled_workspace_without_checkpoints_retrains_nothing(smoke_project):
     assert status.returncode == 0 and json.loads(status.stdout or "{}") == {}, status.stdout
 
 
+DOWNSTREAM_OF_PROPOSED = {"train_localizer@proposed", "eval_localization", "replay_jackal", "navigate", "bench",
+                          "report"}
+"""What `dvc exp run -S weight=false` re-runs: the stages that use the proposed model (bench times its configuration;
+report reads all of params.yaml).  Table I's stages and the rnr_map localizer stay cached."""
+
+
+def test_switching_the_proposed_model_stales_only_its_downstream_stages(smoke_project):
+    """`-S weight=false` and `-S pe=false` leave the autoencoders, Table I and the rnr_map localizer cached (before
+    2026-12-23 train_localizer@rnr_map re-ran too: every localization stage listed all four autoencoders and the
+    top-level weight/pe)."""
+    project, _ = smoke_project
+    params = project / "params.yaml"
+    original = params.read_text()
+    try:
+        for key in ("weight", "pe"):
+            edited, count = re.subn(rf"^{key}: true\b", f"{key}: false", original, flags=re.M)
+            assert count == 1, f"params.yaml has no top-level '{key}: true'"
+            params.write_text(edited)
+            status = dvc(project, "status", "--json")
+            assert status.returncode == 0, status.stderr
+            assert set(json.loads(status.stdout or "{}")) == DOWNSTREAM_OF_PROPOSED, (key, status.stdout)
+    finally:
+        params.write_text(original)
+    assert json.loads(dvc(project, "status", "--json").stdout or "{}") == {}
+
+
 TIMING_KEY = re.compile(r"(^|_)(ms|seconds|hz)$|^bench$|_ms_|threads")
 """Metrics that are wall times (or derived from them, like the whole bench section): not reproducible."""
 
