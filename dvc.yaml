@@ -206,6 +206,7 @@ stages:
       - stages/_common.py
       - rnr/evaluation/localization.py
       - rnr/evaluation/localization_suite.py
+      - rnr/evaluation/error_breakdown.py
       - rnr/localization
       - rnr/baselines
       - rnr/rendering

@@ -151,12 +151,14 @@ def paired_comparison(a: list[FrameRecord], b: list[FrameRecord], success_m: flo
 
 
 def records_to_arrays(records: list[FrameRecord]) -> dict[str, np.ndarray]:
-    """Per-frame arrays for saving (npz) and plotting: frame [T], estimate/truth [T, 3], e_dist, e_ori, ms [T]."""
+    """Per-frame arrays for saving (npz) and plotting: frame [T], estimate/truth [T, 3], e_dist, e_ori, ms,
+    predict_only and converged [T]."""
     return {"frame": np.array([r.frame for r in records], dtype=np.int64),
             "estimate": np.stack([r.estimate for r in records]), "truth": np.stack([r.truth for r in records]),
             "e_dist": np.array([r.e_dist for r in records]), "e_ori": np.array([r.e_ori for r in records]),
             "ms": np.array([r.ms for r in records]),
-            "predict_only": np.array([r.predict_only for r in records])}
+            "predict_only": np.array([r.predict_only for r in records]),
+            "converged": np.array([r.converged for r in records])}
 
 
 # --------------------------------------------------------------------------- the methods of Table II

@@ -25,6 +25,7 @@ import numpy as np
 from rnr.baselines import LocNerf, OptimTracking, RenderMap
 from rnr.config import Config
 from rnr.data.store import SceneFrames
+from rnr.evaluation.error_breakdown import method_breakdowns
 from rnr.evaluation.localization import (
     METHODS,
     FrameRecord,
@@ -137,7 +138,9 @@ def kidnapping(cfg: Config, scene: SceneFrames, index: int, frames: np.ndarray, 
 
 def assemble(cfg: Config, results: list[SceneResult]) -> dict[str, Any]:
     """``reports/localization.json`` of a run: Table II (``localization.<method>``), the same numbers on the
-    baselines' frames, per scene, kidnapping, and what was run (timings excepted)."""
+    baselines' frames, per scene, kidnapping, how the failures are wrong in heading, RNR-Map++ against RNR-Map
+    frame by frame, where each method's error comes from (``error_breakdown``), and what was run (timings
+    excepted)."""
     lc = cfg.localization
     pooled = {m: [r for res in results for r in res.records[m]] for m in ALL_METHODS}
     on_baseline_frames = {m: [r for res in results for r in res.records[m][:res.baseline_frames]]
@@ -160,6 +163,8 @@ def assemble(cfg: Config, results: list[SceneResult]) -> dict[str, Any]:
                             "scene's RNR-Map++ (the paper's Loc-NeRF trains one NeRF per scene)"}
     out["failure_headings"] = {m: failure_headings(pooled[m], lc.success_m) for m in CORRELATION_METHODS}
     out["paired"] = {f"{b}_vs_{a}": paired_comparison(pooled[a], pooled[b], lc.success_m) for a, b in PAIRED}
+    sequences = {res.name: {m: records_to_arrays(res.records[m]) for m in ALL_METHODS} for res in results}
+    out["error_breakdown"] = method_breakdowns(sequences, ALL_METHODS, lc.success_m)
     pf, corr = table["rnr_map_pp_pf"], table["rnr_map_pp"]
     out["pf_reduction_e_dist"] = (corr["e_dist"] - pf["e_dist"]) / corr["e_dist"] if corr["e_dist"] > 0 else math.nan
     return out

@@ -94,6 +94,59 @@ def failure_headings_markdown(fh: dict[str, dict[str, float | int | None]]) -> s
             "off has about the right heading at the wrong place.\n")
 
 
+BREAKDOWN_METHODS = ("rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf", "rnr_map_pp_pf_cluster")
+_COUNTS = ("failures", "start_up_failures", "lost_failures", "lost_runs", "longest_run")
+_FRACTIONS = ("rr", "failure_share_of_error", "start_up_share_of_error", "rr_after_start_up")
+_METRES = ("e_dist", "e_dist_median", "e_dist_localized", "e_dist_after_start_up")
+
+
+def error_breakdown_metrics(data: Any, path: Path | str) -> dict[str, dict[str, float | int | None]] | None:
+    """The checked optional ``error_breakdown`` block of ``reports/localization.json`` (None when absent): per
+    method of :data:`BREAKDOWN_METHODS` its frames, failures, the start-up and lost parts, the longest run and
+    the confident failures (see :mod:`rnr.evaluation.error_breakdown`; per-scene parts are not copied)."""
+    if not isinstance(data, dict) or "error_breakdown" not in data:
+        return None
+    block = mapping(data, "error_breakdown", path, "localization.json")
+    out = {}
+    for method in (m for m in BREAKDOWN_METHODS if m in block):
+        entry, where = mapping(block, method, path, "error_breakdown"), f"error_breakdown.{method}"
+        frames = int(number(entry, "frames", path, where, lo=1))
+        row: dict[str, float | int | None] = {"frames": frames}
+        for key in _COUNTS:
+            row[key] = int(number(entry, key, path, where, lo=0, hi=frames))
+        confident = number(entry, "confident_failures", path, where, nullable=True, lo=0, hi=frames)
+        row["confident_failures"] = None if confident is None else int(confident)
+        for key in _FRACTIONS:
+            row[key] = number(entry, key, path, where, nullable=True, lo=0.0, hi=1.0)
+        for key in _METRES:
+            row[key] = number(entry, key, path, where, nullable=True, lo=0.0)
+        if row["start_up_failures"] + row["lost_failures"] != row["failures"]:
+            raise DataError(f"{path}: `{where}`: start-up ({row['start_up_failures']}) and lost "
+                            f"({row['lost_failures']}) failures must add up to the {row['failures']} failures")
+        out[method] = row
+    return out
+
+
+def error_breakdown_markdown(eb: dict[str, dict[str, float | int | None]]) -> str:
+    """Where each method's e_dist comes from (start-up, lost tracks, the localized frames), as a table."""
+    rows = ["| Method | failed frames | e_dist on the localized frames (m) | failures' share of e_dist | "
+            "start-up: failed frames / share of e_dist | without the start-up: e_dist (m) / RR (%) | "
+            "lost: failed frames (runs) | longest run | confidently wrong |", "|:--|--:|--:|--:|--:|--:|--:|--:|--:|"]
+    for method, r in eb.items():
+        conf = "–" if r["confident_failures"] is None else str(r["confident_failures"])
+        rows.append(f"| {METHOD_LABELS[method]} | {r['failures']} of {r['frames']} | {fmt(r['e_dist_localized'], 3)} | "
+                    f"{fmt(r['failure_share_of_error'], 0, 100.0)} % | {r['start_up_failures']} / "
+                    f"{fmt(r['start_up_share_of_error'], 0, 100.0)} % | {fmt(r['e_dist_after_start_up'], 3)} / "
+                    f"{fmt(r['rr_after_start_up'], 1, 100.0)} | {r['lost_failures']} ({r['lost_runs']}) | "
+                    f"{r['longest_run']} | {conf} |")
+    return ("\n".join(rows) + "\n\nA failed frame: e_dist at or above RR's threshold (`localization.success_m`). "
+            "Start-up: a run of "
+            "failed frames from a sequence's first frame (not localized yet); lost: every other failed frame "
+            "(localized, then off). Confidently wrong: failed frames on which the filter reported itself converged "
+            "(particle spread below `particle_filter.converged_m`: settled on a wrong mode); – where a method "
+            "reports no convergence (correlation alone).\n")
+
+
 PAIRS = {"rnr_map_pp_vs_rnr_map": ("rnr_map", "rnr_map_pp"),
          "rnr_map_pp_pf_vs_rnr_map_pf": ("rnr_map_pf", "rnr_map_pp_pf")}
 

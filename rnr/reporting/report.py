@@ -20,7 +20,9 @@ finite numbers and objects of them are copied into ``metrics.json``, anything el
      "failure_headings": {"<method>": {"frames", "failures",  # optional: how failed frames are wrong in
                                        "near_0", "near_90", "near_180", "residual_deg"}},  # heading
      "paired": {"rnr_map_pp_vs_rnr_map" | "rnr_map_pp_pf_vs_rnr_map_pf":  # optional: b against a, frame by
-                {"frames", "rr_a", "rr_b", "only_a", "only_b", "rr_p", "e_dist_diff", "b_closer", "e_dist_p"}}}
+                {"frames", "rr_a", "rr_b", "only_a", "only_b", "rr_p", "e_dist_diff", "b_closer", "e_dist_p"}},
+     "error_breakdown": {"<method>": {"frames", "e_dist", "rr", "failures", "start_up_failures",  # optional:
+                                      "lost_failures", "confident_failures", ...}}}  # where e_dist comes from
 
     methods: rnr_map, rnr_map_pf, rnr_map_pp, rnr_map_pp_pf, loc_nerf (``rnr_map_pp`` = the proposed
     model picked by ``weight`` / ``pe``; ``_pf`` = with the particle filter); a value may be null
@@ -64,6 +66,7 @@ Output ``reports/metrics.json``::
      "recon": {...}, "localization": {method: {e_dist, e_ori, rr, ms}},
      "localization_failures": {method: {frames, failures, near_0, near_90, near_180, residual_deg}},
      "localization_paired": {pair: {frames, rr_a, rr_b, only_a, only_b, rr_p, e_dist_diff, b_closer, e_dist_p}},
+     "localization_breakdown": {method: {frames, failures, start_up_failures, lost_failures, ...}},
      "navigation": {method: {laboratory|corridor|total: {success, k, n}, loc_ms}},
      "bench": {...}, "replay": {env: {track: {e_dist, e_ori, rr, ms}, occupancy: {...}}},
      "stages": {name: {"seconds": s}}}
@@ -80,6 +83,8 @@ from rnr.io.atomic import atomic_write_json, atomic_write_text
 from rnr.reporting.bench_table import bench_latex, bench_markdown, bench_metrics
 from rnr.reporting.inputs import mapping, number, read_json, section
 from rnr.reporting.localization_table import (
+    error_breakdown_markdown,
+    error_breakdown_metrics,
     failure_headings_markdown,
     failure_headings_metrics,
     localization_latex,
@@ -185,6 +190,9 @@ def collect(raw: dict[str, Any], proposed: str, paths: dict[str, str] | None = N
     pairs = paired_metrics(raw["localization"], paths["localization"])
     if pairs:
         metrics["localization_paired"] = pairs
+    breakdown = error_breakdown_metrics(raw["localization"], paths["localization"])
+    if breakdown:
+        metrics["localization_breakdown"] = breakdown
     if raw.get("replay") is not None:
         metrics["replay"] = replay_metrics(raw["replay"], paths.get("replay", INPUTS["replay"][0]))
     seconds = stage_seconds(raw.get("stages", {}))
@@ -289,6 +297,8 @@ def render_readme(report: Report, info: RunInfo) -> str:
           if "localization_failures" in m else ()),
         *(("RNR-Map++ against RNR-Map, frame by frame:\n", paired_markdown(m["localization_paired"]))
           if "localization_paired" in m else ()),
+        *(("Where the distance error comes from:\n", error_breakdown_markdown(m["localization_breakdown"]))
+          if "localization_breakdown" in m else ()),
         "## Table III: navigation\n", navigation_markdown(m["navigation"]),
         *(("## Replay of the recorded Jackal drives\n", replay_markdown(m["replay"])) if "replay" in m else ()),
         "## Run times of the components\n", bench_markdown(m["bench"], report.bench_device),
@@ -341,6 +351,8 @@ def render_from_metrics(metrics: dict[str, Any], out_dir: Path | str, proposed: 
         raw["localization"]["failure_headings"] = metrics["localization_failures"]
     if "localization_paired" in metrics:
         raw["localization"]["paired"] = metrics["localization_paired"]
+    if "localization_breakdown" in metrics:
+        raw["localization"]["error_breakdown"] = metrics["localization_breakdown"]
     if "replay" in metrics:
         raw["replay"] = {"replay": metrics["replay"]}
     report = collect(raw, proposed, paths={k: f"metrics[{k!r}]" for k in INPUTS})

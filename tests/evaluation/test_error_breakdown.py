@@ -1,13 +1,7 @@
 import numpy as np
 import pytest
 
-from rnr.evaluation.error_breakdown import (
-    breakdown_markdown,
-    error_breakdown,
-    failure_runs,
-    load_tracks,
-    method_breakdowns,
-)
+from rnr.evaluation.error_breakdown import BREAKDOWN_KEYS, error_breakdown, failure_runs, load_tracks, method_breakdowns
 
 
 def test_failure_runs_finds_every_run_with_its_start_and_length():
@@ -16,32 +10,42 @@ def test_failure_runs_finds_every_run_with_its_start_and_length():
     assert failure_runs(np.zeros(4, dtype=bool)) == []
 
 
-def test_breakdown_splits_the_mean_into_start_up_steady_state_and_failures():
-    tracks = {"a": np.array([2.0, 0.6, 0.1, 0.1]), "b": np.array([0.2, 0.1, 0.9])}
-    out = error_breakdown(tracks, success_m=0.5, warmup=2)
-    e = np.concatenate(list(tracks.values()))
-    assert out["frames"] == 7 and out["failures"] == 3
-    assert out["e_dist"] == pytest.approx(e.mean()) and out["rr"] == pytest.approx(4 / 7)
-    assert out["e_dist_localized"] == pytest.approx(0.5 / 4)
+def test_breakdown_splits_the_error_into_start_up_lost_tracks_and_localized_frames():
+    # a: fails on its first two frames (start-up), then localized; b: localized, lost on its last frame while the
+    # filter called itself converged
+    seqs = {"a": {"e_dist": np.array([2.0, 0.6, 0.1, 0.1]), "converged": np.array([False, True, True, True])},
+            "b": {"e_dist": np.array([0.2, 0.1, 0.9]), "converged": np.array([False, True, True])}}
+    out = error_breakdown(seqs, success_m=0.5)
+    assert set(BREAKDOWN_KEYS) <= set(out)
+    e = np.array([2.0, 0.6, 0.1, 0.1, 0.2, 0.1, 0.9])
+    assert out["frames"] == 7 and out["failures"] == 3 and out["e_dist"] == pytest.approx(e.mean())
+    assert out["rr"] == pytest.approx(4 / 7) and out["e_dist_localized"] == pytest.approx(0.5 / 4)
     assert out["failure_share_of_error"] == pytest.approx(3.5 / 4.0)
-    assert out["start_up"] == {"frames": 4, "failures": 2, "e_dist": pytest.approx(2.9 / 4), "rr": 0.5}
-    assert out["steady"] == {"frames": 3, "failures": 1, "e_dist": pytest.approx(1.1 / 3), "rr": pytest.approx(2 / 3)}
-    assert out["failure_runs"] == 2 and out["failure_runs_in_start_up"] == 1 and out["longest_failure_run"] == 2
-    assert out["scenes"]["a"]["settled_from"] == 2 and out["scenes"]["b"]["settled_from"] is None
-    assert out["scenes"]["a"]["longest_failure_run"] == 2
+    assert out["start_up_failures"] == 2 and out["start_up_share_of_error"] == pytest.approx(2.6 / 4.0)
+    assert out["e_dist_after_start_up"] == pytest.approx(1.4 / 5) and out["rr_after_start_up"] == pytest.approx(0.8)
+    assert out["lost_failures"] == 1 and out["lost_runs"] == 1 and out["longest_run"] == 2
+    assert out["confident_failures"] == 2  # a's frame 1 (0.6 m, converged) and b's last
+    assert out["scenes"]["a"] == {"frames": 4, "failures": 2, "start_up_frames": 2, "longest_run": 2,
+                                  "e_dist": pytest.approx(0.7)}
+    assert out["scenes"]["b"]["start_up_frames"] == 0
 
 
-def test_a_scene_that_never_fails_is_settled_from_its_first_frame():
-    out = error_breakdown({"a": np.array([0.1, 0.2])}, success_m=0.5, warmup=5)
-    assert out["scenes"]["a"]["settled_from"] == 0 and out["failure_share_of_error"] == 0.0
-    assert out["steady"] == {"frames": 0, "failures": 0, "e_dist": None, "rr": None}
+def test_without_convergence_flags_confident_failures_are_unknown_and_clean_tracks_have_no_parts():
+    out = error_breakdown({"a": {"e_dist": np.array([0.1, 0.2])}}, success_m=0.5)
+    assert out["confident_failures"] is None and out["failures"] == out["start_up_failures"] == 0
+    assert out["failure_share_of_error"] == 0.0 and out["rr_after_start_up"] == 1.0
+    all_failed = error_breakdown({"a": {"e_dist": np.array([0.9, 0.8])}}, success_m=0.5)
+    assert all_failed["start_up_failures"] == 2 and all_failed["e_dist_after_start_up"] is None
+    assert all_failed["e_dist_localized"] is None
 
 
-def test_bad_tracks_are_rejected():
-    with pytest.raises(ValueError, match="non-finite"):
-        error_breakdown({"a": np.array([0.1, np.nan])}, 0.5, 1)
-    with pytest.raises(ValueError, match="no scenes"):
-        error_breakdown({}, 0.5, 1)
+def test_bad_tracks_are_rejected_naming_the_scene():
+    with pytest.raises(ValueError, match="'s2'.*non-finite"):
+        error_breakdown({"s1": {"e_dist": np.array([0.1])}, "s2": {"e_dist": np.array([0.1, np.nan])}}, 0.5)
+    with pytest.raises(ValueError, match="'s1': 1 converged flags, 2 frames"):
+        error_breakdown({"s1": {"e_dist": np.array([0.1, 0.2]), "converged": np.array([True])}}, 0.5)
+    with pytest.raises(ValueError, match="no sequences"):
+        error_breakdown({}, 0.5)
 
 
 def test_tracks_are_read_as_eval_localization_writes_them(tmp_path):
@@ -50,16 +54,9 @@ def test_tracks_are_read_as_eval_localization_writes_them(tmp_path):
                                  "s2/rnr_map_pf/e_dist": np.array([0.2]), "s2/rnr_map/e_dist": np.array([0.3])})
     tracks = load_tracks(path)
     assert sorted(tracks) == ["s1", "s2"] and list(tracks["s1"]["rnr_map_pf"]["frame"]) == [0, 5]
-    out = method_breakdowns(tracks, ("rnr_map_pf", "rnr_map", "loc_nerf"), 0.5, 1)
+    out = method_breakdowns(tracks, ("rnr_map_pf", "rnr_map", "loc_nerf"), 0.5)
     assert sorted(out) == ["rnr_map", "rnr_map_pf"] and out["rnr_map_pf"]["frames"] == 3
+    assert out["rnr_map_pf"]["start_up_failures"] == 1 and out["rnr_map"]["frames"] == 1
     np.savez(tmp_path / "bad.npz", **{"flat": np.zeros(2)})
     with pytest.raises(ValueError, match="bad.npz.*flat"):
         load_tracks(tmp_path / "bad.npz")
-
-
-def test_the_markdown_table_has_a_row_per_method_under_its_paper_label():
-    out = {"rnr_map_pp_pf": error_breakdown({"a": np.array([0.9, 0.1, 0.1])}, 0.5, 1)}
-    table = breakdown_markdown(out, 1, 0.5).splitlines()
-    assert table[0].count("|") == table[1].count("|") == table[2].count("|")
-    assert table[2].startswith("| RNR-Map++ w/ PF | 3 | 0.367 | 66.7 % | 0.100 | 82 % | 1 / 0.900 | "
-                               "0 / 0.100 / 100.0 % |")

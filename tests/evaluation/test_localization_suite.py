@@ -88,6 +88,13 @@ def test_assembled_table_pools_frames_and_repeats_on_the_baselines_frames(setup)
         pair = out["paired"][f"{b}_vs_{a}"]
         assert pair["rr_a"] == out["details"][a]["rr"] and pair["rr_b"] == out["details"][b]["rr"]
         assert pair["e_dist_diff"] == pytest.approx(out["details"][b]["e_dist"] - out["details"][a]["e_dist"])
+    for m in ALL_METHODS:
+        eb, d = out["error_breakdown"][m], out["details"][m]
+        assert eb["frames"] == d["frames"] and eb["rr"] == pytest.approx(d["rr"])
+        assert eb["e_dist"] == pytest.approx(d["e_dist"]) and eb["start_up_failures"] + eb["lost_failures"] == \
+            eb["failures"]
+        assert set(eb["scenes"]) == {s.name for s in scenes}
+    assert out["error_breakdown"]["rnr_map"]["confident_failures"] is None  # correlation alone never converges
 
 
 def test_the_same_seeded_scene_evaluates_identically_twice(setup):

@@ -421,3 +421,41 @@ def test_the_paired_comparison_lands_in_metrics_and_the_readme_and_bad_values_na
     write_inputs(tmp_path, **{"reports/localization.json": data})
     with pytest.raises(DataError, match=r"missing key `paired.rnr_map_pp_vs_rnr_map.b_closer`"):
         collect(load_inputs(tmp_path), "true_true")
+
+
+def breakdown_entry(**changes):
+    entry = {"frames": 240, "e_dist": 0.136, "e_dist_median": 0.092, "rr": 0.967, "failures": 8,
+             "e_dist_localized": 0.1, "failure_share_of_error": 0.3, "start_up_failures": 5,
+             "start_up_share_of_error": 0.2, "e_dist_after_start_up": 0.11, "rr_after_start_up": 0.987,
+             "lost_failures": 3, "lost_runs": 1, "longest_run": 4, "confident_failures": 2,
+             "scenes": {"s": {"frames": 40}}}
+    return entry | changes
+
+
+def test_the_error_breakdown_lands_in_metrics_and_the_readme_and_bad_values_name_the_key(tmp_path):
+    data = localization_json()
+    data["error_breakdown"] = {"rnr_map_pp_pf": breakdown_entry(), "rnr_map": breakdown_entry(confident_failures=None),
+                               "loc_nerf": breakdown_entry()}
+    write_inputs(tmp_path, **{"reports/localization.json": data})
+    _, readme = build(tmp_path)
+    m = json.loads((tmp_path / "reports/metrics.json").read_text())
+    assert list(m["localization_breakdown"]) == ["rnr_map", "rnr_map_pp_pf"]  # Table II's order; no Loc-NeRF
+    assert "scenes" not in m["localization_breakdown"]["rnr_map"]
+    row = "| RNR-Map++ w/ PF | 8 of 240 | 0.100 | 30 % | 5 / 20 % | 0.110 / 98.7 | 3 (1) | 4 | 2 |"
+    assert "Where the distance error comes from" in readme and row in readme
+    assert "| RNR-Map | 8 of 240 |" in readme and readme.count("| 4 | – |") == 1
+    render_from_metrics(m, tmp_path / "again", info=RunInfo(profile="default"))
+    assert row in (tmp_path / "again/README.md").read_text()
+    data["error_breakdown"]["rnr_map"]["lost_failures"] = 2
+    write_inputs(tmp_path, **{"reports/localization.json": data})
+    with pytest.raises(DataError, match=r"error_breakdown.rnr_map.*must add up to the 8 failures"):
+        collect(load_inputs(tmp_path), "true_true")
+    data["error_breakdown"]["rnr_map"] = breakdown_entry(rr=1.2)
+    write_inputs(tmp_path, **{"reports/localization.json": data})
+    with pytest.raises(DataError, match=r"`error_breakdown.rnr_map.rr` = 1.2 is outside"):
+        collect(load_inputs(tmp_path), "true_true")
+    del data["error_breakdown"]
+    write_inputs(tmp_path, **{"reports/localization.json": data})
+    _, readme = build(tmp_path)
+    assert "localization_breakdown" not in json.loads((tmp_path / "reports/metrics.json").read_text())
+    assert "Where the distance error comes from" not in readme
