@@ -42,4 +42,4 @@ def fixture_recon_markdown(results: dict[str, dict[str, Any]], synthetic_full_ps
 def plot_fixture_samples(samples: dict[str, dict[str, Any]], path) -> None:
     """Ground truth beside RNR-Map's and RNR-Map++'s renders of unseen frames of the real scene."""
     plot_recon_samples(samples, path, {t: VARIANT_LABELS[t] for t in samples},
-                       title="Renders of unseen frames of the real scene (models trained on the synthetic scenes)")
+                       suptitle="Renders of unseen frames of the real scene (models trained on the synthetic scenes)")

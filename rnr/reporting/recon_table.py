@@ -113,7 +113,7 @@ def table_latex(metrics: dict[str, Any]) -> str:
 
 
 def plot_recon_samples(samples: dict[str, dict[str, np.ndarray]], path, titles: dict[str, str],
-                       title: str = "Renders from the test maps (first test scene)") -> None:
+                       suptitle: str = "Renders from the test maps (first test scene)") -> None:
     """Ground truth beside the renders of each variant in ``samples`` (the paper's Fig. 4)."""
     tags = list(samples)
     first = samples[tags[0]]
@@ -129,7 +129,7 @@ def plot_recon_samples(samples: dict[str, dict[str, np.ndarray]], path, titles: 
     for ax in axes.ravel():
         ax.set_xticks([])
         ax.set_yticks([])
-    fig.suptitle(title, fontsize=10)
+    fig.suptitle(suptitle, fontsize=10)
     save_figure(fig, path)
 
 
