@@ -60,17 +60,24 @@ FAILURE_METHODS = ("rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf")
 _SHARES = ("near_0", "near_90", "near_180")
 
 
+def _optional_entries(data: Any, name: str, keys, path: Path | str) -> list[tuple[str, dict[str, Any], str]] | None:
+    """(key, entry, where) of each of ``keys`` that the optional block ``name`` of ``reports/localization.json``
+    holds, in the order of ``keys``; None when the file has no such block."""
+    if not isinstance(data, dict) or name not in data:
+        return None
+    block = mapping(data, name, path, "localization.json")
+    return [(key, mapping(block, key, path, name), f"{name}.{key}") for key in keys if key in block]
+
+
 def failure_headings_metrics(data: Any, path: Path | str) -> dict[str, dict[str, float | int | None]] | None:
     """The checked optional ``failure_headings`` block of ``reports/localization.json`` (None when absent):
     per method ``frames``, ``failures`` and the shares ``near_0`` / ``near_90`` / ``near_180`` of the failures'
     yaw errors and their ``residual_deg`` (see ``rnr.evaluation.localization.failure_headings``)."""
-    if not isinstance(data, dict) or "failure_headings" not in data:
+    entries = _optional_entries(data, "failure_headings", FAILURE_METHODS, path)
+    if entries is None:
         return None
-    block = mapping(data, "failure_headings", path, "localization.json")
     out = {}
-    for method in (m for m in FAILURE_METHODS if m in block):
-        entry = mapping(block, method, path, "failure_headings")
-        where = f"failure_headings.{method}"
+    for method, entry, where in entries:
         frames = number(entry, "frames", path, where, lo=1)
         failures = number(entry, "failures", path, where, lo=0, hi=frames)
         row: dict[str, float | int | None] = {"frames": int(frames), "failures": int(failures)}
@@ -104,12 +111,11 @@ def error_breakdown_metrics(data: Any, path: Path | str) -> dict[str, dict[str, 
     """The checked optional ``error_breakdown`` block of ``reports/localization.json`` (None when absent): per
     method of :data:`BREAKDOWN_METHODS` its frames, failures, the start-up and lost parts, the longest run and
     the confident failures (see :mod:`rnr.evaluation.error_breakdown`; per-scene parts are not copied)."""
-    if not isinstance(data, dict) or "error_breakdown" not in data:
+    entries = _optional_entries(data, "error_breakdown", BREAKDOWN_METHODS, path)
+    if entries is None:
         return None
-    block = mapping(data, "error_breakdown", path, "localization.json")
     out = {}
-    for method in (m for m in BREAKDOWN_METHODS if m in block):
-        entry, where = mapping(block, method, path, "error_breakdown"), f"error_breakdown.{method}"
+    for method, entry, where in entries:
         frames = int(number(entry, "frames", path, where, lo=1))
         row: dict[str, float | int | None] = {"frames": frames}
         for key in _COUNTS:
@@ -155,12 +161,11 @@ def paired_metrics(data: Any, path: Path | str) -> dict[str, dict[str, float | i
     """The checked optional ``paired`` block of ``reports/localization.json`` (None when absent): per pair
     ``frames``, ``rr_a``, ``rr_b``, ``only_a``, ``only_b``, ``rr_p``, ``e_dist_diff``, ``b_closer``, ``e_dist_p``
     (see ``rnr.evaluation.localization.paired_comparison``)."""
-    if not isinstance(data, dict) or "paired" not in data:
+    entries = _optional_entries(data, "paired", PAIRS, path)
+    if entries is None:
         return None
-    block = mapping(data, "paired", path, "localization.json")
     out = {}
-    for pair in (k for k in PAIRS if k in block):
-        entry, where = mapping(block, pair, path, "paired"), f"paired.{pair}"
+    for pair, entry, where in entries:
         frames = number(entry, "frames", path, where, lo=1)
         row: dict[str, float | int] = {"frames": int(frames)}
         for key in ("only_a", "only_b", "b_closer"):
