@@ -13,16 +13,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
 from rnr.config import load_params
-from rnr.data.prepare import scene_entry
-from rnr.data.resize import resize_scene
-from rnr.data.scannet import open_scene
-from rnr.data.store import load_scene
+from rnr.evaluation.fixture_recon import load_real_scene
 from rnr.evaluation.localization import evaluation_frames, noisy_odometry, run_sequence, summarise
 from rnr.evaluation.recon import build_scene_map
 from rnr.io.atomic import atomic_write_json
@@ -39,10 +35,7 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("reports/fixture_localization.json"))
     args = ap.parse_args()
     cfg = load_params()
-    entry = scene_entry(open_scene(args.root, NAME), args.root, 0, False)
-    with tempfile.TemporaryDirectory() as tmp:
-        info = resize_scene(entry, "auto", cfg.resize, Path(tmp) / "scene.npz")
-        scene = load_scene(Path(tmp) / "scene.npz")
+    scene, info = load_real_scene(args.root, NAME, cfg)
     frames = evaluation_frames(scene, 1)
     truth = planar_pose(scene.poses[frames])
     odo = noisy_odometry(truth, cfg.localization.odometry_noise_xy, cfg.localization.odometry_noise_yaw_deg,
