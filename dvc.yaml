@@ -5,24 +5,31 @@ stages:
     desc: Generate the embedded synthetic scenes or select the ScanNet subset; manifest of kept/dropped frames
     cmd: python -m stages.prepare_data
     deps:
-      - stages/prepare_data.py
-      - stages/_common.py
+      - rnr/data/splits
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
+      - rnr/geometry.py
+      - rnr/config
+      - rnr/data/__init__.py
       - rnr/data/prepare.py
-      - rnr/data/synthetic.py
-      - rnr/data/synthetic_geometry.py
       - rnr/data/raycast.py
-      - rnr/data/textures.py
       - rnr/data/scannet.py
       - rnr/data/scannet_layout.py
-      - rnr/data/splits
-      - rnr/geometry.py
+      - rnr/data/synthetic.py
+      - rnr/data/synthetic_geometry.py
+      - rnr/data/textures.py
+      - rnr/io/__init__.py
+      - rnr/io/atomic.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/prepare_data.py
     params:
-      - seed
+      - data_seed
       - data
       - synthetic
     outs:
       - data/prepared
-    metrics:
       - reports/stages/prepare_data.json:
           cache: false
   resize:
@@ -30,19 +37,26 @@ stages:
     cmd: python -m stages.resize
     deps:
       - data/prepared
-      - stages/resize.py
-      - stages/_common.py
-      - rnr/data/resize.py
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
+      - rnr/geometry.py
+      - rnr/config
+      - rnr/data/__init__.py
       - rnr/data/gravity.py
+      - rnr/data/resize.py
       - rnr/data/scannet.py
       - rnr/data/scannet_layout.py
       - rnr/data/store.py
-      - rnr/geometry.py
+      - rnr/io/__init__.py
+      - rnr/io/atomic.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/resize.py
     params:
       - resize
     outs:
       - data/resized
-    metrics:
       - reports/stages/resize.json:
           cache: false
   train_autoencoder:
@@ -53,23 +67,36 @@ stages:
     cmd: python -m stages.train_autoencoder ${item.weight} ${item.pe}
     deps:
       - data/resized
-      - stages/train_autoencoder.py
-      - stages/_variant.py
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
+      - rnr/model.py
+      - rnr/config
+      - rnr/data/__init__.py
+      - rnr/data/store.py
+      - rnr/inference
+      - rnr/io/__init__.py
+      - rnr/io/atomic.py
+      - rnr/mapping
+      - rnr/rendering
+      - rnr/reporting/__init__.py
+      - rnr/reporting/figures.py
+      - rnr/training/__init__.py
       - rnr/training/autoencoder.py
       - rnr/training/checkpoint.py
       - rnr/training/distributed.py
-      - rnr/mapping
-      - rnr/rendering
-      - rnr/reporting/figures.py
+      - rnr/training/schedule.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/train_autoencoder.py
     params:
-      - seed
+      - train_seed
       - model
       - train_autoencoder
     outs:
       - models/autoencoder/${item.weight}_${item.pe}.pt
       - checkpoints/autoencoder/${item.weight}_${item.pe}.ckpt:
           persist: true
-    metrics:
       - reports/stages/train_autoencoder_${item.weight}_${item.pe}.json:
           cache: false
     plots:
@@ -84,16 +111,34 @@ stages:
     deps:
       - data/resized
       - models/autoencoder/${item.weight}_${item.pe}.pt
-      - stages/build_maps.py
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
+      - rnr/model.py
+      - rnr/config
+      - rnr/data/__init__.py
+      - rnr/data/store.py
+      - rnr/evaluation/__init__.py
       - rnr/evaluation/recon.py
-      - rnr/mapping
       - rnr/inference
+      - rnr/io/__init__.py
+      - rnr/io/atomic.py
+      - rnr/mapping/__init__.py
+      - rnr/mapping/encoder.py
+      - rnr/mapping/fusion.py
+      - rnr/mapping/height_share.py
+      - rnr/mapping/positional.py
+      - rnr/mapping/registration.py
+      - rnr/mapping/weights.py
+      - rnr/rendering
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/build_maps.py
     params:
       - model
       - inference
     outs:
       - data/maps/${item.weight}_${item.pe}
-    metrics:
       - reports/stages/build_maps_${item.weight}_${item.pe}.json:
           cache: false
   eval_recon:
@@ -106,15 +151,34 @@ stages:
       - data/resized
       - data/maps/${item.weight}_${item.pe}
       - models/autoencoder/${item.weight}_${item.pe}.pt
-      - stages/eval_recon.py
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
+      - rnr/model.py
+      - rnr/config
+      - rnr/data/__init__.py
+      - rnr/data/store.py
+      - rnr/evaluation/__init__.py
       - rnr/evaluation/recon.py
+      - rnr/inference
+      - rnr/io/__init__.py
+      - rnr/io/atomic.py
+      - rnr/mapping/__init__.py
+      - rnr/mapping/encoder.py
+      - rnr/mapping/fusion.py
+      - rnr/mapping/height_share.py
+      - rnr/mapping/positional.py
+      - rnr/mapping/registration.py
+      - rnr/mapping/weights.py
       - rnr/rendering
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/eval_recon.py
     params:
       - model
       - eval_recon
     outs:
       - data/recon_samples/${item.weight}_${item.pe}.npz
-    metrics:
       - reports/stages/eval_recon_${item.weight}_${item.pe}.json:
           cache: false
   recon_report:
@@ -133,9 +197,30 @@ stages:
       - data/recon_samples/false_false.npz
       - models/autoencoder/true_true.pt
       - data/resized
-      - stages/recon_report.py
-      - rnr/reporting/recon_table.py
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
+      - rnr/model.py
+      - rnr/config
+      - rnr/data/__init__.py
+      - rnr/data/store.py
+      - rnr/inference
+      - rnr/io/__init__.py
+      - rnr/io/atomic.py
+      - rnr/mapping/__init__.py
+      - rnr/mapping/encoder.py
+      - rnr/mapping/fusion.py
+      - rnr/mapping/height_share.py
+      - rnr/mapping/positional.py
+      - rnr/mapping/registration.py
+      - rnr/mapping/weights.py
+      - rnr/rendering
+      - rnr/reporting/__init__.py
       - rnr/reporting/figures.py
+      - rnr/reporting/recon_table.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/recon_report.py
     params:
       - model
     outs:
@@ -143,7 +228,6 @@ stages:
           cache: false
       - reports/tables/recon.tex:
           cache: false
-    metrics:
       - reports/recon.json:
           cache: false
     plots:
@@ -163,29 +247,49 @@ stages:
       deps:
         - data/resized
         - models/autoencoder/${item.autoencoder}.pt
-        - stages/train_localizer.py
-        - stages/_common.py
-        - rnr/training/localizer.py
-        - rnr/training/schedule.py
-        - rnr/training/autoencoder.py
-        - rnr/training/checkpoint.py
+        - rnr/__init__.py
+        - rnr/determinism.py
         - rnr/device.py
+        - rnr/errors.py
+        - rnr/model.py
+        - rnr/config
+        - rnr/data/__init__.py
+        - rnr/data/store.py
+        - rnr/inference
+        - rnr/io/__init__.py
+        - rnr/io/atomic.py
+        - rnr/localization/__init__.py
+        - rnr/localization/correlation.py
+        - rnr/localization/heatmap.py
+        - rnr/localization/net.py
+        - rnr/localization/pose.py
         - rnr/localization/query.py
         - rnr/localization/rotation.py
         - rnr/localization/unet.py
-        - rnr/localization/correlation.py
-        - rnr/localization/net.py
-        - rnr/localization/heatmap.py
-        - rnr/localization/pose.py
-        - rnr/mapping
-        - rnr/data/store.py
+        - rnr/mapping/__init__.py
+        - rnr/mapping/encoder.py
+        - rnr/mapping/fusion.py
+        - rnr/mapping/height_share.py
+        - rnr/mapping/positional.py
+        - rnr/mapping/registration.py
+        - rnr/mapping/weights.py
+        - rnr/rendering
+        - rnr/reporting/__init__.py
         - rnr/reporting/figures.py
-      params: [seed, model, localization]  # weight and pe: in the proposed method's autoencoder path
+        - rnr/reporting/training_figures.py
+        - rnr/training/__init__.py
+        - rnr/training/checkpoint.py
+        - rnr/training/distributed.py
+        - rnr/training/localizer.py
+        - rnr/training/schedule.py
+        - stages/__init__.py
+        - stages/_common.py
+        - stages/train_localizer.py
+      params: [train_seed, model, localizer, train_localizer]  # weight and pe: in the proposed method's autoencoder path
       outs:
         - models/localizer/${key}.pt
         - checkpoints/localizer/${key}.ckpt:
             persist: true
-      metrics:
         - reports/stages/train_localizer_${key}.json:
             cache: false
       plots:
@@ -202,21 +306,43 @@ stages:
       - models/autoencoder/${weight}_${pe}.pt
       - models/localizer/rnr_map.pt
       - models/localizer/proposed.pt
-      - stages/eval_localization.py
-      - stages/_common.py
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
+      - rnr/model.py
+      - rnr/baselines/__init__.py
+      - rnr/baselines/loc_nerf.py
+      - rnr/baselines/optim_tracking.py
+      - rnr/baselines/rays.py
+      - rnr/baselines/render_map.py
+      - rnr/config
+      - rnr/data/__init__.py
+      - rnr/data/store.py
+      - rnr/evaluation/__init__.py
+      - rnr/evaluation/error_breakdown.py
       - rnr/evaluation/localization.py
       - rnr/evaluation/localization_suite.py
-      - rnr/evaluation/error_breakdown.py
-      - rnr/localization
-      - rnr/baselines
-      - rnr/rendering
-      - rnr/reporting/localization_figures.py
-      - rnr/reporting/figures.py
       - rnr/inference
-    params: [seed, weight, pe, model, localization, particle_filter, loc_nerf, optim, inference]
+      - rnr/io/__init__.py
+      - rnr/io/atomic.py
+      - rnr/localization
+      - rnr/mapping/__init__.py
+      - rnr/mapping/encoder.py
+      - rnr/mapping/fusion.py
+      - rnr/mapping/height_share.py
+      - rnr/mapping/positional.py
+      - rnr/mapping/registration.py
+      - rnr/mapping/weights.py
+      - rnr/rendering
+      - rnr/reporting/__init__.py
+      - rnr/reporting/figures.py
+      - rnr/reporting/localization_figures.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/eval_localization.py
+    params: [data_seed, weight, pe, model, localizer, eval_localization, particle_filter, loc_nerf, optim, inference]
     outs:
       - data/localization
-    metrics:
       - reports/localization.json:
           cache: false
     plots:
@@ -230,54 +356,95 @@ stages:
     desc: Simulated Jackal mapping drives of the Laboratory and the Corridor (and a drive the other way) as ROS 2 bags (MCAP)
     cmd: python -m stages.record_jackal
     deps:
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
       - rnr/geometry.py
-      - stages/record_jackal.py
-      - stages/_common.py
-      - rnr/navigation/record.py
-      - rnr/navigation/sim.py
-      - rnr/navigation/actions.py
-      - rnr/io/bags.py
-      - rnr/io/atomic.py
+      - rnr/config
+      - rnr/data/__init__.py
+      - rnr/data/gravity.py
+      - rnr/data/raycast.py
+      - rnr/data/resize.py
+      - rnr/data/scannet.py
+      - rnr/data/scannet_layout.py
+      - rnr/data/store.py
       - rnr/data/synthetic.py
       - rnr/data/synthetic_geometry.py
-      - rnr/data/raycast.py
       - rnr/data/textures.py
-      - rnr/data/resize.py
+      - rnr/io
+      - rnr/localization/__init__.py
       - rnr/localization/pose.py
-    params: [seed, synthetic, navigation, bags]
+      - rnr/navigation/__init__.py
+      - rnr/navigation/actions.py
+      - rnr/navigation/record.py
+      - rnr/navigation/sim.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/record_jackal.py
+    params: [data_seed, synthetic, navigation, bags]
     outs:
       - data/bags
-    metrics:
       - reports/stages/record_jackal.json:
           cache: false
   replay_jackal:
     desc: From the mapping bags - RNR-Map++ / RNR-Map and the occupancy map; replay of the recorded drives through the localizer
     cmd: python -m stages.replay_jackal
     deps:
-      - rnr/geometry.py
       - data/bags
       - models/autoencoder/false_false.pt
       - models/autoencoder/${weight}_${pe}.pt
       - models/localizer/proposed.pt
-      - stages/replay_jackal.py
-      - stages/_common.py
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
+      - rnr/geometry.py
+      - rnr/model.py
+      - rnr/baselines
+      - rnr/config
+      - rnr/data/__init__.py
+      - rnr/data/gravity.py
+      - rnr/data/raycast.py
+      - rnr/data/resize.py
+      - rnr/data/scannet.py
+      - rnr/data/scannet_layout.py
+      - rnr/data/store.py
+      - rnr/data/synthetic.py
+      - rnr/data/synthetic_geometry.py
+      - rnr/data/textures.py
+      - rnr/evaluation/__init__.py
+      - rnr/evaluation/localization.py
+      - rnr/evaluation/recon.py
+      - rnr/inference
+      - rnr/io
+      - rnr/localization
+      - rnr/mapping/__init__.py
+      - rnr/mapping/encoder.py
+      - rnr/mapping/fusion.py
+      - rnr/mapping/height_share.py
+      - rnr/mapping/positional.py
+      - rnr/mapping/registration.py
+      - rnr/mapping/weights.py
+      - rnr/navigation/__init__.py
+      - rnr/navigation/actions.py
+      - rnr/navigation/goal_check.py
+      - rnr/navigation/keyframes.py
+      - rnr/navigation/methods.py
+      - rnr/navigation/navigator.py
+      - rnr/navigation/occupancy.py
+      - rnr/navigation/planner.py
+      - rnr/navigation/record.py
       - rnr/navigation/replay.py
       - rnr/navigation/replay_figures.py
-      - rnr/navigation/record.py
-      - rnr/training/localizer.py
-      - rnr/navigation/occupancy.py
-      - rnr/io/bags.py
-      - rnr/localization
-      - rnr/evaluation/recon.py
-      - rnr/evaluation/localization.py
-      - rnr/mapping
-      - rnr/data/resize.py
-      - rnr/data/gravity.py
-      - rnr/inference
-    params: [seed, weight, pe, model, resize, localization, particle_filter, navigation, bags, inference]
+      - rnr/navigation/sim.py
+      - rnr/rendering
+      - rnr/reporting/__init__.py
+      - rnr/reporting/figures.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/replay_jackal.py
+    params: [data_seed, weight, pe, model, resize, localizer, eval_localization, particle_filter, navigation, bags, inference]
     outs:
       - data/jackal
-    metrics:
       - reports/replay.json:
           cache: false
     plots:
@@ -287,30 +454,60 @@ stages:
     desc: Table III - image-goal episodes between every ordered landmark pair, RNR-Nav, RNR-Nav + goal check (beyond the paper) and RNR-Map w/ Optim.; each episode as a bag
     cmd: python -m stages.navigate
     deps:
-      - rnr/geometry.py
       - data/jackal
       - models/autoencoder/false_false.pt
       - models/autoencoder/${weight}_${pe}.pt
       - models/localizer/rnr_map.pt
       - models/localizer/proposed.pt
-      - stages/navigate.py
-      - stages/_common.py
-      - rnr/navigation
-      - rnr/data/store.py
-      - rnr/training/localizer.py
-      - rnr/localization
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
+      - rnr/geometry.py
+      - rnr/model.py
       - rnr/baselines
-      - rnr/rendering
-      - rnr/io/bags.py
+      - rnr/config
+      - rnr/data/__init__.py
+      - rnr/data/gravity.py
+      - rnr/data/raycast.py
+      - rnr/data/resize.py
+      - rnr/data/scannet.py
+      - rnr/data/scannet_layout.py
+      - rnr/data/store.py
       - rnr/data/synthetic.py
       - rnr/data/synthetic_geometry.py
-      - rnr/data/raycast.py
       - rnr/data/textures.py
       - rnr/inference
-    params: [seed, weight, pe, model, synthetic, localization, particle_filter, optim, navigation, bags, inference]
+      - rnr/io
+      - rnr/localization
+      - rnr/mapping/__init__.py
+      - rnr/mapping/encoder.py
+      - rnr/mapping/fusion.py
+      - rnr/mapping/height_share.py
+      - rnr/mapping/positional.py
+      - rnr/mapping/registration.py
+      - rnr/mapping/weights.py
+      - rnr/navigation/__init__.py
+      - rnr/navigation/actions.py
+      - rnr/navigation/episodes.py
+      - rnr/navigation/goal_check.py
+      - rnr/navigation/keyframes.py
+      - rnr/navigation/methods.py
+      - rnr/navigation/navigation_figures.py
+      - rnr/navigation/navigation_suite.py
+      - rnr/navigation/navigator.py
+      - rnr/navigation/occupancy.py
+      - rnr/navigation/planner.py
+      - rnr/navigation/replay_figures.py
+      - rnr/navigation/sim.py
+      - rnr/rendering
+      - rnr/reporting/__init__.py
+      - rnr/reporting/figures.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/navigate.py
+    params: [data_seed, weight, pe, model, synthetic, localizer, particle_filter, optim, navigation, bags, inference]
     outs:
       - data/episodes
-    metrics:
       - reports/navigation.json:
           cache: false
     plots:
@@ -322,34 +519,61 @@ stages:
     desc: Per-component run times, the localizers' speed ratios (same run, same frame) and scaling curves
     cmd: python -m stages.bench
     deps:
-      - stages/bench.py
-      - stages/_common.py
-      - rnr/bench
-      - rnr/inference
+      - rnr/__init__.py
+      - rnr/determinism.py
       - rnr/device.py
+      - rnr/errors.py
+      - rnr/geometry.py
+      - rnr/model.py
+      - rnr/baselines/__init__.py
+      - rnr/baselines/loc_nerf.py
+      - rnr/baselines/optim_tracking.py
+      - rnr/baselines/rays.py
+      - rnr/baselines/render_map.py
+      - rnr/bench
+      - rnr/config
+      - rnr/data/__init__.py
+      - rnr/data/gravity.py
+      - rnr/data/raycast.py
+      - rnr/data/resize.py
+      - rnr/data/scannet.py
+      - rnr/data/scannet_layout.py
+      - rnr/data/store.py
       - rnr/data/synthetic.py
       - rnr/data/synthetic_geometry.py
-      - rnr/data/raycast.py
       - rnr/data/textures.py
-      - rnr/data/resize.py
-      - rnr/data/scannet_layout.py
-      - rnr/geometry.py
-      - rnr/mapping
-      - rnr/rendering
+      - rnr/inference
+      - rnr/io/__init__.py
+      - rnr/io/atomic.py
       - rnr/localization
-      - rnr/baselines
+      - rnr/mapping/__init__.py
+      - rnr/mapping/encoder.py
+      - rnr/mapping/fusion.py
+      - rnr/mapping/height_share.py
+      - rnr/mapping/positional.py
+      - rnr/mapping/registration.py
+      - rnr/mapping/weights.py
+      - rnr/navigation/__init__.py
+      - rnr/navigation/actions.py
       - rnr/navigation/navigator.py
       - rnr/navigation/occupancy.py
       - rnr/navigation/planner.py
-      - rnr/navigation/actions.py
+      - rnr/rendering
+      - rnr/reporting/__init__.py
       - rnr/reporting/figures.py
-      - rnr/io/atomic.py
-    params: [seed, weight, pe, device, synthetic, resize, model, localization, particle_filter, loc_nerf, optim, navigation, bench]
-    metrics:
-      - reports/bench.json:
-          cache: false
+      - rnr/training/__init__.py
+      - rnr/training/checkpoint.py
+      - rnr/training/distributed.py
+      - rnr/training/localizer.py
+      - rnr/training/schedule.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/bench.py
+    params: [data_seed, weight, pe, device, synthetic, resize, model, localizer, particle_filter, loc_nerf, optim, navigation, bench]
     outs:
       - reports/tables/bench_components.md:
+          cache: false
+      - reports/bench.json:
           cache: false
     plots:
       - reports/figures/bench_components.png:
@@ -373,10 +597,26 @@ stages:
       - reports/stages/record_jackal.json
       - configs/smoke.yaml
       - configs/paper.yaml
-      - rnr/config.py
-      - rnr/reporting
-      - stages/report.py
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
+      - rnr/config
+      - rnr/io/__init__.py
+      - rnr/io/atomic.py
+      - rnr/reporting/__init__.py
+      - rnr/reporting/bench_table.py
+      - rnr/reporting/environment.py
+      - rnr/reporting/figures.py
+      - rnr/reporting/inputs.py
+      - rnr/reporting/localization_table.py
+      - rnr/reporting/navigation_table.py
+      - rnr/reporting/reading.py
+      - rnr/reporting/recon_table.py
+      - rnr/reporting/replay_table.py
+      - rnr/reporting/report.py
+      - stages/__init__.py
       - stages/_common.py
+      - stages/report.py
     params:
       - params.yaml:
     outs:
@@ -395,6 +635,8 @@ stages:
       - reports/tables/replay.md:
           cache: false
       - reports/tables/bench.tex:
+          cache: false
+      - reports/details.json:
           cache: false
     metrics:
       - reports/metrics.json:

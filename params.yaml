@@ -1,7 +1,8 @@
 # Default profile: embedded synthetic data, sized for a 2-core CPU.
-# Every key is documented in rnr/config.py (`python -m rnr.config show`); unknown keys are errors.
+# Every key is documented in rnr/config/ (`python -m rnr.config show`); unknown keys are errors.
 # Overlays: `python -m rnr.config apply configs/smoke.yaml` (CI) or configs/paper.yaml (ScanNet).
-seed: 0
+data_seed: 0   # scenes, environments and the evaluation's noise
+train_seed: 0  # training: initial weights, clips, rays, queries (a seed study varies this)
 weight: true   # proposed model: weighted map (eq. 6)
 pe: true       # proposed model: positional encoding (eq. 5)
 device: auto   # auto: a GPU when one is present, else the CPU
@@ -36,7 +37,7 @@ synthetic:
   step_m: 0.12
   camera_height_min: 1.0
   camera_height_max: 1.7
-  robot_camera_share: 0.0        # e.g. 0.25: the last quarter of the training scenes with the camera at a robot's height (README: measured, not adopted)
+  robot_camera_share: 0.0        # e.g. 0.25: the last quarter of the training scenes with the camera at a robot's height (docs/studies/tried-and-not-adopted.md)
   robot_camera_height_min: 0.35
   robot_camera_height_max: 0.55
   tilt_jitter_deg: 4.0
@@ -68,8 +69,8 @@ model:
     width: 64
     pe_bands: 6          # L in eq. 5
     logit_bound: 5.0     # weight logits bounded to +-5 (beta ratios <= e^10)
-    center_logits: false # true: subtract each image's mean raw logit (softmax ignores it; README: weight head)
-    pe_init: shared      # zero: PE stem weights start at 0, RGB-D weights as without PE (README: What the encoder's PE does here)
+    center_logits: false # true: subtract each image's mean raw logit (softmax ignores it; docs/studies/weight-head.md)
+    pe_init: shared      # zero: PE stem weights start at 0, RGB-D weights as without PE (docs/studies/pe-what-it-does.md)
   renderer:
     layers: 4            # GSN: 8 (configs/paper.yaml)
     width: 64            # GSN: 128
@@ -83,17 +84,17 @@ train_autoencoder:
   steps: 600
   lr: 0.001
   warmup_steps: 0
-  lr_final_ratio: 1.0    # 1 = constant lr; < 1: half-cosine decay to this fraction (README: training length)
+  lr_final_ratio: 1.0    # 1 = constant lr; < 1: half-cosine decay to this fraction (docs/studies/table1-training-length.md)
   clip_frames: 8         # context frames build the map; the others are unseen targets
   clip_stride: 3
   context_every: 2
   rays: 1024             # per step, half seen / half unseen
-  depth_weight: 1.0      # L1(rgb) + 1.0 L1(depth in metres); 0.1 learned almost no geometry (README)
+  depth_weight: 1.0      # L1(rgb) + 1.0 L1(depth in metres); 0.1 learned almost no geometry (docs/studies/autoencoder-map-use.md)
   grad_clip: 1.0
-  logit_lr_scale: 1.0    # weight-logit head's lr / lr; 0.1 keeps it off the tanh bound (README: weight head)
-  logit_l2: 0.0          # L2 penalty on the weight logits: a restoring force against their random walk (README)
-  height_decorrelation: 0.0 # penalty on the latents' within-cell variance explained by height alone (README: PE)
-  colour_retention: 0.1   # penalty 1 - R² of a linear colour read-out of the context pixels' latents (README)
+  logit_lr_scale: 1.0    # weight-logit head's lr / lr; 0.1 keeps it off the tanh bound (docs/studies/weight-head.md)
+  logit_l2: 0.0          # L2 penalty on the weight logits: a restoring force against their random walk (docs/studies/weight-head.md)
+  height_decorrelation: 0.0 # penalty on the latents' within-cell variance explained by height alone (docs/studies/pe-what-it-does.md)
+  colour_retention: 0.1   # penalty 1 - R² of a linear colour read-out of the context pixels' latents (docs/studies/colour-retention.md)
   checkpoint_every: 100
   clips_per_step: 1      # torchrun processes share a step's clips and rays
 
@@ -102,7 +103,7 @@ eval_recon:
   max_seen: 0
   lpips: true
 
-localization:
+localizer:
   window: 32             # query map 32 x 32 cells (8 m), camera at the centre heading +x
   rotations: 36          # R
   feature_dim: 16
@@ -111,7 +112,8 @@ localization:
   head_width: 16
   proposed_rotation: weighted  # eq. 8; plain = the original RNR-Map's rotation (ablation; rnr_map is always plain)
   rotate_features: true   # F_q once, then rotate its features (one U-Net pass instead of R)
-  steps: 3000           # 1500 until 2026-12-21 (README: "Localizer training: 3000 steps")
+train_localizer:
+  steps: 3000           # 1500 until 2026-12-21 (docs/studies/localizer-training.md)
   lr: 0.001
   warmup_steps: 50       # then a half cosine down to lr_final_ratio * lr
   lr_final_ratio: 0.05
@@ -124,6 +126,7 @@ localization:
   validate_every: 250    # held-out top-1 into the training history
   query_pool: 96         # training frames per scene with precomputed query maps
   eval_queries: 4        # held-out frames per training scene (train top-1 accuracy)
+eval_localization:
   odometry_noise_xy: 0.02      # evaluation: noise on relative ground-truth poses, m per frame
   odometry_noise_yaw_deg: 1.0
   max_frames: 0
@@ -252,7 +255,7 @@ bags:                          # name a real Jackal's topics here to replay its 
 
 inference:               # precision of the trained encoders in build_maps, eval_localization, replay, navigate
   dtype: float32         # float32 | bfloat16 (autocast; about 2x faster F_reg on CPUs with AMX, see bench)
-  channels_last: true    # float32 channels-last: 0.77x the encoder time on AVX2 (README)
+  channels_last: true    # float32 channels-last: 0.77x the encoder time on AVX2 (docs/runtimes.md)
 
 bench:
   warmup: 3

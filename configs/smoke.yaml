@@ -32,17 +32,19 @@ train_autoencoder:
 eval_recon:
   full_stride: 6
   lpips: false
-localization:
+localizer:
   window: 16
   rotations: 12
   feature_dim: 4
   unet_width: 8
   head_width: 4
+train_localizer:
   steps: 4
   batch: 2
   checkpoint_every: 2
   query_pool: 4
   eval_queries: 1
+eval_localization:
   frame_stride: 6
   baseline_max_frames: 2
 particle_filter:

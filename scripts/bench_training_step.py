@@ -19,7 +19,9 @@ import torch
 import yaml
 
 from rnr.config import TrainAutoencoderConfig, load_params, section_from_dict, to_dict
-from rnr.training.autoencoder import ClipPieces, RNRMapModel, Variant, load_split, training_step
+from rnr.data.store import load_split
+from rnr.model import RNRMapModel, Variant
+from rnr.training.autoencoder import ClipPieces, training_step
 
 
 def main() -> None:
@@ -41,7 +43,7 @@ def main() -> None:
     other = section_from_dict(TrainAutoencoderConfig, {**to_dict(base), name: yaml.safe_load(value)},
                               "train_autoencoder")
     weight, pe = (part == "true" for part in args.variant.split("_"))
-    torch.manual_seed(cfg.seed)
+    torch.manual_seed(cfg.train_seed)
     model = RNRMapModel(cfg.model, Variant(weight, pe))
     scenes = load_split(Path("data/resized"), "train")  # the resize stage's output, as train_autoencoder reads it
     settings = {"params.yaml": base, args.set: other}
@@ -51,7 +53,7 @@ def main() -> None:
     for step in range(args.steps + 1):  # step 0 of each: warm-up, not timed
         for label, tcfg in settings.items():
             start = time.perf_counter()
-            loss, _ = training_step(model, scenes, tcfg, cfg.seed, step, forward=forwards[label])
+            loss, _ = training_step(model, scenes, tcfg, cfg.train_seed, step, forward=forwards[label])
             loss.backward()
             model.zero_grad(set_to_none=True)
             if step:

@@ -24,7 +24,7 @@ from rnr.evaluation.recon import build_scene_map
 from rnr.io.atomic import atomic_write_json
 from rnr.localization.localizer import load_localizer
 from rnr.localization.pose import planar_pose
-from rnr.training.autoencoder import Variant, load_model
+from rnr.model import Variant, load_model
 
 NAME = "scene_sun3d_studyroom"
 
@@ -38,8 +38,8 @@ def main() -> None:
     scene, info = load_real_scene(args.root, NAME, cfg)
     frames = evaluation_frames(scene, 1)
     truth = planar_pose(scene.poses[frames])
-    odo = noisy_odometry(truth, cfg.localization.odometry_noise_xy, cfg.localization.odometry_noise_yaw_deg,
-                         np.random.default_rng(cfg.seed))
+    odo = noisy_odometry(truth, cfg.eval_localization.odometry_noise_xy, cfg.eval_localization.odometry_noise_yaw_deg,
+                         np.random.default_rng(cfg.data_seed))
     out = {"scene": NAME, "frames": len(frames), "map_frames": int(len(scene.map_frames)), "gravity": info["gravity"],
            "travel_m": float(np.linalg.norm(np.diff(truth[:, :2], axis=0), axis=1).sum()), "methods": {}}
     for key, variant, prefix in (("rnr_map", Variant(False, False), "rnr_map"),
@@ -48,10 +48,10 @@ def main() -> None:
         gmap, stats = build_scene_map(model, scene, cfg)
         out[f"observed_cells_{key}"] = stats["observed_cells"]
         for suffix, pf in (("", None), ("_pf", cfg.particle_filter)):
-            loc = load_localizer(Path(f"models/localizer/{key}.pt"), model.encoder, gmap, scene.K, cfg.localization,
-                                 pf, seed=cfg.seed)
+            loc = load_localizer(Path(f"models/localizer/{key}.pt"), model.encoder, gmap, scene.K, cfg.localizer,
+                                 pf, seed=cfg.data_seed)
             out["methods"][prefix + suffix] = summarise(run_sequence(loc, scene, frames, odo),
-                                                        cfg.localization.success_m)
+                                                        cfg.eval_localization.success_m)
     atomic_write_json(args.out, out)
     print(json.dumps({m: {k: round(v, 3) for k, v in s.items()} for m, s in out["methods"].items()}))
     print(f"fixture: {len(frames)} frames over {out['travel_m']:.2f} m -> {args.out}")

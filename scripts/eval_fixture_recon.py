@@ -21,9 +21,9 @@ from rnr.config import load_params
 from rnr.evaluation.fixture_recon import load_real_scene, recon_on_scene
 from rnr.evaluation.recon import LpipsMetric
 from rnr.io.atomic import atomic_write_json, atomic_write_text
+from rnr.model import Variant, load_model
 from rnr.reporting.fixture_table import fixture_recon_markdown, plot_fixture_samples
 from rnr.reporting.recon_table import VARIANT_ORDER
-from rnr.training.autoencoder import Variant, load_model
 
 NAME = "scene_sun3d_studyroom"
 REPO = Path(__file__).resolve().parents[1]

@@ -21,12 +21,13 @@ from pathlib import Path
 import numpy as np
 
 from rnr.config import load_params
+from rnr.data.store import load_split
 from rnr.evaluation.colour_probe import colour_shares
 from rnr.evaluation.height_share import height_shares, register_map_frames
 from rnr.evaluation.seed_study import run_script, variant_from_tag
 from rnr.io.atomic import atomic_write_json
+from rnr.model import load_model
 from rnr.reporting.recon_table import VARIANT_ORDER
-from rnr.training.autoencoder import load_model, load_split
 
 REPO = Path(__file__).resolve().parents[1]
 

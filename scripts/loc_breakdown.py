@@ -35,7 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if not args.tracks.exists():
         sys.exit(f"{args.tracks} does not exist: run `dvc repro eval_localization` first")
-    success_m = load_params(args.params).localization.success_m
+    success_m = load_params(args.params).eval_localization.success_m
     tracks = load_tracks(args.tracks)
     out = method_breakdowns(tracks, METHODS, success_m)
     print(error_breakdown_markdown(error_breakdown_metrics({"error_breakdown": out}, args.tracks)))

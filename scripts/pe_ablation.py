@@ -15,11 +15,12 @@ import argparse
 from pathlib import Path
 
 from rnr.config import load_params
+from rnr.data.store import load_split
 from rnr.evaluation.pe_ablation import MASKS, evaluate_masks
 from rnr.evaluation.seed_study import run_script, variant_from_tag
 from rnr.io.atomic import atomic_write_json
+from rnr.model import load_model
 from rnr.reporting.recon_table import VARIANT_ORDER
-from rnr.training.autoencoder import load_model, load_split
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -22,6 +22,7 @@ import sys
 from pathlib import Path
 
 from rnr.config import load_params
+from rnr.data.store import load_split
 from rnr.evaluation.seed_study import (
     params_seed,
     parse_override,
@@ -42,7 +43,6 @@ from rnr.evaluation.training_length import (
 )
 from rnr.io.atomic import atomic_write_json, atomic_write_text
 from rnr.reporting.recon_table import VARIANT_ORDER
-from rnr.training.autoencoder import load_split
 
 REPO = Path(__file__).resolve().parents[1]
 EVAL_STAGES = ("build_maps", "eval_recon")

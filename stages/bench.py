@@ -41,4 +41,4 @@ def main(cfg: Config) -> str:
 
 
 if __name__ == "__main__":
-    run_stage("bench", main)
+    run_stage("bench", main, __doc__)

@@ -12,13 +12,14 @@ import torch
 from tqdm import tqdm
 
 from rnr.config import Config, to_dict
+from rnr.data.store import load_split
 from rnr.evaluation.localization import LABELS, METHODS
 from rnr.evaluation.localization_suite import assemble, evaluate_scene, load_nets, pooled_errors
 from rnr.inference.fast_encoder import with_inference_precision
 from rnr.io.atomic import atomic_open, atomic_write_json
 from rnr.mapping.fusion import load_map
+from rnr.model import Variant, load_model
 from rnr.reporting.localization_figures import plot_error_cdfs, plot_heatmaps, plot_trajectories
-from rnr.training.autoencoder import Variant, load_model, load_split
 from stages._common import run_stage
 
 RESIZED = Path("data/resized")
@@ -46,7 +47,7 @@ def main(cfg: Config) -> str:
     tracks = {f"{res.name}/{m}": arrays for res in results for m, arrays in res.tracks.items()}
     with atomic_open(TRACKS, "wb") as fh:
         np.savez_compressed(fh, **{f"{k}/{a}": v for k, arrs in tracks.items() for a, v in arrs.items()})
-    plot_error_cdfs({LABELS[m]: pooled_errors(results, m) for m in METHODS}, cfg.localization.success_m,
+    plot_error_cdfs({LABELS[m]: pooled_errors(results, m) for m in METHODS}, cfg.eval_localization.success_m,
                     FIGURES / "loc_error_cdf.png")
     plot_trajectories(tracks, {res.name: res.observed for res in results}, ("rnr_map_pf", "rnr_map_pp_pf"), LABELS,
                       FIGURES / "loc_trajectories.png")
@@ -59,4 +60,4 @@ def main(cfg: Config) -> str:
 
 
 if __name__ == "__main__":
-    run_stage("eval_localization", main)
+    run_stage("eval_localization", main, __doc__)

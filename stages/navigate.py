@@ -4,99 +4,26 @@
 (data/episodes/<method>/<env>/<start>__<goal>/bag) with its online estimates beside it."""
 
 import time
-import zlib
 from pathlib import Path
 
-import numpy as np
-from tqdm import tqdm
-
-from rnr.config import Config, to_dict
-from rnr.data.store import load_scene
-from rnr.data.synthetic import make_scene
-from rnr.inference.fast_encoder import with_inference_precision
+from rnr.config import Config
 from rnr.io.atomic import atomic_write_json
-from rnr.localization.pose import CameraTilt
-from rnr.mapping.fusion import load_map
-from rnr.navigation.episodes import EpisodeRecorder, landmark_pairs, run_episode
-from rnr.navigation.keyframes import KeyframeAppearance
-from rnr.navigation.methods import LABELS, NAV_METHODS, build_method
-from rnr.navigation.navigation_figures import plot_episodes, plot_goal_views
-from rnr.navigation.navigator import Navigator
-from rnr.navigation.occupancy import OccupancyMap
-from rnr.navigation.sim import SimRobot
-from rnr.training.autoencoder import Variant, load_model
+from rnr.model import load_variants
+from rnr.navigation.navigation_suite import run_table3, table3_summary
 from stages._common import run_stage
 
-KINDS = ("laboratory", "corridor")
 MAPS = Path("data/jackal")
 EPISODES = Path("data/episodes")
+FIGURES = Path("reports/figures")
 METRICS = Path("reports/navigation.json")
 
 
 def main(cfg: Config) -> str:
     t0 = time.perf_counter()
-    variants = {"proposed": Variant(cfg.weight, cfg.pe), "rnr_map": Variant(False, False)}
-    models = {k: with_inference_precision(load_model(Path(f"models/autoencoder/{v.tag}.pt"), cfg.model, v),
-                                          cfg.inference) for k, v in variants.items()}
-    results = {m: [] for m in NAV_METHODS}
-    occupancies = {}
-    for kind in KINDS:
-        scene = make_scene(cfg.synthetic, cfg.seed, kind)
-        occ = OccupancyMap.load(MAPS / kind / "occupancy.npz")
-        occupancies[kind] = occ
-        mapping = load_scene(MAPS / kind / "mapping.npz")  # the mapping bag's frames: the keyframe check's
-        keyframes = KeyframeAppearance.from_scene(mapping, cfg.navigation)
-        maps = {k: load_map(MAPS / kind / f"map_{k}.pt", cfg.model.map, cfg.model.encoder.latent_dim,
-                            weight=v.weight, pe=v.pe) for k, v in variants.items()}
-        floor = float(np.asarray(mapping.T_align)[2, 3])
-        pairs = landmark_pairs([m.name for m in scene.landmarks])
-        for method in NAV_METHODS:
-            for start, goal in tqdm(pairs, desc=f"{kind} {method}", unit="episode", leave=False):
-                seed = zlib.crc32(f"{cfg.seed}/{kind}/{start}/{goal}".encode())
-                robot = SimRobot(scene, cfg.navigation, seed)
-                # the map's world is the simulator's shifted by the floor estimate of the mapping bag
-                tilt = CameraTilt(robot.tilt.height + floor, robot.tilt.pitch, robot.tilt.roll)
-                robot.tilt = tilt
-                localizer, locate_goal = build_method(method, cfg, models, maps, robot.K, tilt, seed, occ,
-                                                      keyframes)
-                navigator = Navigator(localizer, occ, cfg.navigation, locate_goal)
-                recorder = EpisodeRecorder()
-                result = run_episode(robot, navigator, kind, method, start, goal, cfg.navigation, on_frame=recorder)
-                where = EPISODES / method / kind / f"{start}__{goal}"
-                recorder.write(where / "bag", cfg.bags, tilt)
-                atomic_write_json(where / "episode.json", result.summary())
-                results[method].append(result)
-    table = {}
-    for method, res in results.items():
-        row = {}
-        for kind in KINDS:
-            mine = [r for r in res if r.env == kind]
-            row[kind] = {"k": sum(r.success for r in mine), "n": len(mine)}
-        row["total"] = {"k": row["laboratory"]["k"] + row["corridor"]["k"],
-                        "n": row["laboratory"]["n"] + row["corridor"]["n"]}
-        for key in (*KINDS, "total"):
-            row[key]["success"] = row[key]["k"] / row[key]["n"] if row[key]["n"] else float("nan")
-        ms = [m for r in res for m in r.loc_ms]
-        row["loc_ms"] = float(np.median(ms)) if ms else None  # None: no episode got as far as localizing
-        row["loc_ms_mean"] = float(np.mean(ms)) if ms else None
-        row["goal_ms"] = float(np.median([r.goal_ms for r in res])) if res else None  # locating the goal image
-        table[method] = row
-    failures = {m: {r.reason: sum(x.reason == r.reason for x in res) for r in res} for m, res in results.items()}
-    episodes = [{k: v for k, v in r.summary().items() if k not in ("truth", "estimates", "actions", "events")}
-                for res in results.values() for r in res]
-    plot_episodes(results, occupancies, cfg, Path("reports/figures/navigation_trajectories.png"))
-    plot_goal_views(results, {k: make_scene(cfg.synthetic, cfg.seed, k) for k in KINDS}, cfg,
-                    Path("reports/figures/navigation_goal_views.png"), method="rnr_nav_check")
-    atomic_write_json(METRICS, {"navigation": table, "inference": to_dict(cfg.inference), "outcomes": failures,
-                                "episodes": episodes, "seconds": round(time.perf_counter() - t0, 1)})
-    return "; ".join(f"{LABELS[m]}: {t['total']['k']}/{t['total']['n']} (lab {t['laboratory']['k']}/"
-                     f"{t['laboratory']['n']}, corridor {t['corridor']['k']}/{t['corridor']['n']}), "
-                     f"loc {_ms(t['loc_ms'])} ms, goal located in {_ms(t['goal_ms'])} ms" for m, t in table.items())
-
-
-def _ms(value: float | None) -> str:
-    return "n/a" if value is None else f"{value:.1f}"
+    out = run_table3(cfg, load_variants(cfg), MAPS, EPISODES, FIGURES)
+    atomic_write_json(METRICS, out | {"seconds": round(time.perf_counter() - t0, 1)})
+    return table3_summary(out["navigation"])
 
 
 if __name__ == "__main__":
-    run_stage("navigate", main)
+    run_stage("navigate", main, __doc__)

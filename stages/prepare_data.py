@@ -22,4 +22,4 @@ def main(cfg: Config) -> str:
 
 
 if __name__ == "__main__":
-    run_stage("prepare_data", main)
+    run_stage("prepare_data", main, __doc__)

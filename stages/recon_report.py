@@ -7,9 +7,11 @@ import numpy as np
 import torch
 
 from rnr.config import Config
+from rnr.data.store import load_split
 from rnr.io.atomic import atomic_write_json, atomic_write_text
 from rnr.mapping import backproject_frames, pixel_position_encoding, pixel_weights, registration_mask
 from rnr.mapping.registration import grid_for_scene
+from rnr.model import Variant, frames_to_tensors, load_model
 from rnr.reporting.recon_table import (
     VARIANT_ORDER,
     map_contribution_markdown,
@@ -19,7 +21,6 @@ from rnr.reporting.recon_table import (
     table_latex,
     table_markdown,
 )
-from rnr.training.autoencoder import Variant, frames_to_tensors, load_model, load_split
 from stages._common import run_stage
 
 RESIZED = Path("data/resized")
@@ -73,4 +74,4 @@ def main(cfg: Config) -> str:
 
 
 if __name__ == "__main__":
-    run_stage("recon_report", main)
+    run_stage("recon_report", main, __doc__)

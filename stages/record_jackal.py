@@ -18,9 +18,9 @@ METRICS = Path("reports/stages/record_jackal.json")
 def main(cfg: Config) -> str:
     runs = []
     for kind in KINDS:
-        runs.append(record_mapping_run(kind, cfg, cfg.seed, OUT / f"{kind}_mapping"))
-        runs.append(record_mapping_run(kind, cfg, cfg.seed, OUT / f"{kind}_drive", reverse=True,
-                                       frames=cfg.navigation.mapping_frames, robot_seed=cfg.seed + 1000)
+        runs.append(record_mapping_run(kind, cfg, cfg.data_seed, OUT / f"{kind}_mapping"))
+        runs.append(record_mapping_run(kind, cfg, cfg.data_seed, OUT / f"{kind}_drive", reverse=True,
+                                       frames=cfg.navigation.mapping_frames, robot_seed=cfg.data_seed + 1000)
                     | {"kind": f"{kind} drive"})
     atomic_write_json(METRICS, {"runs": runs})
     return "; ".join(f"{r['kind']}: {r['frames']} frames, {r['travel_m']} m, {r['bag_bytes'] / 1e6:.1f} MB bag "
@@ -28,4 +28,4 @@ def main(cfg: Config) -> str:
 
 
 if __name__ == "__main__":
-    run_stage("record_jackal", main)
+    run_stage("record_jackal", main, __doc__)

@@ -1,12 +1,12 @@
-"""DVC stage ``report``: reports/metrics.json, Tables II-III and timings (md + tex), reports/README.md.
+"""DVC stage ``report``: reports/metrics.json (headline), details.json, Tables II-III, timings (md + tex), README.md.
 
 ``python -m stages.report`` reads the stages' metrics (schemas: ``rnr/reporting/report.py``); a missing
 input stops it with exit code 2 and names the file and the stage that writes it.
 ``python -m stages.report --from-metrics FILE --out DIR`` renders the tables and README from a
-metrics file in the ``metrics.json`` layout instead (no params, data or other inputs read).
+file in the ``details.json`` layout instead (``reports/metrics.json`` holds the headline only: given it, the
+``details.json`` beside it is read; no params, data or other inputs read).
 """
 
-import argparse
 import json
 import sys
 from pathlib import Path
@@ -22,7 +22,9 @@ from rnr.reporting.environment import (
     param_diffs,
 )
 from rnr.reporting.report import (
+    DETAILS_FILE,
     INPUTS,
+    METRICS_FILE,
     RunInfo,
     collect,
     figures_in,
@@ -32,7 +34,7 @@ from rnr.reporting.report import (
     variant_tag,
     write_report,
 )
-from stages._common import run_stage
+from stages._common import run_stage, stage_parser
 
 REPORTS = Path("reports")
 CONFIGS = Path("configs")
@@ -57,6 +59,9 @@ def main(cfg: Config) -> str:
 
 def render(metrics_file: Path, out_dir: Path, proposed: str = "true_true") -> None:
     """Render the tables and README from a metrics file (the ``--from-metrics`` mode)."""
+    details = Path(metrics_file).with_name(DETAILS_FILE)
+    if Path(metrics_file).name == METRICS_FILE and details.is_file():  # the headline-only metrics: its details
+        metrics_file = details
     try:
         metrics = json.loads(Path(metrics_file).read_text())
     except (OSError, json.JSONDecodeError) as err:
@@ -65,13 +70,14 @@ def render(metrics_file: Path, out_dir: Path, proposed: str = "true_true") -> No
 
 
 if __name__ == "__main__":
-    parser = argparse.ArgumentParser(prog="python -m stages.report", description=__doc__.split("\n")[0])
-    parser.add_argument("--from-metrics", type=Path, help="render from this metrics.json instead of the stages")
+    parser = stage_parser("report", __doc__)
+    parser.add_argument("--from-metrics", type=Path,
+                        help="render from this details.json (given a metrics.json: the details.json beside it)")
     parser.add_argument("--out", type=Path, default=REPORTS, help="output folder of --from-metrics")
     parser.add_argument("--proposed", default="true_true", help="recon variant of the proposed model (--from-metrics)")
     args = parser.parse_args()
     if args.from_metrics is None:
-        run_stage("report", main)
+        run_stage("report", main, __doc__, argv=[])
     else:
         try:
             render(args.from_metrics, args.out, args.proposed)

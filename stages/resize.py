@@ -24,4 +24,4 @@ def main(cfg: Config) -> str:
 
 
 if __name__ == "__main__":
-    run_stage("resize", main)
+    run_stage("resize", main, __doc__)

@@ -5,37 +5,37 @@ Runs as one process (``python -m stages.train_autoencoder true true``) or data-p
 :mod:`rnr.training.distributed`); only rank 0 writes the model, checkpoint, metrics and figure.
 """
 
-import sys
 from pathlib import Path
 
 from rnr.config import Config
+from rnr.data.store import load_split
 from rnr.io.atomic import atomic_write_json
+from rnr.model import Variant
 from rnr.reporting.figures import plot_loss_curve
-from rnr.training.autoencoder import load_split, train_autoencoder
+from rnr.training.autoencoder import train_autoencoder
 from rnr.training.distributed import distributed
-from stages._common import run_stage
-from stages._variant import variant_from_argv
+from stages._common import VARIANT_ARGUMENTS, run_stage
 
-VARIANT = variant_from_argv(sys.argv[1:])
 RESIZED = Path("data/resized")
-MODEL = Path(f"models/autoencoder/{VARIANT.tag}.pt")
-CHECKPOINT = Path(f"checkpoints/autoencoder/{VARIANT.tag}.ckpt")
-METRICS = Path(f"reports/stages/train_autoencoder_{VARIANT.tag}.json")
-FIGURE = Path(f"reports/figures/loss_{VARIANT.tag}.png")
 SATURATED_WARNING = 0.5  # share of logits at the bound over the last tenth of training that the summary flags
 
 
-def main(cfg: Config) -> str:
+def main(cfg: Config, weight: bool, pe: bool) -> str:
+    variant = Variant(weight=weight, pe=pe)
+    model_path = Path(f"models/autoencoder/{variant.tag}.pt")
+    checkpoint_path = Path(f"checkpoints/autoencoder/{variant.tag}.ckpt")
+    metrics_path = Path(f"reports/stages/train_autoencoder_{variant.tag}.json")
+    figure_path = Path(f"reports/figures/loss_{variant.tag}.png")
     with distributed(cfg.device) as ctx:
         scenes = load_split(RESIZED, "train", cfg.runtime.scene_cache)
-        summary = train_autoencoder(cfg, VARIANT, scenes, MODEL, CHECKPOINT, ctx=ctx)
+        summary = train_autoencoder(cfg, variant, scenes, model_path, checkpoint_path, ctx=ctx)
     if not ctx.is_main:
         return f"rank {ctx.rank} of {ctx.world_size} done"
     history = summary.pop("history")
-    plot_loss_curve(history, FIGURE, title=f"Autoencoder training: {VARIANT.label} (weight={VARIANT.weight}, "
-                                           f"pe={VARIANT.pe})")
-    atomic_write_json(METRICS, summary)
-    return (f"{VARIANT.label} ({VARIANT.tag}): {summary['steps']} steps in {summary['seconds']} s "
+    plot_loss_curve(history, figure_path, title=f"Autoencoder training: {variant.label} (weight={variant.weight}, "
+                                           f"pe={variant.pe})")
+    atomic_write_json(metrics_path, summary)
+    return (f"{variant.label} ({variant.tag}): {summary['steps']} steps in {summary['seconds']} s "
             f"({summary['seconds_per_step']} s/step) on {ctx.world_size} x {ctx.device.type}, "
             f"final loss {summary['final_loss']}, batch PSNR {summary['final_psnr']} dB{weight_head_text(summary)}"
             + (f", latents' height R² within cells {summary['height_r2_cell']}" if "height_r2_cell" in summary else "")
@@ -48,9 +48,9 @@ def weight_head_text(summary: dict) -> str:
         return ""
     text = f", weight logit std {summary['logit_std']} ({summary['logit_saturated']:.0%} at the bound"
     if summary["logit_saturated"] > SATURATED_WARNING:
-        text += "; the weight head is stuck at its bound, README 'The weight head'"
+        text += "; the weight head is stuck at its bound, docs/studies/weight-head.md"
     return text + ")"
 
 
 if __name__ == "__main__":
-    run_stage("train_autoencoder", main)
+    run_stage("train_autoencoder", main, __doc__, VARIANT_ARGUMENTS)

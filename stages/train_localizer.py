@@ -5,40 +5,38 @@ Runs as one process (``python -m stages.train_localizer proposed``) or data-para
 step's queries, :mod:`rnr.training.localizer`); only rank 0 writes the model, checkpoint, metrics and figure.
 """
 
-import sys
 from pathlib import Path
 
 from rnr.config import Config
+from rnr.data.store import load_split
 from rnr.io.atomic import atomic_write_json
-from rnr.training.autoencoder import load_split
+from rnr.reporting.training_figures import plot_localizer_curves
 from rnr.training.distributed import distributed
-from rnr.training.localizer import METHODS, load_encoder, plot_localizer_curves, train_localizer
+from rnr.training.localizer import METHODS, load_encoder, train_localizer
 from stages._common import run_stage
 
-if len(sys.argv) != 2 or sys.argv[1] not in METHODS:
-    sys.exit(f"usage: python -m stages.train_localizer <method: {' | '.join(METHODS)}>")
-METHOD = sys.argv[1]
 RESIZED = Path("data/resized")
-MODEL = Path(f"models/localizer/{METHOD}.pt")
-CHECKPOINT = Path(f"checkpoints/localizer/{METHOD}.ckpt")
-METRICS = Path(f"reports/stages/train_localizer_{METHOD}.json")
-FIGURE = Path(f"reports/figures/loss_localizer_{METHOD}.png")
+ARGUMENTS = (("method", {"choices": METHODS, "help": "rnr_map (false_false, plain rotation) or proposed"}),)
 
 
-def main(cfg: Config) -> str:
+def main(cfg: Config, method: str) -> str:
+    model_path = Path(f"models/localizer/{method}.pt")
+    checkpoint_path = Path(f"checkpoints/localizer/{method}.ckpt")
+    metrics_path = Path(f"reports/stages/train_localizer_{method}.json")
+    figure_path = Path(f"reports/figures/loss_localizer_{method}.png")
     with distributed(cfg.device) as ctx:
         scenes = load_split(RESIZED, "train", cfg.runtime.scene_cache)
-        summary = train_localizer(cfg, METHOD, scenes, load_encoder(cfg, METHOD), MODEL, CHECKPOINT, ctx=ctx)
+        summary = train_localizer(cfg, method, scenes, load_encoder(cfg, method), model_path, checkpoint_path, ctx=ctx)
     if not ctx.is_main:
         return f"rank {ctx.rank} of {ctx.world_size} done"
     history = summary.pop("history")
-    plot_localizer_curves(history, FIGURE, title=f"Localizer training: {METHOD} (autoencoder {summary['variant']}, "
-                                                 f"{summary['rotation']} rotation)")
-    atomic_write_json(METRICS, summary)
-    return (f"{METHOD} ({summary['variant']}, {summary['rotation']}): {summary['steps']} steps, "
+    plot_localizer_curves(history, figure_path, title=f"Localizer training: {method} (autoencoder "
+                                                      f"{summary['variant']}, {summary['rotation']} rotation)")
+    atomic_write_json(metrics_path, summary)
+    return (f"{method} ({summary['variant']}, {summary['rotation']}): {summary['steps']} steps, "
             f"{summary['seconds_per_step']} s/step, loss {summary['first_loss']} -> {summary['final_loss']}, "
             f"held-out top-1 within 1 m {summary.get('heldout_top1_1m')}")
 
 
 if __name__ == "__main__":
-    run_stage("train_localizer", main)
+    run_stage("train_localizer", main, __doc__, ARGUMENTS)

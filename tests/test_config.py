@@ -1,5 +1,8 @@
 import dataclasses
+import os
 import shutil
+import subprocess
+import sys
 
 import pytest
 import yaml
@@ -61,10 +64,10 @@ def test_scene_list_for_scannet():
 
 def test_load_params_names_the_file(tmp_path):
     bad = tmp_path / "params.yaml"
-    bad.write_text("seed: 0\nresize:\n  focl: 3\n")
+    bad.write_text("data_seed: 0\nresize:\n  focl: 3\n")
     with pytest.raises(ConfigError, match=r"params.yaml: .*resize.focl"):
         load_params(bad)
-    bad.write_text("seed: [0\n")
+    bad.write_text("data_seed: [0\n")
     with pytest.raises(ConfigError, match="not valid YAML"):
         load_params(bad)
 
@@ -124,3 +127,25 @@ def test_loaded_params_are_plain_python_values_that_weights_only_checkpoints_acc
     net = torch.nn.Linear(2, 2)
     save_checkpoint(tmp_path / "c.ckpt", 3, {"net": net}, torch.optim.Adam(net.parameters()), [], header)
     assert load_checkpoint(tmp_path / "c.ckpt", header)["step"] == 3
+
+
+def test_show_lists_the_params_file_values_and_survives_a_closed_pipe(tmp_path):
+    params = tmp_path / "params.yaml"
+    params.write_text("train_seed: 7\neval_localization:\n  success_m: 0.25\n")
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    out = subprocess.run([sys.executable, "-m", "rnr.config", "show", "--params", str(params)], env=env,
+                         capture_output=True, text=True, check=True).stdout
+    assert "train_seed = 7  #" in out and "eval_localization.success_m = 0.25  #" in out
+    defaults = subprocess.run([sys.executable, "-m", "rnr.config", "show", "--defaults"], env=env,
+                              capture_output=True, text=True, check=True).stdout
+    assert "train_seed = 0  #" in defaults
+    piped = subprocess.run(f"'{sys.executable}' -m rnr.config show --params '{params}' | head -1", shell=True,
+                           env=env, capture_output=True, text=True)
+    assert piped.returncode == 0 and piped.stdout.startswith("data_seed = 0") and "Traceback" not in piped.stderr
+
+
+def test_the_old_seed_and_localization_keys_are_unknown_keys_naming_their_replacements(tmp_path):
+    for text, key in (("seed: 0\n", "seed"), ("localization:\n  steps: 3\n", "localization")):
+        (tmp_path / "params.yaml").write_text(text)
+        with pytest.raises(ConfigError, match=rf"unknown key\(s\) {key}; known keys here: data_seed, train_seed"):
+            load_params(tmp_path / "params.yaml")

@@ -130,30 +130,70 @@ def test_switching_the_proposed_model_stales_only_its_downstream_stages(smoke_pr
     assert json.loads(dvc(project, "status", "--json").stdout or "{}") == {}
 
 
-TIMING_KEY = re.compile(r"(^|_)(ms|seconds|hz)$|^bench$|_ms_|threads")
-"""Metrics that are wall times (or derived from them, like the whole bench section): not reproducible."""
+def test_an_evaluation_only_key_leaves_every_training_stage_cached(smoke_project):
+    """Params by lifecycle: the RR radius (``eval_localization.success_m``) re-runs the stages that evaluate with
+    it and the report, never a training stage (before 2026-12-23 it sat in ``localization`` with the localizers'
+    training keys, and changing it retrained both localizers)."""
+    project, _ = smoke_project
+    params = project / "params.yaml"
+    original = params.read_text()
+    try:
+        edited, count = re.subn(r"^(eval_localization:\n(?:  .*\n)*?)  success_m: [0-9.]+", r"\1  success_m: 0.25",
+                                original, flags=re.M)
+        assert count == 1, "params.yaml has no eval_localization.success_m"
+        params.write_text(edited)
+        status = dvc(project, "status", "--json")
+        assert status.returncode == 0, status.stderr
+        stale = set(json.loads(status.stdout or "{}"))
+        assert stale == {"eval_localization", "replay_jackal", "report"}, status.stdout
+    finally:
+        params.write_text(original)
+    assert json.loads(dvc(project, "status", "--json").stdout or "{}") == {}
+
+
+TIMING_KEY = re.compile(r"(^|_)(ms|seconds|hz)$|^bench$|_ms_|threads|seconds_per|_per_s$|^reports/bench\.json$")
+"""Metrics that are wall times (or derived from them, like the whole bench section and the bench stage's whole
+reports/bench.json, or a rate like frames per second): not reproducible."""
 
 
 def without_timings(metrics):
-    """``metrics`` (nested dicts) without the keys that hold wall times."""
+    """``metrics`` (nested dicts and lists) without the keys that hold wall times."""
     if isinstance(metrics, dict):
         return {k: without_timings(v) for k, v in metrics.items() if not TIMING_KEY.search(k)}
+    if isinstance(metrics, list):
+        return [without_timings(v) for v in metrics]
     return metrics
 
 
+def report_jsons(project: Path) -> list[str]:
+    """Every JSON file under reports/ that a stage wrote in this run: dvc.lock's outs (metrics.json, details.json,
+    the stage JSONs of reports/ and reports/stages/; not the scripts' files that the copy of the project holds)."""
+    lock = yaml.safe_load((project / "dvc.lock").read_text())["stages"]
+    return sorted({o["path"] for stage in lock.values() for o in stage.get("outs", [])
+                   if o["path"].startswith("reports/") and o["path"].endswith(".json")})
+
+
 def test_two_seeded_smoke_runs_give_the_same_metrics(smoke_project, tmp_path_factory):
+    """Every number the two runs wrote agrees but the wall times: reports/metrics.json (the headline) and every
+    other JSON of reports/ (details.json and each stage's own)."""
     project, _ = smoke_project
     again = copy_project(tmp_path_factory.mktemp("smoke_again") / "project")
     apply_overlay(again / "configs" / "smoke.yaml", again / "params.yaml")
     run = dvc(again, "repro")
     assert run.returncode == 0, f"dvc repro failed:\n{run.stdout}\n{run.stderr}"
-    first = without_timings(json.loads((project / "reports/metrics.json").read_text()))
-    second = without_timings(json.loads((again / "reports/metrics.json").read_text()))
-    assert first["localization"] and first["navigation"] and first["recon"]
+    files = report_jsons(project)
+    assert report_jsons(again) == files
+    assert {"reports/metrics.json", "reports/details.json", "reports/localization.json"} <= set(files)
+    assert sum(f.startswith("reports/stages/") for f in files) >= 15, files
+    first = without_timings({f: json.loads((project / f).read_text()) for f in files})
+    second = without_timings({f: json.loads((again / f).read_text()) for f in files})
+    headline = first["reports/metrics.json"]
+    assert headline["localization"] and headline["navigation"] and headline["recon"]
     # Exact: with MKL's default dispatch the encoder's float results changed when the CPU was loaded (rnr sets
     # MKL_CBWR=AUTO, rnr/__init__.py), and the first MKL vector-math call of a process raced between two threads
     # (rnr/determinism.py warms it up on one thread).  Before those fixes runs differed at 1e-8 to 1e-7 relative;
-    # after them three pairs of whole smoke runs, each with one run under load, agreed in all 77 metrics.
+    # after them three pairs of whole smoke runs, each with one run under load, agreed in all 77 metrics (then
+    # all of metrics.json; now metrics.json holds the headline, and every stage JSON of reports/ is compared too).
     a, b = _flat(first), _flat(second)
     assert a.keys() == b.keys(), sorted(set(a) ^ set(b))
     differ = {k: (v, b[k]) for k, v in a.items() if not _same(v, b[k])}
@@ -168,10 +208,13 @@ def _same(x, y) -> bool:
 
 
 def _flat(metrics, prefix=""):
+    """``{"a.b[0].c": value}`` of nested dicts and lists (a list's items by index)."""
     out = {}
-    for k, v in metrics.items():
-        if isinstance(v, dict):
-            out.update(_flat(v, f"{prefix}{k}."))
+    items = metrics.items() if isinstance(metrics, dict) else ((f"[{i}]", v) for i, v in enumerate(metrics))
+    for k, v in items:
+        key = f"{prefix}{k}" if str(k).startswith("[") or not prefix else f"{prefix}.{k}"
+        if isinstance(v, (dict, list)) and v:
+            out.update(_flat(v, key))
         else:
-            out[f"{prefix}{k}"] = v
+            out[key] = v
     return out

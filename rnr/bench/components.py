@@ -23,6 +23,7 @@ from rnr.data.resize import FrameResampler
 from rnr.data.scannet_layout import SceneIntrinsics
 from rnr.device import resolve_device
 from rnr.mapping import register_frames
+from rnr.rendering import MapRenderer
 
 
 @dataclass
@@ -111,12 +112,10 @@ def f_reg(cfg: Config, device: torch.device | str | None = None) -> ComponentRes
 
 def render_image(cfg: Config, device: torch.device | str | None = None) -> ComponentResult:
     """``MapRenderer.render_image`` of every pixel of one resized frame from a map of the map frames."""
-    from rnr.rendering import MapRenderer
-
     dev = _device(cfg, device)
     inputs = bench_inputs(cfg)
     gmap = build_map(fresh_encoder(cfg, dev), inputs, map_frames(inputs), dev)
-    torch.manual_seed(cfg.seed)
+    torch.manual_seed(cfg.data_seed)
     renderer = MapRenderer(cfg.model.renderer, cfg.model.encoder.latent_dim).to(dev).eval()
     latents = gmap.latents()
     K = torch.from_numpy(inputs.K.astype(np.float32)).to(dev)

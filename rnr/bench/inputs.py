@@ -1,6 +1,6 @@
 """Inputs of the benchmarks, built from the configuration alone (no pipeline outputs are read).
 
-One synthetic scene (``make_scene(cfg.synthetic, cfg.seed)``) and a camera walk through it, rendered
+One synthetic scene (``make_scene(cfg.synthetic, cfg.data_seed)``) and a camera walk through it, rendered
 noise-free directly at the resized camera (fx = fy = ``resize.focal``; 137 x 102 by default), which is
 what every component after ``resize`` sees.  Models are freshly initialised with the seed: run
 times do not depend on trained weights (no component stops early on what its weights say).
@@ -69,7 +69,7 @@ def bench_inputs(cfg: Config, n_frames: int | None = None) -> BenchInputs:
     n = max(10, *cfg.bench.frames) if n_frames is None else int(n_frames)
     if n < 1:
         raise ValueError(f"bench_inputs: n_frames must be >= 1, got {n}")
-    key = (repr(cfg.synthetic), repr(cfg.resize), repr(cfg.model.map), cfg.seed, n)
+    key = (repr(cfg.synthetic), repr(cfg.resize), repr(cfg.model.map), cfg.data_seed, n)
     if key not in _CACHE:
         _CACHE[key] = _build(cfg, n)
     return _CACHE[key]
@@ -77,8 +77,8 @@ def bench_inputs(cfg: Config, n_frames: int | None = None) -> BenchInputs:
 
 def _build(cfg: Config, n: int) -> BenchInputs:
     syn = dataclasses.replace(cfg.synthetic, frames_per_scene=n)
-    scene = make_scene(syn, cfg.seed)
-    poses = make_trajectory(scene, syn, np.random.default_rng(cfg.seed))
+    scene = make_scene(syn, cfg.data_seed)
+    poses = make_trajectory(scene, syn, np.random.default_rng(cfg.data_seed))
     K_full = intrinsics_matrix(syn)
     full_size = (syn.width, syn.height)
     cam = resized_camera(K_full, full_size, cfg.resize.focal, cfg.resize.crop_px)
@@ -93,7 +93,7 @@ def _build(cfg: Config, n: int) -> BenchInputs:
 
 def fresh_encoder(cfg: Config, device: torch.device) -> MapEncoder:
     """The proposed variant's encoder (``cfg.weight``, ``cfg.pe``), seeded, untrained, in eval mode."""
-    torch.manual_seed(cfg.seed)
+    torch.manual_seed(cfg.data_seed)
     return MapEncoder(cfg.model.encoder, weight=cfg.weight, pe=cfg.pe).to(device).eval()
 
 

@@ -21,7 +21,14 @@ import torch
 from rnr.bench.components import ComponentResult, _device, time_call
 from rnr.bench.inputs import UNTRAINED_NOTE, BenchInputs, bench_inputs, build_map, fresh_encoder, map_frames
 from rnr.config import Config
-from rnr.mapping import GlobalMap, MapEncoder
+from rnr.localization.correlation import correlate_fft, normalise_scores
+from rnr.localization.heatmap import Heatmap
+from rnr.localization.net import LocalizationNet
+from rnr.localization.particle_filter import ParticleFilter
+from rnr.localization.pose import body_delta, camera_tilt, planar_pose
+from rnr.localization.query import egocentric_poses, query_grid, query_map
+from rnr.localization.rotation import rotate_queries
+from rnr.mapping import GlobalMap, MapEncoder, backproject_frames, pixel_position_encoding, registration_mask
 from rnr.training.localizer import method_variant
 
 QUERY_FRAME_OFFSET = 5
@@ -35,10 +42,8 @@ def localizer_rotation(cfg: Config) -> str:
 
 def make_net(cfg: Config, device: torch.device, rotations: int | None = None) -> Any:
     """A seeded, untrained ``LocalizationNet`` of the configured sizes (``rotations`` overrides R)."""
-    from rnr.localization.net import LocalizationNet
-
-    loc = cfg.localization if rotations is None else dataclasses.replace(cfg.localization, rotations=rotations)
-    torch.manual_seed(cfg.seed)
+    loc = cfg.localizer if rotations is None else dataclasses.replace(cfg.localizer, rotations=rotations)
+    torch.manual_seed(cfg.data_seed)
     return LocalizationNet(loc, cfg.model.encoder.latent_dim, localizer_rotation(cfg)).to(device).eval()
 
 
@@ -69,9 +74,6 @@ class LocalizationCase:
 @torch.no_grad()
 def localization_case(cfg: Config, device: torch.device) -> LocalizationCase:
     """The scene map from its map frames, the key map of an untrained net, and one query frame."""
-    from rnr.localization.pose import camera_tilt
-    from rnr.localization.query import query_map
-
     inputs = bench_inputs(cfg)
     encoder = fresh_encoder(cfg, device)
     frames = map_frames(inputs)
@@ -81,13 +83,13 @@ def localization_case(cfg: Config, device: torch.device) -> LocalizationCase:
     q = int(min(frames[0] + QUERY_FRAME_OFFSET, inputs.n_frames - 1))
     rgb, depth, _, K = inputs.tensors([q], device)
     tilt = camera_tilt(inputs.poses[q])
-    qmap = query_map(encoder, rgb, depth, K, [tilt], cfg.localization.window, cfg.model.map)
+    qmap = query_map(encoder, rgb, depth, K, [tilt], cfg.localizer.window, cfg.model.map)
     return LocalizationCase(inputs, encoder, gmap, net, key, q, rgb, depth, K, tilt, qmap, device)
 
 
 def _sizes(cfg: Config, case: LocalizationCase) -> dict[str, Any]:
     u0, v0, h, w = case.key.box
-    loc = cfg.localization
+    loc = cfg.localizer
     return {"map_size": case.gmap.grid.size, "key_box": [h, w], "fft_size": int(case.key.spectrum.shape[-2]),
             "window": loc.window, "rotations": loc.rotations, "feature_dim": loc.feature_dim,
             "rotate_features": loc.rotate_features, "rotation": case.net.rotation}
@@ -103,14 +105,9 @@ def _result(name: str, timing: Any, cfg: Config, case: LocalizationCase, note: s
 def localization_parts(cfg: Config, device: torch.device | str | None = None,
                        case: LocalizationCase | None = None) -> list[ComponentResult]:
     """Every part of one localization step, the whole heatmap, and the key map (once per map)."""
-    from rnr.localization.correlation import correlate_fft, normalise_scores
-    from rnr.localization.query import egocentric_poses, query_grid, query_map
-    from rnr.localization.rotation import rotate_queries
-    from rnr.mapping import backproject_frames, pixel_position_encoding, registration_mask
-
     dev = _device(cfg, device)
     case = case or localization_case(cfg, dev)
-    net, key, qm, loc = case.net, case.key, case.qmap, cfg.localization
+    net, key, qm, loc = case.net, case.key, case.qmap, cfg.localizer
     R = loc.rotations
     out: list[ComponentResult] = []
     no_grad = torch.no_grad()
@@ -165,8 +162,6 @@ def localization_parts(cfg: Config, device: torch.device | str | None = None,
 
 def scene_heatmap(case: LocalizationCase) -> Any:
     """The ``Heatmap`` of the case's query frame (the untrained net's output) on the CPU."""
-    from rnr.localization.heatmap import Heatmap
-
     with torch.no_grad():
         log_prob = case.net(case.key, case.qmap.M, case.qmap.N)[0]
     grid = case.gmap.grid
@@ -177,14 +172,11 @@ def particle_filter_update(cfg: Config, particles: int | None = None, device: to
                            case: LocalizationCase | None = None) -> ComponentResult:
     """``ParticleFilter.predict(delta)`` + ``update(heatmap)`` for ``particles`` (default
     ``particle_filter.particles``) on the query frame's heatmap, the filter running on from step to step."""
-    from rnr.localization.particle_filter import ParticleFilter
-    from rnr.localization.pose import body_delta, planar_pose
-
     dev = _device(cfg, device)
     case = case or localization_case(cfg, dev)
     heatmap = scene_heatmap(case)
     n = cfg.particle_filter.particles if particles is None else int(particles)
-    pf = ParticleFilter(dataclasses.replace(cfg.particle_filter, particles=n), cfg.seed)
+    pf = ParticleFilter(dataclasses.replace(cfg.particle_filter, particles=n), cfg.data_seed)
     pf.initialise(heatmap)
     i = case.query_index
     delta = body_delta(planar_pose(case.inputs.poses[i - 1]), planar_pose(case.inputs.poses[i]))

@@ -24,8 +24,10 @@ from torch import nn
 
 from rnr.bench.components import ComponentResult, _device, time_call
 from rnr.bench.inputs import UNTRAINED_NOTE, bench_inputs
+from rnr.bench.tracking import localization_step
 from rnr.config import Config
-from rnr.mapping import MapEncoder, backproject_frames, pixel_position_encoding, registration_mask
+from rnr.inference.fast_encoder import inference_encoder
+from rnr.mapping import MapEncoder, backproject_frames, pixel_position_encoding, register_frames, registration_mask
 
 
 def conv_macs(module: nn.Module, *inputs: Any) -> int:
@@ -66,7 +68,7 @@ def encoder_macs_reference(in_channels: int, width: int, latent_dim: int, weight
 def matmul_rate(cfg: Config, device: torch.device | str | None = None, n: int = 1024) -> ComponentResult:
     """One float32 ``n x n`` matrix product (2 n^3 FLOPs): the practical peak of these threads."""
     dev = _device(cfg, device)
-    g = torch.Generator().manual_seed(cfg.seed)
+    g = torch.Generator().manual_seed(cfg.data_seed)
     a = torch.randn(n, n, generator=g).to(dev)
     b = torch.randn(n, n, generator=g).to(dev)
     timing = time_call(cfg, lambda: a @ b, memory=False)
@@ -97,7 +99,7 @@ def encoder_widths(cfg: Config, device: torch.device | str | None = None,
     out = []
     for width in widths if widths is not None else cfg.bench.encoder_widths:
         enc_cfg = dataclasses.replace(cfg.model.encoder, width=int(width))
-        torch.manual_seed(cfg.seed)
+        torch.manual_seed(cfg.data_seed)
         encoder = MapEncoder(enc_cfg, weight=cfg.weight, pe=cfg.pe).to(dev).eval()
         args = _frame_inputs(cfg, encoder, dev)
         gflop = 2.0 * conv_macs(encoder, *args) / 1e9
@@ -117,10 +119,6 @@ def fast_paths(cfg: Config, case: Any, dtype: str = "bfloat16") -> list[Componen
     """F_reg, the encoder alone and the localization step with the filter through
     ``rnr.inference.fast_encoder.InferenceEncoder`` (``dtype``, channels-last) on the CPU case of the suite, and
     the latents' cosine to the float32 encoder's on that frame (min and median over the valid pixels)."""
-    from rnr.bench.tracking import localization_step
-    from rnr.inference.fast_encoder import inference_encoder
-    from rnr.mapping import register_frames
-
     dev = case.device
     with warnings.catch_warnings():  # timing the emulated path is the point here; the table says it is emulated
         warnings.filterwarnings("ignore", message="inference dtype bfloat16 on a CPU without native bfloat16")

@@ -67,7 +67,7 @@ def map_size_summary(sides: list[int], times: list[float]) -> dict[str, Any]:
 
 def full_key_map(cfg: Config, side: int, device: torch.device) -> tuple[torch.Tensor, torch.Tensor]:
     """A fully observed key map: unit-norm latents M [D, side, side] (seeded) and N = 1 [side, side]."""
-    g = torch.Generator().manual_seed(cfg.seed)
+    g = torch.Generator().manual_seed(cfg.data_seed)
     M = torch.randn(cfg.model.encoder.latent_dim, side, side, generator=g)
     M = M / M.norm(dim=0, keepdim=True)
     return M.to(device), torch.ones(side, side, device=device)
@@ -108,7 +108,7 @@ def scaling_curves(cfg: Config, device: torch.device | str | None = None,
         step, once = heatmap_at(cfg, case, side, None, dev)
         step_ms.append(keep(step))
         key_ms.append(keep(once))
-    out["map_size"] = {"sides": list(b.map_sizes), "rotations": cfg.localization.rotations,
+    out["map_size"] = {"sides": list(b.map_sizes), "rotations": cfg.localizer.rotations,
                        "heatmap_ms": step_ms, "key_map_ms": key_ms,
                        "heatmap": map_size_summary(b.map_sizes, step_ms) if len(b.map_sizes) > 1 else {},
                        "key_map": map_size_summary(b.map_sizes, key_ms) if len(b.map_sizes) > 1 else {}}

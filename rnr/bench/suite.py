@@ -29,6 +29,7 @@ from rnr.bench.tracking import (
 )
 from rnr.config import Config
 from rnr.device import describe_device
+from rnr.inference.fast_encoder import cpu_bfloat16_native
 
 HEADLINE = {"f_reg_ms": "f_reg", "localization_pf_ms": "localization_pf_step", "loc_nerf_ms": "loc_nerf_step",
             "optim_ms": "optim_step"}
@@ -66,8 +67,6 @@ def cpu_model() -> str:
 def environment(device: torch.device) -> dict[str, Any]:
     """Where the numbers come from: CPU (its vector capability and whether it runs bfloat16 natively),
     thread count, device, library versions."""
-    from rnr.inference.fast_encoder import cpu_bfloat16_native
-
     return {"cpu_model": cpu_model(), "cpu_capability": torch.backends.cpu.get_cpu_capability(),
             "cpu_bfloat16_native": cpu_bfloat16_native(), "threads": torch.get_num_threads(),
             "device": describe_device(device), "torch": torch.__version__, "numpy": np.__version__,

@@ -16,10 +16,19 @@ from typing import Any
 import numpy as np
 import torch
 
+from rnr.baselines.loc_nerf import LocNerf
+from rnr.baselines.optim_tracking import OptimTracking
+from rnr.baselines.render_map import RenderMap
 from rnr.bench.components import ComponentResult, time_call
 from rnr.bench.inputs import UNTRAINED_NOTE
 from rnr.bench.localization import LocalizationCase, localization_case
 from rnr.config import Config
+from rnr.localization.api import Estimate
+from rnr.localization.localizer import CorrelationLocalizer
+from rnr.localization.pose import body_delta, planar_pose
+from rnr.navigation.navigator import GoalNotFound, Navigator
+from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap
+from rnr.rendering import MapRenderer
 
 CPU = torch.device("cpu")
 
@@ -56,8 +65,6 @@ class TrackingStep:
 
 def tracking_step(case: LocalizationCase) -> TrackingStep:
     """The case's query frame, with the previous frame's pose as the start."""
-    from rnr.localization.pose import body_delta, planar_pose
-
     i = case.query_index
     poses = case.inputs.poses
     start, truth = planar_pose(poses[i - 1]), planar_pose(poses[i])
@@ -67,10 +74,7 @@ def tracking_step(case: LocalizationCase) -> TrackingStep:
 
 def render_map(cfg: Config, case: LocalizationCase) -> Any:
     """The rendering baselines' scene: a seeded, untrained renderer over the case's global map."""
-    from rnr.baselines.render_map import RenderMap
-    from rnr.rendering import MapRenderer
-
-    torch.manual_seed(cfg.seed)
+    torch.manual_seed(cfg.data_seed)
     renderer = MapRenderer(cfg.model.renderer, cfg.model.encoder.latent_dim)
     gmap = case.gmap
     return RenderMap(renderer, gmap.latents().detach().cpu(), gmap.grid.origin_xy, gmap.grid.cell_size,
@@ -94,12 +98,10 @@ def renderer_sizes(cfg: Config) -> dict[str, int]:
 def loc_nerf_step(cfg: Config, case: LocalizationCase | None = None, suffix: str = "") -> ComponentResult:
     """``LocNerf.step`` from a known start (``loc_nerf.max_particles`` particles) on the query frame, named
     ``loc_nerf_step`` + ``suffix``."""
-    from rnr.baselines.loc_nerf import LocNerf
-
     case = case or localization_case(cfg, CPU)
     step = tracking_step(case)
     c = cfg.loc_nerf
-    loc = LocNerf(c, render_map(cfg, case), step.K, step.tilt, seed=cfg.seed)
+    loc = LocNerf(c, render_map(cfg, case), step.K, step.tilt, seed=cfg.data_seed)
     loc.reset(step.start)
     sizes = {"particles": int(loc.particles.shape[0]), "pixels": c.batch_pixels, "downsample": c.downsample,
              "renderer": renderer_sizes(cfg)}
@@ -110,12 +112,10 @@ def loc_nerf_step(cfg: Config, case: LocalizationCase | None = None, suffix: str
 def optim_step(cfg: Config, case: LocalizationCase | None = None, suffix: str = "") -> ComponentResult:
     """``OptimTracking.step`` (``optim.iterations`` Adam steps of ``optim.rays`` rendered rays) on the query frame,
     named ``optim_step`` + ``suffix``."""
-    from rnr.baselines.optim_tracking import OptimTracking
-
     case = case or localization_case(cfg, CPU)
     step = tracking_step(case)
     o = cfg.optim
-    loc = OptimTracking(o, render_map(cfg, case), step.K, step.tilt, seed=cfg.seed,
+    loc = OptimTracking(o, render_map(cfg, case), step.K, step.tilt, seed=cfg.data_seed,
                         max_depth_m=cfg.model.map.max_depth_m)
     sizes = {"iterations": o.iterations, "rays": o.rays, "renderer": renderer_sizes(cfg)}
     return time_localizer(cfg, "optim_step" + suffix, loc, step, sizes,
@@ -127,12 +127,6 @@ def navigation_decision(cfg: Config, case: LocalizationCase | None = None) -> li
     navigation module alone, the localizer excluded) with a fresh plan (A*, shortcuts, local goal) and on a
     kept path, and ``Navigator.act`` (RNR-Nav's localizer step with the particle filter, then decide) with a
     fresh plan."""
-    from rnr.localization.api import Estimate
-    from rnr.localization.localizer import CorrelationLocalizer
-    from rnr.localization.pose import planar_pose
-    from rnr.navigation.navigator import GoalNotFound, Navigator
-    from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap
-
     case = case or localization_case(cfg, CPU)
     step = tracking_step(case)
     inputs = case.inputs
@@ -140,8 +134,8 @@ def navigation_decision(cfg: Config, case: LocalizationCase | None = None) -> li
     occupied, origin = inputs.scene.occupancy_grid(cfg.navigation.occupancy_resolution)
     occupancy = OccupancyMap(np.where(occupied, OCCUPIED, FREE).astype(np.uint8), origin,
                              cfg.navigation.occupancy_resolution)
-    localizer = CorrelationLocalizer(case.encoder, case.net, case.gmap, step.K, cfg.localization, cfg.particle_filter,
-                                     seed=cfg.seed, tilt=step.tilt)
+    localizer = CorrelationLocalizer(case.encoder, case.net, case.gmap, step.K, cfg.localizer, cfg.particle_filter,
+                                     seed=cfg.data_seed, tilt=step.tilt)
     goals = planar_pose(inputs.poses[::-1])
     target: list[np.ndarray] = []
     nav = Navigator(localizer, occupancy, cfg.navigation, lambda rgb, depth, tilt: (target[0], 1.0))
@@ -176,15 +170,13 @@ def localization_step(cfg: Config, case: LocalizationCase | None = None, particl
     """``CorrelationLocalizer.step`` (query map, heatmap, and with ``particle_filter`` the filter's predict +
     update + estimate, ``particle_filter.particles`` particles) on the query frame; ``encoder`` (default the
     case's) e.g. an ``rnr.inference.fast_encoder.InferenceEncoder``, named with ``suffix``."""
-    from rnr.localization.localizer import CorrelationLocalizer
-
     case = case or localization_case(cfg, CPU)
     step = tracking_step(case)
     pf_cfg = cfg.particle_filter if particle_filter else None
     loc = CorrelationLocalizer(encoder if encoder is not None else case.encoder, case.net, case.gmap, step.K,
-                               cfg.localization, pf_cfg, seed=cfg.seed, tilt=step.tilt)
+                               cfg.localizer, pf_cfg, seed=cfg.data_seed, tilt=step.tilt)
     u0, v0, h, w = loc.key.box
-    sizes = {"map_size": case.gmap.grid.size, "key_box": [h, w], "rotations": cfg.localization.rotations,
+    sizes = {"map_size": case.gmap.grid.size, "key_box": [h, w], "rotations": cfg.localizer.rotations,
              "particles": cfg.particle_filter.particles if particle_filter else 0}
     if particle_filter:
         return time_localizer(cfg, "localization_pf_step" + suffix, loc, step, sizes,

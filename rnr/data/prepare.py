@@ -29,7 +29,8 @@ import numpy as np
 from tqdm import tqdm
 
 from rnr.config import Config, SplitConfig, SyntheticConfig
-from rnr.data.scannet import SceneReader, open_scene
+from rnr.data.scannet import SceneReader, list_scenes, open_scene
+from rnr.data.synthetic import generate_scene
 from rnr.errors import DataError
 from rnr.geometry import is_valid_pose
 from rnr.io.atomic import atomic_write_json
@@ -51,8 +52,6 @@ def select_scannet_scenes(split: SplitConfig, seed: int, split_name: str) -> lis
     A count draws from the scenes of ``split.split_list`` that exist under ``split.root``
     (a partial ScanNet copy is fine); asking for more than exist is an error.
     """
-    from rnr.data.scannet import list_scenes
-
     root = Path(split.root)
     if not root.is_dir():
         raise DataError(f"data.{split_name}.root: {root} is not a folder")
@@ -78,8 +77,6 @@ def synthetic_scene_seed(seed: int, split_name: str, index: int) -> int:
 
 
 def _generate_one(args: tuple[SyntheticConfig, int, Path]) -> dict[str, Any]:
-    from rnr.data.synthetic import generate_scene
-
     cfg, seed, out_dir = args
     return generate_scene(cfg, seed, out_dir)
 
@@ -115,7 +112,8 @@ def generate_synthetic_split(cfg: Config, split_name: str, out_root: Path) -> tu
     split: SplitConfig = getattr(cfg.data, split_name)
     names = synthetic_scene_names(split_name, split.scenes)
     robot = set(robot_camera_names(cfg, split_name))
-    jobs = [(scene_camera_config(cfg, name in robot), synthetic_scene_seed(cfg.seed, split_name, i), out_root / name)
+    jobs = [(scene_camera_config(cfg, name in robot), synthetic_scene_seed(cfg.data_seed, split_name, i),
+             out_root / name)
             for i, name in enumerate(names)]
     workers = min(cfg.synthetic.workers, len(jobs))
     desc = f"generate {split_name}"
@@ -203,7 +201,7 @@ def prepare_data(cfg: Config, out_dir: Path) -> dict[str, Any]:
             gen_seconds += sum(s["seconds"] for s in stats)
         else:
             root = Path(split.root)
-            names = select_scannet_scenes(split, cfg.seed, split_name)
+            names = select_scannet_scenes(split, cfg.data_seed, split_name)
         scenes = [scene_entry(open_scene(root, name), root, split.max_frames, cfg.data.skip_bad_frames)
                   for name in names]
         manifest["splits"][split_name] = {

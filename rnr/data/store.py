@@ -116,3 +116,19 @@ class LazyScenes(Sequence):
         while len(self._loaded) > self.cache:
             self._loaded.popitem(last=False)
         return scene
+
+
+def load_split(resized_dir: Path, split: str, cache: int = 0) -> Sequence[SceneFrames]:
+    """Every resized scene of ``split`` (in ``index.json`` order): all read now (``cache`` 0), or a
+    :class:`~rnr.data.store.LazyScenes` that reads them when drawn and keeps ``cache`` in memory."""
+    index_path = resized_dir / "index.json"
+    try:
+        index = json.loads(index_path.read_text())
+    except FileNotFoundError:
+        raise DataError(f"{index_path}: missing (run the resize stage)") from None
+    paths = [resized_dir / split / s["file"] for s in index["splits"][split]["scenes"]]
+    if not paths:
+        raise DataError(f"{index_path}: split {split} has no scenes")
+    if cache:
+        return LazyScenes(paths, cache)
+    return [load_scene(p) for p in paths]

@@ -12,7 +12,7 @@ from rnr.data.store import SceneFrames
 from rnr.evaluation.height_share import register_map_frames
 from rnr.mapping import LocalMaps
 from rnr.mapping.colour_probe import colour_r2
-from rnr.training.autoencoder import RNRMapModel
+from rnr.model import RNRMapModel
 
 
 def colour_shares(local: LocalMaps, rgb: Tensor) -> dict[str, float]:

@@ -24,7 +24,7 @@ from rnr.data.scannet import open_scene
 from rnr.data.store import SceneFrames, load_scene
 from rnr.evaluation.recon import LpipsMetric, build_scene_map, image_metrics, render_frame
 from rnr.mapping import GlobalMap
-from rnr.training.autoencoder import RNRMapModel
+from rnr.model import RNRMapModel
 
 SETS = ("seen", "unseen", "full")
 SAMPLE_FRAMES = 4

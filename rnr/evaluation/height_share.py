@@ -12,7 +12,7 @@ from torch import Tensor
 from rnr.config import Config
 from rnr.data.store import SceneFrames
 from rnr.mapping import LocalMaps, grid_for_scene, height_r2, register_frames
-from rnr.training.autoencoder import RNRMapModel, frames_to_tensors
+from rnr.model import RNRMapModel, frames_to_tensors
 
 
 @torch.no_grad()

@@ -7,7 +7,7 @@ scene is drawn once from the seed and the scene's index, so every method sees th
 The known part of each pose (camera height, pitch, roll) is taken from the ground truth.
 
 Metrics (the paper's): e_dist the mean distance error (m), e_ori the mean absolute orientation
-error (degrees), RR the share of frames with e_dist < ``localization.success_m`` (0.5 m), and the
+error (degrees), RR the share of frames with e_dist < ``eval_localization.success_m`` (0.5 m), and the
 median wall time per frame (ms).
 """
 

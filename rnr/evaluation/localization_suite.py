@@ -42,10 +42,10 @@ from rnr.evaluation.localization import (
 from rnr.localization.api import Estimate
 from rnr.localization.heatmap import Heatmap
 from rnr.localization.localizer import CorrelationLocalizer
-from rnr.localization.net import LocalizationNet
+from rnr.localization.net import LocalizationNet, load_localization_net
 from rnr.localization.pose import camera_tilt, planar_pose
 from rnr.mapping.fusion import GlobalMap
-from rnr.training.autoencoder import RNRMapModel
+from rnr.model import RNRMapModel
 
 EXTRA_METHODS = ("rnr_map_optim", "rnr_map_pp_pf_cluster")
 ALL_METHODS = (*METHODS, *EXTRA_METHODS)
@@ -86,13 +86,13 @@ def evaluate_scene(cfg: Config, scene: SceneFrames, index: int, models: dict[str
     ``models``, ``maps`` and ``nets`` are keyed ``rnr_map`` (the false_false autoencoder, its map of this
     scene, the plain-rotation localizer) and ``proposed``.
     """
-    lc = cfg.localization
-    frames = evaluation_frames(scene, lc.frame_stride, lc.max_frames)
+    lc, ev = cfg.localizer, cfg.eval_localization
+    frames = evaluation_frames(scene, ev.frame_stride, ev.max_frames)
     truth = planar_pose(scene.poses[frames])
-    odo = noisy_odometry(truth, lc.odometry_noise_xy, lc.odometry_noise_yaw_deg,
-                         np.random.default_rng([cfg.seed, index]))
-    n_base = len(frames) if lc.baseline_max_frames == 0 else min(len(frames), lc.baseline_max_frames)
-    seed = cfg.seed + index
+    odo = noisy_odometry(truth, ev.odometry_noise_xy, ev.odometry_noise_yaw_deg,
+                         np.random.default_rng([cfg.data_seed, index]))
+    n_base = len(frames) if ev.baseline_max_frames == 0 else min(len(frames), ev.baseline_max_frames)
+    seed = cfg.data_seed + index
     localizers = {method: CorrelationLocalizer(models[key].encoder, nets[key], maps[key], scene.K, lc,
                                                cfg.particle_filter if pf else None, seed=seed)
                   for method, (key, pf) in CORRELATION_METHODS.items()}
@@ -124,15 +124,15 @@ def evaluate_scene(cfg: Config, scene: SceneFrames, index: int, models: dict[str
 def kidnapping(cfg: Config, scene: SceneFrames, index: int, frames: np.ndarray, odometry: np.ndarray,
                localizer: CorrelationLocalizer) -> dict[str, Any]:
     """The filter's recovery after a teleport half way through ``frames`` (odometry sees an ordinary step)."""
-    lc = cfg.localization
+    ev = cfg.eval_localization
     k_frames, jump = kidnapped_sequence(frames)
     k_truth = planar_pose(scene.poses[k_frames])
-    k_odo = noisy_odometry(k_truth, lc.odometry_noise_xy, lc.odometry_noise_yaw_deg,
-                           np.random.default_rng([cfg.seed, index, 1]))
+    k_odo = noisy_odometry(k_truth, ev.odometry_noise_xy, ev.odometry_noise_yaw_deg,
+                           np.random.default_rng([cfg.data_seed, index, 1]))
     k_odo[jump] = odometry[min(jump, len(odometry) - 1)]
     k_recs = run_sequence(localizer, scene, k_frames, k_odo)
     return {"jump_m": float(np.hypot(*(k_truth[jump, :2] - k_truth[jump - 1, :2]))),
-            "recovery_frames": recovery_frames(k_recs, jump, lc.success_m),
+            "recovery_frames": recovery_frames(k_recs, jump, ev.success_m),
             "frames_after_jump": len(k_frames) - jump}
 
 
@@ -141,13 +141,13 @@ def assemble(cfg: Config, results: list[SceneResult]) -> dict[str, Any]:
     baselines' frames, per scene, kidnapping, how the failures are wrong in heading, RNR-Map++ against RNR-Map
     frame by frame, where each method's error comes from (``error_breakdown``), and what was run (timings
     excepted)."""
-    lc = cfg.localization
+    lc, ev = cfg.localizer, cfg.eval_localization
     pooled = {m: [r for res in results for r in res.records[m]] for m in ALL_METHODS}
     on_baseline_frames = {m: [r for res in results for r in res.records[m][:res.baseline_frames]]
                           for m in ALL_METHODS}
-    table = {m: summarise(pooled[m], lc.success_m) for m in ALL_METHODS}
-    same = {m: summarise(on_baseline_frames[m], lc.success_m) for m in ALL_METHODS}
-    per_scene = {res.name: {m: summarise(res.records[m], lc.success_m) for m in ALL_METHODS} for res in results}
+    table = {m: summarise(pooled[m], ev.success_m) for m in ALL_METHODS}
+    same = {m: summarise(on_baseline_frames[m], ev.success_m) for m in ALL_METHODS}
+    per_scene = {res.name: {m: summarise(res.records[m], ev.success_m) for m in ALL_METHODS} for res in results}
     kidnap = {res.name: res.kidnap for res in results}
     recov = [v["recovery_frames"] for v in kidnap.values()]
     out = {"localization": {m: {k: table[m][k] for k in ("e_dist", "e_ori", "rr", "ms")}
@@ -156,15 +156,15 @@ def assemble(cfg: Config, results: list[SceneResult]) -> dict[str, Any]:
            "details": table, "same_frames_as_baselines": same, "per_scene": per_scene,
            "kidnapping": {"scenes": kidnap, "recovered": sum(r is not None for r in recov),
                           "max_recovery_frames": max((r for r in recov if r is not None), default=None)},
-           "frames": {"stride": lc.frame_stride, "per_method": {m: table[m]["frames"] for m in table},
-                      "baseline_max_frames": lc.baseline_max_frames},
+           "frames": {"stride": ev.frame_stride, "per_method": {m: table[m]["frames"] for m in table},
+                      "baseline_max_frames": ev.baseline_max_frames},
            "rotations": lc.rotations, "particles": cfg.particle_filter.particles,
            "loc_nerf_note": "Loc-NeRF weights particles by rendering this project's renderer conditioned on the "
                             "scene's RNR-Map++ (the paper's Loc-NeRF trains one NeRF per scene)"}
-    out["failure_headings"] = {m: failure_headings(pooled[m], lc.success_m) for m in CORRELATION_METHODS}
-    out["paired"] = {f"{b}_vs_{a}": paired_comparison(pooled[a], pooled[b], lc.success_m) for a, b in PAIRED}
+    out["failure_headings"] = {m: failure_headings(pooled[m], ev.success_m) for m in CORRELATION_METHODS}
+    out["paired"] = {f"{b}_vs_{a}": paired_comparison(pooled[a], pooled[b], ev.success_m) for a, b in PAIRED}
     sequences = {res.name: {m: records_to_arrays(res.records[m]) for m in ALL_METHODS} for res in results}
-    out["error_breakdown"] = method_breakdowns(sequences, ALL_METHODS, lc.success_m)
+    out["error_breakdown"] = method_breakdowns(sequences, ALL_METHODS, ev.success_m)
     pf, corr = table["rnr_map_pp_pf"], table["rnr_map_pp"]
     out["pf_reduction_e_dist"] = (corr["e_dist"] - pf["e_dist"]) / corr["e_dist"] if corr["e_dist"] > 0 else math.nan
     return out
@@ -177,7 +177,5 @@ def pooled_errors(results: list[SceneResult], method: str) -> list[float]:
 
 def load_nets(cfg: Config, localizer_dir: Path) -> dict[str, LocalizationNet]:
     """The two trained localization nets, ``rnr_map`` and ``proposed``, read once."""
-    from rnr.training.localizer import load_localization_net
-
-    return {key: load_localization_net(localizer_dir / f"{key}.pt", cfg.localization)[0]
+    return {key: load_localization_net(localizer_dir / f"{key}.pt", cfg.localizer)[0]
             for key in ("rnr_map", "proposed")}

@@ -23,7 +23,7 @@ from rnr.data.store import SceneFrames
 from rnr.evaluation.recon import build_scene_map, image_metrics, render_frame
 from rnr.mapping.encoder import MapEncoder
 from rnr.mapping.positional import position_channels
-from rnr.training.autoencoder import RNRMapModel
+from rnr.model import RNRMapModel
 
 MASKS = ("all", "none", "height", "cell", "low_bands")
 """all: every channel; none: no PE (zeros); height: the height's channels only; cell: the in-cell

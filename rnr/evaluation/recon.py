@@ -19,7 +19,7 @@ from skimage.metrics import peak_signal_noise_ratio, structural_similarity
 from rnr.config import Config
 from rnr.data.store import SceneFrames
 from rnr.mapping import GlobalMap, grid_for_scene, logit_spread, mean_spread, register_frames
-from rnr.training.autoencoder import RNRMapModel, frames_to_tensors
+from rnr.model import RNRMapModel, frames_to_tensors
 
 
 @torch.no_grad()

@@ -28,8 +28,8 @@ from typing import Any
 import numpy as np
 import yaml
 
+from rnr.model import Variant
 from rnr.reporting.recon_table import PAPER_TABLE_I, VARIANT_LABELS, VARIANT_ORDER
-from rnr.training.autoencoder import Variant
 
 BASELINE = "false_false"
 """Every variant's Full PSNR is compared with RNR-Map's (no weight, no PE) of the same seed."""

@@ -25,15 +25,9 @@ from rnr.config import Config
 from rnr.data.store import SceneFrames
 from rnr.errors import DataError
 from rnr.evaluation.seed_study import BASELINE, read_results
+from rnr.model import RNRMapModel, Variant, save_model
 from rnr.reporting.recon_table import PAPER_TABLE_I, VARIANT_LABELS, VARIANT_ORDER
-from rnr.training.autoencoder import (
-    CHECKPOINT_SECTIONS,
-    RNRMapModel,
-    Variant,
-    checkpoint_config,
-    save_model,
-    train_autoencoder,
-)
+from rnr.training.autoencoder import CHECKPOINT_SECTIONS, checkpoint_config, train_autoencoder
 from rnr.training.checkpoint import load_checkpoint
 
 

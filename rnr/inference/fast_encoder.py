@@ -29,7 +29,7 @@ from rnr.mapping.encoder import MapEncoder
 
 if TYPE_CHECKING:
     from rnr.config import InferenceConfig
-    from rnr.training.autoencoder import RNRMapModel
+    from rnr.model import RNRMapModel
 
 DTYPES = {"float32": torch.float32, "bfloat16": torch.bfloat16}
 """The inference precisions :func:`inference_encoder` accepts."""

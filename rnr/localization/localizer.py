@@ -18,10 +18,10 @@ import numpy as np
 import torch
 from torch import Tensor
 
-from rnr.config import LocalizationConfig, ParticleFilterConfig
+from rnr.config import LocalizerConfig, ParticleFilterConfig
 from rnr.localization.api import Estimate, check_odometry, has_valid_depth
 from rnr.localization.heatmap import Heatmap
-from rnr.localization.net import KeyMap, LocalizationNet
+from rnr.localization.net import KeyMap, LocalizationNet, load_localization_net
 from rnr.localization.particle_filter import ParticleFilter
 from rnr.localization.pose import CameraTilt, apply_delta, wrap_angle
 from rnr.localization.query import query_map
@@ -83,7 +83,7 @@ class CorrelationLocalizer:
     """
 
     def __init__(self, encoder: MapEncoder, net: LocalizationNet, global_map: GlobalMap, K: np.ndarray,
-                 cfg: LocalizationConfig, pf_cfg: ParticleFilterConfig | None = None, seed: int = 0,
+                 cfg: LocalizerConfig, pf_cfg: ParticleFilterConfig | None = None, seed: int = 0,
                  tilt: CameraTilt | None = None,
                  extra_likelihood: Callable[[np.ndarray, CameraTilt], Callable[[Tensor], Tensor] | None] | None = None,
                  recovery_at_known_start: bool = True):
@@ -204,10 +204,8 @@ class CorrelationLocalizer:
 
 
 def load_localizer(model_path: Path, encoder: MapEncoder, global_map: GlobalMap, K: np.ndarray,
-                   cfg: LocalizationConfig, pf_cfg: ParticleFilterConfig | None = None, seed: int = 0,
+                   cfg: LocalizerConfig, pf_cfg: ParticleFilterConfig | None = None, seed: int = 0,
                    tilt: CameraTilt | None = None) -> CorrelationLocalizer:
     """A :class:`CorrelationLocalizer` with the net trained by ``train_localizer`` (read with weights_only=True)."""
-    from rnr.training.localizer import load_localization_net
-
     net, _ = load_localization_net(Path(model_path), cfg)
     return CorrelationLocalizer(encoder, net, global_map, K, cfg, pf_cfg, seed, tilt)

@@ -22,18 +22,23 @@ log-softmax jointly over R * U * V.
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
-import numpy as np
 import torch
 import torch.nn.functional as F
 from skimage.morphology import convex_hull_image
 from torch import Tensor, nn
 
-from rnr.config import LocalizationConfig
+from rnr.config import LocalizerConfig
+from rnr.errors import DataError
+from rnr.io.atomic import atomic_write_bytes
 from rnr.localization.correlation import correlate_direct, correlate_fft, fft_size, key_spectrum, normalise_scores
 from rnr.localization.rotation import ROTATIONS, rotate_queries
 from rnr.localization.unet import UNet
+from rnr.model import Variant
 
 
 def search_area(N: Tensor) -> Tensor:
@@ -83,7 +88,7 @@ def feature_box(observed: Tensor, margin: int, align: int) -> tuple[int, int, in
 class LocalizationNet(nn.Module):
     """F_k, F_q and F_E of one localizer; ``rotation`` is ``"weighted"`` (RNR-Map++) or ``"plain"`` (RNR-Map)."""
 
-    def __init__(self, cfg: LocalizationConfig, latent_dim: int, rotation: str):
+    def __init__(self, cfg: LocalizerConfig, latent_dim: int, rotation: str):
         super().__init__()
         if rotation not in ROTATIONS:
             raise ValueError(f"unknown rotation {rotation!r}; expected one of {ROTATIONS}")
@@ -185,10 +190,40 @@ class LocalizationNet(nn.Module):
         return logits.masked_fill(~key.area_box, -torch.inf)
 
 
-def count_parameters(module: nn.Module) -> int:
-    return int(sum(p.numel() for p in module.parameters()))
+ARCHITECTURE = ("window", "rotations", "feature_dim", "unet_width", "unet_levels", "head_width", "rotate_features")
+"""The localization fields a trained net's shape depends on (a saved net must agree with them)."""
 
 
-def target_cells(xy: np.ndarray, origin_xy: tuple[float, float], cell_size: float) -> np.ndarray:
-    """Continuous cell coordinates (u, v) [..., 2] of world points ``xy`` [..., 2] (cell centres at k + 0.5)."""
-    return (np.asarray(xy, dtype=np.float64) - np.asarray(origin_xy, dtype=np.float64)) / cell_size
+# ---------------------------------------------------------------------------------------------- model files
+
+
+def save_localizer(path: Path, net: LocalizationNet, method: str, variant: Variant, lc: LocalizerConfig) -> None:
+    """Final weights and what they need (loads with ``weights_only=True``), written atomically."""
+    buf = io.BytesIO()
+    state = {k: v.detach().cpu() for k, v in net.state_dict().items()}
+    torch.save({"state": state, "method": method, "variant": variant.tag, "rotation": net.rotation,
+                "latent_dim": net.latent_dim, "architecture": {k: getattr(lc, k) for k in ARCHITECTURE}}, buf)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def load_localization_net(path: Path, lc: LocalizerConfig) -> tuple[LocalizationNet, dict[str, Any]]:
+    """A trained net and its file's header (method, variant, rotation); refuses another architecture."""
+    try:
+        blob = torch.load(path, map_location="cpu", weights_only=True)
+    except FileNotFoundError:
+        raise DataError(f"{path}: no such localizer (run train_localizer)") from None
+    except Exception as err:
+        raise DataError(f"{path}: not a readable localizer ({err})") from None
+    if not isinstance(blob, dict) or "state" not in blob or "architecture" not in blob:
+        raise DataError(f"{path}: not a localizer of this project")
+    ours = {k: getattr(lc, k) for k in ARCHITECTURE}
+    diffs = [f"localization.{k}: saved {blob['architecture'].get(k)!r}, configured {v!r}" for k, v in ours.items()
+             if blob["architecture"].get(k) != v]
+    if diffs:
+        raise DataError(f"{path}: trained with another localizer architecture ({'; '.join(diffs)})")
+    net = LocalizationNet(lc, int(blob["latent_dim"]), blob["rotation"])
+    net.load_state_dict(blob["state"])
+    net.eval()
+    return net, {k: blob[k] for k in ("method", "variant", "rotation", "latent_dim")}
+
+

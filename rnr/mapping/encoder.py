@@ -16,8 +16,8 @@ The logits are bounded (``logit_bound`` x tanh).  Softmax fixes neither their co
 Adam's lr-sized steps, how fast their contrast grows; at the full learning rate the head reaches the
 bound within about 100 steps and stays there (every logit at +bound: beta uniform; or at +-bound: a
 hard mask), where tanh passes no gradient.  ``train_autoencoder.logit_l2`` (a restoring force),
-``train_autoencoder.logit_lr_scale`` and ``center_logits`` are the remedies measured in the README
-("The weight head").
+``train_autoencoder.logit_lr_scale`` and ``center_logits`` are the remedies measured in
+``docs/studies/weight-head.md``.
 
 ``pe_init``: with ``shared`` (PyTorch's default) the PE channels set the stem's initial scale; with
 ``zero`` (:func:`init_stem_without_pe`) the RGB-D weights start as in the encoder without PE and the

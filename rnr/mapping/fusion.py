@@ -9,6 +9,7 @@ another configuration.
 from __future__ import annotations
 
 import dataclasses
+import io
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,6 +18,7 @@ from torch import Tensor
 
 from rnr.config import MapConfig
 from rnr.errors import DataError
+from rnr.io.atomic import atomic_write_bytes
 from rnr.mapping.registration import MapGrid
 
 FORMAT_VERSION = 1
@@ -117,6 +119,13 @@ class GlobalMap:
         if data["S"].shape[0] != latent_dim:
             raise MapConfigError(f"saved S {tuple(data['S'].shape)} does not hold D={latent_dim} latents")
         return cls(grid, cfg, weight, pe, data["S"], data["N"])
+
+
+def save_map(path: Path | str, gmap: GlobalMap) -> None:
+    """Write ``gmap`` atomically as :func:`load_map` reads it (``torch.save(gmap.to_dict())``)."""
+    buf = io.BytesIO()
+    torch.save(gmap.to_dict(), buf)
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def load_map(path: Path | str, cfg: MapConfig, latent_dim: int, *, weight: bool, pe: bool) -> GlobalMap:

@@ -29,8 +29,10 @@ from rnr.config import Config, NavigationConfig
 from rnr.localization.api import Localizer
 from rnr.localization.heatmap import Heatmap
 from rnr.localization.localizer import CorrelationLocalizer
+from rnr.localization.net import load_localization_net
 from rnr.localization.pose import CameraTilt, wrap_angle
 from rnr.mapping import GlobalMap
+from rnr.model import RNRMapModel
 from rnr.navigation.goal_check import (
     GoalCheck,
     LikelihoodField,
@@ -41,8 +43,6 @@ from rnr.navigation.goal_check import (
 from rnr.navigation.keyframes import KeyframeAppearance, goal_points
 from rnr.navigation.navigator import GoalNotFound
 from rnr.navigation.occupancy import OccupancyMap
-from rnr.training.autoencoder import RNRMapModel
-from rnr.training.localizer import load_localization_net
 
 NAV_METHODS = ("rnr_nav", "rnr_nav_check", "rnr_map_optim")
 LABELS = {"rnr_nav": "RNR-Nav", "rnr_nav_check": "RNR-Nav + goal check", "rnr_map_optim": "RNR-Map w/ Optim."}
@@ -145,7 +145,7 @@ def build_method(method: str, cfg: Config, models: dict[str, RNRMapModel], maps:
     """(localizer, locate_goal) of ``method`` on one environment; ``models`` / ``maps`` keyed ``rnr_map`` /
     ``proposed``, the localizer nets at ``models/localizer/<key>.pt``; ``occupancy`` is needed by
     ``rnr_nav_check``, and ``keyframes`` too when ``navigation.goal_photo`` is on."""
-    lc = cfg.localization
+    lc = cfg.localizer
     if method in ("rnr_nav", "rnr_nav_check"):
         net, _ = load_localization_net(NETS / "proposed.pt", lc)  # one read serves the tracker and the goal
         if method == "rnr_nav_check" and occupancy is None:

@@ -6,26 +6,35 @@ The same code serves a real Jackal's bags: name its topics in ``bags`` and point
 
 from __future__ import annotations
 
+import json
 import math
 import time
 from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from rnr.config import Config
-from rnr.data.store import SceneFrames
-from rnr.evaluation.localization import FrameRecord, run_sequence
+from rnr.data.store import SceneFrames, save_scene
+from rnr.errors import DataError
+from rnr.evaluation.localization import FrameRecord, run_sequence, summarise
 from rnr.evaluation.recon import build_scene_map
 from rnr.io.bags import read_jackal_bag
 from rnr.localization.api import Estimate, Localizer
-from rnr.localization.pose import CameraTilt, body_delta
+from rnr.localization.localizer import CorrelationLocalizer
+from rnr.localization.net import load_localization_net
+from rnr.localization.pose import CameraTilt, body_delta, camera_tilt
 from rnr.mapping import GlobalMap
+from rnr.mapping.fusion import save_map
+from rnr.model import RNRMapModel
+from rnr.navigation.keyframes import KeyframeAppearance
+from rnr.navigation.methods import build_method
 from rnr.navigation.navigator import GoalNotFound
 from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap
 from rnr.navigation.record import bag_to_scene_frames
-from rnr.training.autoencoder import RNRMapModel
+from rnr.navigation.replay_figures import plot_replay
 
 LocateStart = Callable[[np.ndarray, np.ndarray, CameraTilt | None], tuple[np.ndarray, float]]
 """A ``locate_goal`` of :mod:`rnr.navigation.methods` (rgb, depth m, tilt) -> (x, y, alpha) [3], confidence; it
@@ -162,3 +171,90 @@ def replay_drive(localizer: Localizer, scene: SceneFrames, frames: np.ndarray, d
     checked = StartChecked(localizer, locate_start, check_every, min_confidence)
     records = run_sequence(checked, scene, frames, deltas)
     return records, [dict(e, frame=int(frames[e["frame"]])) for e in checked.events]
+
+
+KINDS = ("laboratory", "corridor")
+"""The simulated environments whose bags ``record_jackal`` writes."""
+
+
+def replay_environments(cfg: Config, models: dict[str, RNRMapModel], bags_dir: Path, localizer_path: Path,
+                        out_dir: Path, figure_path: Path) -> dict[str, Any]:
+    """The ``replay_jackal`` stage: for each environment of ``KINDS``, RNR-Map++ / RNR-Map and the occupancy map
+    from ``bags_dir/<env>_mapping/bag`` (written to ``out_dir/<env>/``: ``mapping.npz``, ``map_<method>.pt``,
+    ``occupancy.npz``), then the drive ``bags_dir/<env>_drive/bag`` replayed with its wheel odometry through the
+    online localizer (RNR-Map++ with the particle filter, the net at ``localizer_path``), through the correlation
+    localizer alone and through RNR-Nav's own localization.  Returns ``reports/replay.json``'s ``replay`` section;
+    the trajectories figure goes to ``figure_path``."""
+    out, panels = {}, []
+    for kind in KINDS:
+        scene, _ = scene_from_bag(bags_dir / f"{kind}_mapping" / "bag", cfg, kind)
+        save_scene(out_dir / kind / "mapping.npz", scene)
+        maps, stats = build_maps(scene, models, cfg)
+        for key, gmap in maps.items():
+            save_map(out_dir / kind / f"map_{key}.pt", gmap)
+        occ = occupancy_from_scene(scene, cfg)
+        occ.save(out_dir / kind / "occupancy.npz")
+        env = read_environment(bags_dir / f"{kind}_mapping" / "environment.json")
+        truth = np.array([[c == "1" for c in row] for row in env["occupancy"]["rows"]])
+        agreement = occupancy_agreement(occ, truth, tuple(env["occupancy"]["origin"]), env["occupancy"]["resolution"])
+        drive, odometry = scene_from_bag(bags_dir / f"{kind}_drive" / "bag", cfg, f"{kind}_drive",
+                                         T_align=scene.T_align)
+        net = load_localization_net(localizer_path, cfg.localizer)[0]
+        frames, deltas = np.arange(len(drive)), odometry_deltas(odometry)
+        tracker = CorrelationLocalizer(models["proposed"].encoder, net, maps["proposed"], drive.K, cfg.localizer,
+                                       cfg.particle_filter, seed=cfg.data_seed)
+        records = run_sequence(tracker, drive, frames, deltas)
+        summary = summarise(records, cfg.eval_localization.success_m)
+        # the correlation localizer alone on the same frames: how much of the track is the filter's doing
+        single = CorrelationLocalizer(models["proposed"].encoder, net, maps["proposed"], drive.K, cfg.localizer)
+        single_summary = summarise(run_sequence(single, drive, frames, deltas), cfg.eval_localization.success_m)
+        nav_records, checks = replay_as_rnr_nav(cfg, models, maps, scene, occ, drive, frames, deltas)
+        out[kind] = {"mapping_frames": len(scene), "drive_frames": len(drive), "floor": scene.info.get("gravity"),
+                     "freg_ms": {k: s["freg_ms_median"] for k, s in stats.items()},
+                     "observed_cells": {k: s["observed_cells"] for k, s in stats.items()},
+                     "occupancy": agreement | {"shape": list(occ.shape)}, "localization_pf": summary,
+                     "localization_correlation": single_summary,
+                     "localization_nav": summarise(nav_records, cfg.eval_localization.success_m)
+                     | {"start_checks": checks}}
+        panels.append((kind, occ, {"RNR-Map++ w/ PF": records, "RNR-Nav + goal check": nav_records}))
+    plot_replay(panels, cfg, figure_path)
+    return out
+
+
+def replay_summary(out: dict[str, Any]) -> str:
+    """The stage's one-line summary of :func:`replay_environments`' result."""
+    return "; ".join(f"{k}: {v['drive_frames']} frames, e_dist {v['localization_pf']['e_dist']:.3f} m, "
+                     f"RR {100 * v['localization_pf']['rr']:.1f} % (correlation alone "
+                     f"{100 * v['localization_correlation']['rr']:.1f} %, "
+                     f"as RNR-Nav {100 * v['localization_nav']['rr']:.1f} %), "
+                     f"{v['localization_pf']['ms']:.1f} ms/frame, "
+                     f"obstacle recall {v['occupancy']['obstacle_recall']:.2f}" for k, v in out.items())
+
+
+def replay_as_rnr_nav(cfg: Config, models: dict, maps: dict, mapping, occ, drive, frames: np.ndarray,
+                      deltas: np.ndarray) -> tuple[list, list[dict]]:
+    """The drive through RNR-Nav's localization (``rnr_nav_check``): the start check (``navigation.start_check``,
+    retried every ``navigation.start_check_every`` frames until found) and the filter with the depth's
+    occupancy likelihood (``navigation.track_scan``).  Returns the frame records and the start-check events."""
+    keyframes = KeyframeAppearance.from_scene(mapping, cfg.navigation) if cfg.navigation.goal_photo else None
+    track, locate = build_method("rnr_nav_check", cfg, models, maps, drive.K, camera_tilt(drive.poses[0]),
+                                 cfg.data_seed, occ, keyframes)
+    min_confidence = getattr(locate, "min_confidence", cfg.navigation.goal_min_confidence)
+    return replay_drive(track, drive, frames, deltas, locate if cfg.navigation.start_check else None,
+                        cfg.navigation.start_check_every, min_confidence)
+
+
+def read_environment(path: Path) -> dict:
+    """The simulator's ground truth beside a mapping bag; a missing or damaged file is a DataError naming it."""
+    try:
+        env = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise DataError(f"{path}: no such file (record_jackal writes it beside the mapping bag)") from None
+    except ValueError as err:
+        raise DataError(f"{path}: not JSON ({err})") from None
+    occupancy = env.get("occupancy") if isinstance(env, dict) else None
+    missing = [k for k in ("rows", "origin", "resolution") if not isinstance(occupancy, dict) or k not in occupancy]
+    if missing:
+        keys = ", ".join(f"occupancy.{k}" for k in missing)
+        raise DataError(f"{path}: not an environment file of record_jackal (no {keys})")
+    return env

@@ -71,14 +71,6 @@ def kinect_depth(depth_m: np.ndarray, cfg: NavigationConfig, rng: np.random.Gene
 # --------------------------------------------------------------------------- footprint collisions
 
 
-def footprint_corners(pose_xya: np.ndarray, length: float, width: float) -> np.ndarray:
-    """Corners [..., 4, 2] of the footprint rectangle (front-left, front-right, back-right, back-left)."""
-    p = np.asarray(pose_xya, np.float64)
-    c, s = np.cos(p[..., 2]), np.sin(p[..., 2])
-    local = np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]]) * np.array([length / 2, width / 2])
-    x = p[..., None, 0] + c[..., None] * local[:, 0] - s[..., None] * local[:, 1]
-    y = p[..., None, 1] + s[..., None] * local[:, 0] + c[..., None] * local[:, 1]
-    return np.stack([x, y], axis=-1)
 
 
 def footprint_collides(layout: Layout, pose_xya: np.ndarray, length: float, width: float) -> np.ndarray:

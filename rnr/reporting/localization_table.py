@@ -1,7 +1,7 @@
 """Table II (localization on the test scenes): checked metrics, Markdown and LaTeX in the paper's layout.
 
 Metrics per method: ``e_dist`` mean distance error [m], ``e_ori`` mean absolute yaw error [deg],
-``rr`` fraction of frames with e_dist below ``localization.success_m`` (the paper's RR, 0.5 m),
+``rr`` fraction of frames with e_dist below ``eval_localization.success_m`` (the paper's RR, 0.5 m),
 ``ms`` median localization time per frame [ms] (eval_localization reports the median).
 """
 
@@ -145,7 +145,7 @@ def error_breakdown_markdown(eb: dict[str, dict[str, float | int | None]]) -> st
                     f"{fmt(r['start_up_share_of_error'], 0, 100.0)} % | {fmt(r['e_dist_after_start_up'], 3)} / "
                     f"{fmt(r['rr_after_start_up'], 1, 100.0)} | {r['lost_failures']} ({r['lost_runs']}) | "
                     f"{r['longest_run']} | {conf} |")
-    return ("\n".join(rows) + "\n\nA failed frame: e_dist at or above RR's threshold (`localization.success_m`). "
+    return ("\n".join(rows) + "\n\nA failed frame: e_dist at or above RR's threshold (`eval_localization.success_m`). "
             "Start-up: a run of "
             "failed frames from a sequence's first frame (not localized yet); lost: every other failed frame "
             "(localized, then off). Confidently wrong: failed frames on which the filter reported itself converged "

@@ -2,7 +2,7 @@
 metrics and a Markdown table.
 
 Per environment, each replayed track (the drive's frames through a localizer with the drive's own wheel
-odometry) gives e_dist [m], e_ori [deg], RR (fraction of frames within ``localization.success_m``) and the
+odometry) gives e_dist [m], e_ori [deg], RR (fraction of frames within ``eval_localization.success_m``) and the
 median time per frame [ms]; the mapping drive's occupancy map is scored against the simulator's ground truth.
 The paper has no such table: its Jackal runs are Table III's episodes.
 """
@@ -99,7 +99,7 @@ def replay_markdown(replay: dict[str, Any]) -> str:
         occ.append(f"| {env.capitalize()} | " + " | ".join(fmt(o[k], 3) for k in OCCUPANCY_METRICS) + " |")
     note = ("Each recorded drive (another route than the mapping drive) replayed frame by frame with its wheel "
             "odometry on the maps built from the mapping bag; errors against the recorded reference poses, "
-            "RR = frames within `localization.success_m`. Without a start check the filter starts from the "
+            "RR = frames within `eval_localization.success_m`. Without a start check the filter starts from the "
             "first frame's heatmap.")
     return "\n".join(rows) + f"\n\n{note}\n\nThe mapping drives' occupancy maps against the simulator's " \
         "ground truth (cells both know):\n\n" + "\n".join(occ) + "\n"

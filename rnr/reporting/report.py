@@ -1,7 +1,8 @@
-"""The ``report`` stage: every stage's metrics in one ``reports/metrics.json``, Tables I-III and ``reports/README.md``.
+"""The ``report`` stage: the headline metrics in ``reports/metrics.json``, every checked number behind the
+tables in ``reports/details.json``, Tables I-III and ``reports/README.md``.
 
 Input files (the stages that write them must follow these schemas; extra keys are allowed:
-finite numbers and objects of them are copied into ``metrics.json``, anything else is ignored)
+finite numbers and objects of them are copied into ``details.json``, anything else is ignored)
 
 ``reports/recon.json`` (stage ``recon_report``, :func:`rnr.reporting.recon_table.recon_metrics`)::
 
@@ -13,7 +14,7 @@ finite numbers and objects of them are copied into ``metrics.json``, anything el
 
     {"localization": {"<method>": {"e_dist": m,          # mean distance error over the evaluated frames
                                    "e_ori": deg,         # mean absolute yaw error, degrees in [0, 180]
-                                   "rr": fraction,       # frames with e_dist < localization.success_m, in [0, 1]
+                                   "rr": fraction,       # frames with e_dist < eval_localization.success_m, in [0, 1]
                                    "ms": ms,             # mean localization time per frame
                                    "note": "..."},       # optional: shown under the table (e.g. why n/a)
                       "frames": int, ...},               # optional extras (frames, scenes, rotations, ...)
@@ -56,20 +57,33 @@ finite numbers and objects of them are copied into ``metrics.json``, anything el
                 "corridor": {...}}}
 
 ``data/prepared/manifest.json`` (stage ``prepare_data``): scenes and frames kept / dropped per split.
-``reports/stages/<stage>.json`` (optional): a ``seconds`` field becomes ``stages.<stage>.seconds``.
+``reports/stages/<stage>.json`` (optional): a ``seconds`` field (or, without one, the sum of ``runs[].seconds``)
+becomes ``stages.<stage>.seconds``; so does the top-level ``seconds`` of the five input files above (their stages).
 
 The keyed form above is canonical; a file holding the inner object bare is accepted too.
 
-Output ``reports/metrics.json``::
+Output ``reports/metrics.json`` (DVC's metrics: the headline numbers only, so that ``dvc metrics show`` and
+``dvc exp show`` stay readable; :func:`headline_metrics`)::
 
     {"headline": {"recon_full_psnr", "loc_rr_pf", "nav_success", "loc_ms"},   # the proposed model's
-     "recon": {...}, "localization": {method: {e_dist, e_ori, rr, ms}},
+     "recon": {tag: {"full": {"psnr", "ssim"}}},                                # Table I
+     "localization": {method: {e_dist, e_ori, rr, ms}},                         # Table II
+     "navigation": {method: {laboratory|corridor|total: {success}, loc_ms}},    # Table III
+     "bench": {f_reg_ms, localization_pf_ms, loc_nerf_ratio, optim_ratio},
+     "replay": {env: {track: {rr}}}}                                            # with a replay
+
+Output ``reports/details.json`` (a plain output, not a DVC metric; what the tables and README are rendered
+from, and what ``--from-metrics`` reads)::
+
+    {"headline": {...}, "recon": {...}, "localization": {method: {e_dist, e_ori, rr, ms, ...}},
      "localization_failures": {method: {frames, failures, near_0, near_90, near_180, residual_deg}},
      "localization_paired": {pair: {frames, rr_a, rr_b, only_a, only_b, rr_p, e_dist_diff, b_closer, e_dist_p}},
      "localization_breakdown": {method: {frames, failures, start_up_failures, lost_failures, ...}},
      "navigation": {method: {laboratory|corridor|total: {success, k, n}, loc_ms}},
      "bench": {...}, "replay": {env: {track: {e_dist, e_ori, rr, ms}, occupancy: {...}}},
      "stages": {name: {"seconds": s}}}
+
+Every detail stays in the stages' own JSON files too (``reports/*.json``, ``reports/stages/*.json``).
 """
 
 from __future__ import annotations
@@ -82,6 +96,8 @@ from rnr.errors import DataError
 from rnr.io.atomic import atomic_write_json, atomic_write_text
 from rnr.reporting.bench_table import bench_latex, bench_markdown, bench_metrics
 from rnr.reporting.inputs import mapping, number, read_json, section
+from rnr.reporting.localization_table import KEYS as LOC_KEYS
+from rnr.reporting.localization_table import METHOD_LABELS as LOC_LABELS
 from rnr.reporting.localization_table import (
     error_breakdown_markdown,
     error_breakdown_metrics,
@@ -92,11 +108,13 @@ from rnr.reporting.localization_table import (
     localization_metrics,
     paired_markdown,
     paired_metrics,
+    shown_methods,
 )
+from rnr.reporting.navigation_table import ENVIRONMENTS as NAV_ENVIRONMENTS
 from rnr.reporting.navigation_table import navigation_latex, navigation_markdown, navigation_metrics
 from rnr.reporting.reading import reading, targets, targets_markdown
 from rnr.reporting.recon_table import METRICS as RECON_METRICS
-from rnr.reporting.recon_table import VARIANT_ORDER, map_contribution_markdown, table_markdown
+from rnr.reporting.recon_table import VARIANT_LABELS, VARIANT_ORDER, map_contribution_markdown, table_markdown
 from rnr.reporting.replay_table import replay_markdown, replay_metrics
 
 # input name -> (path relative to the repository root, the stage that writes it)
@@ -110,10 +128,46 @@ INPUTS = {
 }
 STAGES_DIR = "reports/stages"
 FIGURES_DIR = "figures"  # under the report folder
-FIGURE_CAPTIONS = {
-    "recon_samples": "Renders from the test maps: ground truth, RNR-Map, RNR-Map++ (the paper's Fig. 4)",
-    "weight_maps": "Pixel weights of the RNR-Map++ encoder (the paper's Fig. 3)",
-}
+METRICS_FILE = "metrics.json"  # under the report folder: DVC's metrics, the headline numbers
+DETAILS_FILE = "details.json"  # under the report folder: every checked number the tables show
+
+LOCALIZERS = ("rnr_map", "proposed")  # train_localizer's foreach keys
+PIPELINE_STAGES = (
+    "prepare_data", "resize", *(f"train_autoencoder_{t}" for t in VARIANT_ORDER),
+    *(f"build_maps_{t}" for t in VARIANT_ORDER), *(f"eval_recon_{t}" for t in VARIANT_ORDER), "recon_report",
+    *(f"train_localizer_{k}" for k in LOCALIZERS), "eval_localization", "record_jackal", "replay_jackal",
+    "navigate", "bench", "report",
+)
+"""The stages of dvc.yaml in its order, matrix and foreach stages by their metrics file's name (``<stage>_<item>``)."""
+SUMMED_SECONDS = "runs"  # a stage metrics file without ``seconds``: the sum of its runs' (record_jackal's drives)
+
+HEADLINE_BENCH = ("f_reg_ms", "localization_pf_ms", "loc_nerf_ratio", "optim_ratio")
+
+
+def figure_captions(proposed: str = "true_true") -> dict[str, str]:
+    """Caption of every figure a stage of dvc.yaml writes under ``reports/figures`` (stem -> caption), in the
+    pipeline's order; the README embeds these and no other PNG (scripts write theirs there too)."""
+    loss = {f"loss_{t}": f"Autoencoder training loss, variant `{t}` (weight_pe): {VARIANT_LABELS[t]}"
+            for t in VARIANT_ORDER}
+    return {
+        **loss,
+        "recon_samples": "Renders from the test maps: ground truth, RNR-Map, RNR-Map++ (the paper's Fig. 4)",
+        "weight_maps": "Pixel weights of the RNR-Map++ encoder (the paper's Fig. 3)",
+        "loss_localizer_rnr_map": "Localizer training loss and top-1 accuracy: RNR-Map (F_k, F_q, F_E on the frozen "
+                                  "`false_false` encoder, plain rotation)",
+        "loss_localizer_proposed": f"Localizer training loss and top-1 accuracy: RNR-Map++, the proposed model "
+                                   f"(F_k, F_q, F_E on the frozen `{proposed}` encoder, weighted rotation)",
+        "loc_error_cdf": "Table II: share of the test frames within each distance error, per method",
+        "loc_trajectories": f"Table II: {LOC_LABELS['rnr_map_pf']} and {LOC_LABELS['rnr_map_pp_pf']} tracks over the "
+                            "test maps, against the true camera track",
+        "loc_heatmaps": "Table II: query images beside their correlation heatmaps (true position: white cross, "
+                        "argmax: red dot)",
+        "replay_jackal": "Replay of the recorded Jackal drives over their occupancy maps",
+        "navigation_trajectories": "Table III: every episode's true track (coloured by outcome) and the estimates",
+        "navigation_goal_views": "Table III: goal images beside the views where RNR-Nav + goal check stopped",
+        "bench_components": "Run time of each component (median, p10-p90 whiskers)",
+        "bench_scaling": "Run time against map size, rotations, particles and frames",
+    }
 
 
 def variant_tag(weight: bool, pe: bool) -> str:
@@ -156,13 +210,54 @@ def recon_section(data: Any, path: Path | str) -> dict[str, Any]:
     return recon
 
 
+def _seconds(value: Any) -> float | None:
+    return float(value) if isinstance(value, (int, float)) and not isinstance(value, bool) else None
+
+
+def _reported_seconds(data: Any) -> float | None:
+    """A stage's own time: its ``seconds``, else the sum of its ``runs[].seconds`` (None: it reports none)."""
+    if not isinstance(data, dict):
+        return None
+    if _seconds(data.get("seconds")) is not None:
+        return _seconds(data["seconds"])
+    runs = data.get(SUMMED_SECONDS)
+    if isinstance(runs, list) and runs and all(isinstance(r, dict) and _seconds(r.get("seconds")) is not None
+                                               for r in runs):
+        return sum(_seconds(r["seconds"]) for r in runs)
+    return None
+
+
+def _pipeline_order(name: str) -> tuple[int, str]:
+    return (PIPELINE_STAGES.index(name) if name in PIPELINE_STAGES else len(PIPELINE_STAGES), name)
+
+
 def stage_seconds(stage_metrics: dict[str, Any]) -> dict[str, dict[str, float]]:
-    """``{stage: {"seconds": s}}`` for the stage metrics that carry a numeric ``seconds``."""
+    """``{stage: {"seconds": s}}`` for the stage metrics that report a time (see :func:`_reported_seconds`), in the
+    pipeline's order (:data:`PIPELINE_STAGES`; others after it, by name)."""
     out = {}
-    for name, data in sorted(stage_metrics.items()):
-        s = data.get("seconds") if isinstance(data, dict) else None
-        if isinstance(s, (int, float)) and not isinstance(s, bool):
-            out[name] = {"seconds": float(s)}
+    for name in sorted(stage_metrics, key=_pipeline_order):
+        s = _reported_seconds(stage_metrics[name])
+        if s is not None:
+            out[name] = {"seconds": s}
+    return out
+
+
+def headline_metrics(metrics: dict[str, Any]) -> dict[str, Any]:
+    """What ``metrics.json`` holds: the headline block and the tables' headline numbers (tens of values), under
+    the same keys as in ``details.json``. Table I's Full PSNR / SSIM per variant; Table II's e_dist, e_ori, RR and
+    ms per method; Table III's success per method and environment and its localization ms; the bench's F_reg and
+    localizer times and speed ratios; each replayed track's RR."""
+    out: dict[str, Any] = {"headline": dict(metrics["headline"])}
+    out["recon"] = {t: {"full": {k: metrics["recon"][t]["full"][k] for k in ("psnr", "ssim")}} for t in VARIANT_ORDER}
+    loc = metrics["localization"]
+    out["localization"] = {m: {k: loc[m][k] for k in LOC_KEYS} for m in shown_methods(loc)}
+    out["navigation"] = {m: {**{e: {"success": row[e]["success"]} for e in (*NAV_ENVIRONMENTS, "total")},
+                             "loc_ms": row["loc_ms"]}
+                         for m, row in metrics["navigation"].items() if isinstance(row, dict) and "total" in row}
+    out["bench"] = {k: metrics["bench"][k] for k in HEADLINE_BENCH}
+    if "replay" in metrics:
+        out["replay"] = {env: {track: {"rr": t["rr"]} for track, t in entry.items() if track != "occupancy"}
+                         for env, entry in metrics["replay"].items()}
     return out
 
 
@@ -175,7 +270,7 @@ def headline(metrics: dict[str, Any], proposed: str) -> dict[str, float | None]:
 
 def collect(raw: dict[str, Any], proposed: str, paths: dict[str, str] | None = None) -> Report:
     """Check the parsed inputs (``raw[name]`` for recon, localization, navigation, bench; optional
-    ``raw["replay"]`` and ``raw["stages"]`` = ``{stage: metrics}``) and nest them into the ``metrics.json`` layout."""
+    ``raw["replay"]`` and ``raw["stages"]`` = ``{stage: metrics}``) and nest them into the ``details.json`` layout."""
     paths = paths or {k: v[0] for k, v in INPUTS.items()}
     if proposed not in VARIANT_ORDER:
         raise ValueError(f"proposed variant {proposed!r} is not one of {VARIANT_ORDER}")
@@ -195,7 +290,11 @@ def collect(raw: dict[str, Any], proposed: str, paths: dict[str, str] | None = N
         metrics["localization_breakdown"] = breakdown
     if raw.get("replay") is not None:
         metrics["replay"] = replay_metrics(raw["replay"], paths.get("replay", INPUTS["replay"][0]))
-    seconds = stage_seconds(raw.get("stages", {}))
+    timed = dict(raw.get("stages", {}))
+    for name, (_, stage) in INPUTS.items():  # the top-level ``seconds`` of eval_localization, navigate, ...
+        if isinstance(raw.get(name), dict) and stage not in timed and _seconds(raw[name].get("seconds")) is not None:
+            timed[stage] = {"seconds": raw[name]["seconds"]}
+    seconds = stage_seconds(timed)
     if seconds:
         metrics["stages"] = seconds
     metrics["headline"] = headline(metrics, proposed)
@@ -230,11 +329,11 @@ def _what_was_run(report: Report, info: RunInfo) -> str:
     lines = [f"* **Profile:** `{info.profile}`. **Proposed model:** Weight {_yes(weight)}, PE {_yes(pe)} "
              f"(`weight: {str(weight).lower()}`, `pe: {str(pe).lower()}`).", ""]
     if info.params_diff:
-        lines += ["Params that differ from the defaults in `rnr/config.py`:", "", "| param | default | this run |",
+        lines += ["Params that differ from the defaults in `rnr/config/`:", "", "| param | default | this run |",
                   "|:--|:--|:--|"]
         lines += [f"| `{k}` | `{d!r}` | `{v!r}` |" for k, d, v in info.params_diff]
     else:
-        lines.append("Every param has its default value (`rnr/config.py`).")
+        lines.append("Every param has its default value (`rnr/config/`).")
     if info.data:
         lines += ["", "| split | source | scenes | frames kept | frames dropped |", "|:--|:--|--:|--:|:--|"]
         for split, d in info.data.items():
@@ -252,28 +351,43 @@ def _what_was_run(report: Report, info: RunInfo) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _figures(info: RunInfo) -> str:
-    if not info.figures:
-        return "No figures were found under `reports/figures/`.\n"
+def _figures(info: RunInfo, proposed: str = "true_true") -> str:
+    captions = figure_captions(proposed)
+    names = [n for n in info.figures if Path(n).stem in captions]  # what this run's stages wrote, nothing else
+    if not names:
+        return "No figure of the pipeline's stages was found under `reports/figures/`.\n"
     out = []
-    for name in info.figures:
-        stem = Path(name).stem
-        caption = FIGURE_CAPTIONS.get(stem)
-        if caption is None and stem.startswith("loss_"):
-            caption = f"Autoencoder training loss, variant {stem[5:]} (weight_pe)"
-        out.append(f"**{caption or stem}**\n\n![{caption or stem}]({FIGURES_DIR}/{name})\n")
+    for name in sorted(names, key=lambda n: list(captions).index(Path(n).stem)):
+        caption = captions[Path(name).stem]
+        out.append(f"**{caption}**\n\n![{caption}]({FIGURES_DIR}/{name})\n")
     return "\n".join(out)
+
+
+def _untimed(stages: dict[str, Any]) -> list[str]:
+    """The pipeline's stages without a time (matrix stages whose items all lack one as ``name_*``), but the
+    report itself."""
+    missing = [s for s in PIPELINE_STAGES if s not in stages and s != "report"]
+    for prefix in ("train_autoencoder", "build_maps", "eval_recon"):
+        items = [f"{prefix}_{t}" for t in VARIANT_ORDER]
+        if all(i in missing for i in items):
+            missing = [f"{prefix}_*" if m == items[0] else m for m in missing if m not in items[1:]]
+    return missing
 
 
 def _stage_times(metrics: dict[str, Any]) -> str:
     stages = metrics.get("stages", {})
+    untimed = _untimed(stages)
+    none = ("Stages that report no time: " + ", ".join(f"`{s}`" for s in untimed) + " (and this report stage). "
+            if untimed else "Every stage but this report reports its time. ")
     if not stages:
-        return "No stage reported its run time.\n"
+        return f"No stage reported its run time. {none}\n"
     rows = ["| stage | seconds | minutes |", "|:--|--:|--:|"]
     rows += [f"| `{n}` | {s['seconds']:.1f} | {s['seconds'] / 60:.1f} |" for n, s in stages.items()]
     total = sum(s["seconds"] for s in stages.values())
     rows.append(f"| **sum** | **{total:.1f}** | **{total / 60:.1f}** |")
-    note = "Times as each stage measured itself; a stage restored from the cache keeps its old time."
+    summed = " `record_jackal`'s time is the sum of its drives' recording times." if "record_jackal" in stages else ""
+    note = (f"Times as each stage measured itself; a stage restored from the cache keeps its old time.{summed} "
+            f"{none}The sum covers the listed stages only.")
     return "\n".join(rows) + f"\n\n{note}\n"
 
 
@@ -284,7 +398,9 @@ def render_readme(report: Report, info: RunInfo) -> str:
     parts = [
         "# Results\n",
         "Generated by the `report` stage (`python -m stages.report`) from the stages' metrics; do not edit. "
-        "Every number is in [`metrics.json`](metrics.json) (`dvc metrics show`, `dvc exp show`).\n",
+        "The headline numbers are in [`metrics.json`](metrics.json) (`dvc metrics show`, `dvc exp show`); every "
+        "number of the tables below in [`details.json`](details.json), and everything the stages measured in their "
+        "own JSON files (`reports/*.json`, `reports/stages/*.json`).\n",
         "## Reading\n", reading(m, report.proposed, info.profile, data_sources),
         "### The paper's claims, checked\n", targets_markdown(targets(m, report.proposed)),
         "## What was run\n", _what_was_run(report, info),
@@ -302,15 +418,15 @@ def render_readme(report: Report, info: RunInfo) -> str:
         "## Table III: navigation\n", navigation_markdown(m["navigation"]),
         *(("## Replay of the recorded Jackal drives\n", replay_markdown(m["replay"])) if "replay" in m else ()),
         "## Run times of the components\n", bench_markdown(m["bench"], report.bench_device),
-        "## Figures\n", _figures(info),
+        "## Figures\n", _figures(info, report.proposed),
         "## Stage times\n", _stage_times(m),
     ]
     return "\n".join(p for p in parts if p)
 
 
 def write_report(report: Report, info: RunInfo, out_dir: Path | str) -> list[Path]:
-    """Write ``metrics.json``, ``README.md``, ``tables/{localization,navigation,bench}.{md,tex}`` and (with a
-    replay) ``tables/replay.md`` atomically."""
+    """Write ``metrics.json`` (the headline numbers), ``details.json`` (all the checked numbers), ``README.md``,
+    ``tables/{localization,navigation,bench}.{md,tex}`` and (with a replay) ``tables/replay.md`` atomically."""
     out_dir = Path(out_dir)
     m = report.metrics
     files = {
@@ -328,23 +444,31 @@ def write_report(report: Report, info: RunInfo, out_dir: Path | str) -> list[Pat
     for name, text in files.items():
         atomic_write_text(out_dir / name, text)
         written.append(out_dir / name)
-    atomic_write_json(out_dir / "metrics.json", m)
-    written.append(out_dir / "metrics.json")
+    atomic_write_json(out_dir / DETAILS_FILE, m)
+    atomic_write_json(out_dir / METRICS_FILE, headline_metrics(m))
+    written += [out_dir / DETAILS_FILE, out_dir / METRICS_FILE]
     return written
 
 
 def figures_in(out_dir: Path | str) -> list[str]:
-    """PNG names under ``<out_dir>/figures`` (sorted)."""
-    return sorted(p.name for p in (Path(out_dir) / FIGURES_DIR).glob("*.png"))
+    """The names of the pipeline's figures (:func:`figure_captions`) under ``<out_dir>/figures``, in the pipeline's
+    order; PNGs that no stage writes (the scripts' studies) are left out."""
+    folder = Path(out_dir) / FIGURES_DIR
+    return [f"{stem}.png" for stem in figure_captions() if (folder / f"{stem}.png").is_file()]
 
 
 def render_from_metrics(metrics: dict[str, Any], out_dir: Path | str, proposed: str = "true_true",
                         info: RunInfo | None = None) -> Report:
-    """Check a metrics dict in the ``metrics.json`` layout (``headline`` / ``replay`` / ``stages`` optional) and
-    write the report from it into ``out_dir``; returns the checked report."""
+    """Check a metrics dict in the ``details.json`` layout (that of a ``metrics.json`` from before the headline-only
+    one too; ``headline`` / ``replay`` / ``stages`` optional) and write the report from it into ``out_dir``; returns
+    the checked report."""
     missing = [k for k in ("recon", "localization", "navigation", "bench") if k not in metrics]
     if missing:
         raise DataError(f"metrics: missing section(s) {', '.join(missing)}")
+    recon = metrics["recon"]
+    if isinstance(recon, dict) and any(isinstance(v, dict) and "full" in v and "seen" not in v for v in recon.values()):
+        raise DataError(f"metrics: this is the headline-only {METRICS_FILE}; render from the {DETAILS_FILE} the "
+                        f"report stage writes beside it")
     raw = {k: {k: metrics[k]} for k in ("recon", "localization", "navigation", "bench")}
     raw["stages"] = metrics.get("stages", {})
     if "localization_failures" in metrics:

@@ -29,81 +29,27 @@ from tqdm import tqdm
 
 from rnr.config import (
     Config,
-    ConfigError,
     DataConfig,
     ModelConfig,
     SyntheticConfig,
     TrainAutoencoderConfig,
-    section_from_dict,
     to_dict,
 )
-from rnr.data.store import LazyScenes, SceneFrames, load_scene
+from rnr.data.store import SceneFrames
 from rnr.errors import DataError
-from rnr.io.atomic import atomic_write_bytes
 from rnr.mapping import (
-    LocalMaps,
-    MapEncoder,
     MapGrid,
     grid_for_scene,
     height_r2,
     logit_spread,
     mean_spread,
-    register_frames,
-    weighted_map,
 )
 from rnr.mapping.colour_probe import colour_r2, colour_share
-from rnr.rendering import MapRenderer, camera_rays
-from rnr.training.checkpoint import differing_keys, load_checkpoint, restore, save_checkpoint, step_rng
+from rnr.model import RNRMapModel, Variant, frames_to_tensors, save_model
+from rnr.rendering import camera_rays
+from rnr.training.checkpoint import load_checkpoint, restore, save_checkpoint, step_rng
 from rnr.training.distributed import DistContext, all_reduce_sum, barrier, shard_clips
 from rnr.training.schedule import warmup_cosine
-
-
-@dataclass(frozen=True)
-class Variant:
-    """One cell of the Weight x PE grid."""
-
-    weight: bool
-    pe: bool
-
-    @property
-    def tag(self) -> str:
-        """``true_true`` etc., as in the metrics keys ``recon.<weight>_<pe>``."""
-        return f"{str(self.weight).lower()}_{str(self.pe).lower()}"
-
-    @property
-    def label(self) -> str:
-        if self.weight and self.pe:
-            return "RNR-Map++"
-        if not self.weight and not self.pe:
-            return "RNR-Map"
-        return "Weight only" if self.weight else "PE only"
-
-
-class RNRMapModel(nn.Module):
-    """Encoder and map-conditioned renderer of one variant."""
-
-    def __init__(self, cfg: ModelConfig, variant: Variant):
-        super().__init__()
-        self.cfg = cfg
-        self.variant = variant
-        self.encoder = MapEncoder(cfg.encoder, weight=variant.weight, pe=variant.pe)
-        self.renderer = MapRenderer(cfg.renderer, cfg.encoder.latent_dim)
-
-    def build_map(self, rgb: torch.Tensor, depth: torch.Tensor, K: torch.Tensor, T_wc: torch.Tensor,
-                  grid: MapGrid) -> tuple[torch.Tensor, torch.Tensor, LocalMaps]:
-        """Map of a batch of frames: rgb [B, 3, H, W] in [0, 1], depth [B, H, W] m, T_wc [B, 4, 4]
-        -> (M [D, U, V], N [U, V], the frames' :class:`LocalMaps`)."""
-        local = register_frames(self.encoder, rgb, depth, K, T_wc, grid, self.cfg.map)
-        S, N = local.S.sum(0), local.N.sum(0)
-        return weighted_map(S, N), N, local
-
-
-def frames_to_tensors(scene: SceneFrames, idx: np.ndarray) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """rgb [B, 3, H, W] in [0, 1], depth [B, H, W] metres, poses [B, 4, 4] (float32) of frames ``idx``."""
-    rgb = torch.from_numpy(scene.rgb[idx]).permute(0, 3, 1, 2).float() / 255.0
-    depth = torch.from_numpy(scene.depth[idx].astype(np.float32) / 1000.0)
-    poses = torch.from_numpy(scene.poses[idx].astype(np.float32))
-    return rgb, depth, poses
 
 
 def sample_clip(n_frames: int, cfg: TrainAutoencoderConfig, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -345,24 +291,6 @@ def training_step(model: RNRMapModel, scenes: Sequence[SceneFrames], cfg: TrainA
                   "psnr": -10.0 * math.log10(max(mse, 1e-10))}
 
 
-def load_split(resized_dir: Path, split: str, cache: int = 0) -> Sequence[SceneFrames]:
-    """Every resized scene of ``split`` (in ``index.json`` order): all read now (``cache`` 0), or a
-    :class:`~rnr.data.store.LazyScenes` that reads them when drawn and keeps ``cache`` in memory."""
-    import json
-
-    index_path = resized_dir / "index.json"
-    try:
-        index = json.loads(index_path.read_text())
-    except FileNotFoundError:
-        raise DataError(f"{index_path}: missing (run the resize stage)") from None
-    paths = [resized_dir / split / s["file"] for s in index["splits"][split]["scenes"]]
-    if not paths:
-        raise DataError(f"{index_path}: split {split} has no scenes")
-    if cache:
-        return LazyScenes(paths, cache)
-    return [load_scene(p) for p in paths]
-
-
 CHECKPOINT_SECTIONS = {"model": ModelConfig, "train": TrainAutoencoderConfig, "data": DataConfig,
                        "synthetic": SyntheticConfig}
 """The config classes of :func:`checkpoint_config`'s sections (saved ones are read with their defaults)."""
@@ -370,8 +298,9 @@ CHECKPOINT_SECTIONS = {"model": ModelConfig, "train": TrainAutoencoderConfig, "d
 
 def checkpoint_config(cfg: Config, variant: Variant) -> dict[str, Any]:
     """What a checkpoint must agree with to be resumed."""
-    return {"seed": cfg.seed, "variant": variant.tag, "model": to_dict(cfg.model),
-            "train": to_dict(cfg.train_autoencoder), "data": to_dict(cfg.data), "synthetic": to_dict(cfg.synthetic)}
+    return {"data_seed": cfg.data_seed, "train_seed": cfg.train_seed, "variant": variant.tag,
+            "model": to_dict(cfg.model), "train": to_dict(cfg.train_autoencoder),
+            "data": to_dict(cfg.data), "synthetic": to_dict(cfg.synthetic)}
 
 
 def parameter_groups(model: RNRMapModel, cfg: TrainAutoencoderConfig) -> list[dict[str, Any]]:
@@ -402,7 +331,7 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
 
     ctx = ctx or DistContext()
     tcfg = cfg.train_autoencoder
-    torch.manual_seed(cfg.seed)  # initial weights
+    torch.manual_seed(cfg.train_seed)  # initial weights
     model = RNRMapModel(cfg.model, variant).to(ctx.device)
     optimizer = torch.optim.Adam(parameter_groups(model, tcfg), lr=tcfg.lr)
     modules = {"model": model}
@@ -430,7 +359,7 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
     bar = tqdm(range(start, end), desc=f"train {variant.tag}", unit="step", initial=start, total=tcfg.steps,
                disable=not ctx.is_main)
     for step in bar:
-        loss, stats = training_step(model, scenes, tcfg, cfg.seed, step, ctx, forward)
+        loss, stats = training_step(model, scenes, tcfg, cfg.train_seed, step, ctx, forward)
         # a function of the step only, so a resumed run continues the same schedule; the default (no warm-up,
         # ratio 1) gives exactly 1.0, the constant rate
         scale = warmup_cosine(step, tcfg.steps, tcfg.warmup_steps, tcfg.lr_final_ratio)
@@ -467,35 +396,3 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
         "threads": torch.get_num_threads(),  # CPU reductions (conv / matmul backward) differ in the last bits per count
         "history": history,
     }
-
-
-def save_model(path: Path, model: RNRMapModel, variant: Variant, cfg: ModelConfig) -> None:
-    """Final weights plus the configuration they need (loads with ``weights_only=True``)."""
-    import io
-
-    buf = io.BytesIO()
-    torch.save({"state": model.state_dict(), "variant": variant.tag, "model": to_dict(cfg)}, buf)
-    atomic_write_bytes(path, buf.getvalue())
-
-
-def load_model(path: Path, cfg: ModelConfig, variant: Variant) -> RNRMapModel:
-    """A trained model; refuses weights made for another variant or model configuration."""
-    try:
-        blob = torch.load(path, map_location="cpu", weights_only=True)
-    except FileNotFoundError:
-        raise DataError(f"{path}: no such model (run train_autoencoder)") from None
-    except Exception as err:
-        raise DataError(f"{path}: not a readable model ({err})") from None
-    if blob.get("variant") != variant.tag:
-        raise DataError(f"{path}: weights of variant {blob.get('variant')}, expected {variant.tag}")
-    try:  # a model saved before a key existed was made with that key's default
-        theirs = to_dict(section_from_dict(ModelConfig, blob.get("model") or {}, "model"))
-    except ConfigError as err:
-        raise DataError(f"{path}: made with a model configuration this version cannot read ({err})") from None
-    if theirs != to_dict(cfg):
-        keys = differing_keys(theirs, to_dict(cfg), "model")
-        raise DataError(f"{path}: made with a different model configuration ({', '.join(keys)})")
-    model = RNRMapModel(cfg, variant)
-    model.load_state_dict(blob["state"])
-    model.eval()
-    return model

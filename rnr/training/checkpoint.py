@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from rnr.config import ConfigError, section_from_dict, to_dict
+from rnr.config import ConfigError, differing_keys, section_from_dict, to_dict
 from rnr.errors import DataError
 from rnr.io.atomic import atomic_write_bytes
 
@@ -75,20 +75,6 @@ def normalised_sections(path: Path, saved: dict[str, Any], sections: dict[str, t
             except ConfigError as err:
                 raise DataError(f"{path}: made with a configuration this version cannot read ({err})") from None
     return out
-
-
-def differing_keys(saved: Any, expected: Any, prefix: str = "") -> list[str]:
-    """Dotted keys whose values differ between two nested mappings (``train.lr``, ``model.map.size``)."""
-    if not (isinstance(saved, dict) and isinstance(expected, dict)):
-        return [] if saved == expected else [prefix or "(the whole configuration)"]
-    keys: list[str] = []
-    for k in sorted(set(saved) | set(expected), key=str):
-        name = f"{prefix}.{k}" if prefix else str(k)
-        if k not in saved or k not in expected:
-            keys.append(name)
-        else:
-            keys.extend(differing_keys(saved[k], expected[k], name))
-    return keys
 
 
 def restore(blob: dict[str, Any], modules: dict[str, torch.nn.Module], optimizer: torch.optim.Optimizer) -> None:

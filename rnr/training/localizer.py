@@ -35,7 +35,6 @@ depend on the number of processes (up to float summation order).  Only rank 0 wr
 from __future__ import annotations
 
 import dataclasses
-import io
 import math
 import time
 from collections.abc import Sequence
@@ -49,24 +48,30 @@ from torch import Tensor
 from torch.nn.parallel import DistributedDataParallel
 from tqdm import tqdm
 
-from rnr.config import Config, DataConfig, LocalizationConfig, MapConfig, ModelConfig, SyntheticConfig, to_dict
+from rnr.config import (
+    Config,
+    DataConfig,
+    LocalizerConfig,
+    MapConfig,
+    ModelConfig,
+    SyntheticConfig,
+    TrainLocalizerConfig,
+    to_dict,
+)
 from rnr.data.store import SceneFrames
 from rnr.device import resolve_device
 from rnr.errors import DataError
-from rnr.io.atomic import atomic_write_bytes
 from rnr.localization.heatmap import Heatmap
-from rnr.localization.net import KeyMap, LocalizationNet
+from rnr.localization.net import KeyMap, LocalizationNet, save_localizer
 from rnr.localization.pose import camera_tilt, planar_pose
 from rnr.localization.query import query_map
 from rnr.mapping import GlobalMap, MapEncoder, grid_for_scene, register_frames
-from rnr.training.autoencoder import Variant, frames_to_tensors, load_model
+from rnr.model import Variant, frames_to_tensors, load_model
 from rnr.training.checkpoint import load_checkpoint, restore, save_checkpoint, step_rng
 from rnr.training.distributed import DistContext, all_reduce_sum, barrier, shard_range
 from rnr.training.schedule import warmup_cosine
 
 METHODS = ("rnr_map", "proposed")
-ARCHITECTURE = ("window", "rotations", "feature_dim", "unet_width", "unet_levels", "head_width", "rotate_features")
-"""The localization fields a trained net's shape depends on (a saved net must agree with them)."""
 
 
 def method_variant(cfg: Config, method: str) -> tuple[Variant, str]:
@@ -74,7 +79,7 @@ def method_variant(cfg: Config, method: str) -> tuple[Variant, str]:
     if method == "rnr_map":
         return Variant(weight=False, pe=False), "plain"
     if method == "proposed":
-        return Variant(weight=cfg.weight, pe=cfg.pe), cfg.localization.proposed_rotation
+        return Variant(weight=cfg.weight, pe=cfg.pe), cfg.localizer.proposed_rotation
     raise ValueError(f"unknown localizer method {method!r}; expected one of {METHODS}")
 
 
@@ -173,14 +178,14 @@ def rotate_xya(xya: np.ndarray, theta: float) -> np.ndarray:
 @torch.no_grad()
 def prepare_scene(encoder: MapEncoder, scene: SceneFrames, cfg: Config, rng: np.random.Generator) -> SceneData:
     """Key map, query pool and held-out queries of one scene (frozen encoder; tensors on its device)."""
-    lc, map_cfg = cfg.localization, cfg.model.map
+    lc, tl, map_cfg = cfg.localizer, cfg.train_localizer, cfg.model.map
     map_frames = _map_frames(scene)
     key_M, key_N, origin_xy, cell_size = _key_map(encoder, scene, scene.poses, map_cfg, map_frames)
     candidates = np.setdiff1d(usable_frames(scene, map_cfg.max_depth_m), map_frames)
     candidates = rng.permutation(candidates)
-    n_eval = min(lc.eval_queries, len(candidates) // 2)
+    n_eval = min(tl.eval_queries, len(candidates) // 2)
     held_out, rest = candidates[:n_eval], candidates[n_eval:]
-    pool = np.sort(rest if lc.query_pool == 0 else rest[:lc.query_pool])
+    pool = np.sort(rest if tl.query_pool == 0 else rest[:tl.query_pool])
     if len(pool) == 0:
         raise DataError(f"scene {scene.name}: no frame with a pose and depth left for training queries")
     qM, qN = _query_maps(encoder, scene, pool, lc.window, map_cfg)
@@ -300,7 +305,7 @@ class StepForward(torch.nn.Module):
         return key, self.net.log_heatmap_box(key, M_q, N_q)  # outside the box: -inf, no loss
 
 
-def training_step(net: LocalizationNet, data: list[SceneData], lc: LocalizationConfig, seed: int,
+def training_step(net: LocalizationNet, data: list[SceneData], tl: TrainLocalizerConfig, seed: int,
                   step: int, ctx: DistContext | None = None,
                   forward: torch.nn.Module | None = None) -> tuple[Tensor, dict[str, float]]:
     """This process's loss of one step (deterministic given ``(seed, step)``) and the step's statistics.
@@ -312,16 +317,16 @@ def training_step(net: LocalizationNet, data: list[SceneData], lc: LocalizationC
     forward = forward or StepForward(net)
     rng, _ = step_rng(seed, step, stream=4)
     sd = data[int(rng.integers(0, len(data)))]
-    du, dv = (int(x) for x in rng.integers(-lc.origin_shift_cells, lc.origin_shift_cells + 1, 2))
+    du, dv = (int(x) for x in rng.integers(-tl.origin_shift_cells, tl.origin_shift_cells + 1, 2))
     M, N = shift_map(sd.key_M, sd.key_N, du, dv)
     origin = (sd.origin_xy[0] + du * sd.cell_size, sd.origin_xy[1] + dv * sd.cell_size)
-    pick = rng.choice(len(sd.query_M), size=lc.batch, replace=len(sd.query_M) < lc.batch)
+    pick = rng.choice(len(sd.query_M), size=tl.batch, replace=len(sd.query_M) < tl.batch)
     if ctx.is_distributed:
-        pick = pick[slice(*shard_range(lc.batch, ctx.rank, ctx.world_size))]
+        pick = pick[slice(*shard_range(tl.batch, ctx.rank, ctx.world_size))]
     key, log_prob = forward(M, N, origin, sd.cell_size, sd.query_M[pick], sd.query_N[pick])
     box_origin = (origin[0] + key.box[0] * sd.cell_size, origin[1] + key.box[1] * sd.cell_size)
     target = pose_target(sd.query_xya[pick], box_origin, sd.cell_size, tuple(log_prob.shape[1:]),
-                         lc.target_sigma_cells).to(log_prob.device)
+                         tl.target_sigma_cells).to(log_prob.device)
     top1 = top1_within(log_prob, sd.query_xya[pick], box_origin, sd.cell_size)
     if not ctx.is_distributed:
         loss, used = heatmap_loss(log_prob, target)
@@ -331,7 +336,7 @@ def training_step(net: LocalizationNet, data: list[SceneData], lc: LocalizationC
                             ctx)
     all_used = int(round(float(totals[1])))
     loss = ce_sum * (ctx.world_size / max(all_used, 1))
-    return loss, {"loss": float(totals[0]) / all_used if all_used else 0.0, "top1_1m": float(totals[2]) / lc.batch,
+    return loss, {"loss": float(totals[0]) / all_used if all_used else 0.0, "top1_1m": float(totals[2]) / tl.batch,
                   "used": all_used}
 
 
@@ -353,16 +358,17 @@ def evaluate(net: LocalizationNet, data: list[SceneData]) -> dict[str, float]:
             "heldout_top1_0.5m": round(float(h05.mean()), 4)}
 
 
-CHECKPOINT_SECTIONS = {"model": ModelConfig, "localization": LocalizationConfig, "data": DataConfig,
-                       "synthetic": SyntheticConfig}
+CHECKPOINT_SECTIONS = {"model": ModelConfig, "localizer": LocalizerConfig, "train_localizer": TrainLocalizerConfig,
+                       "data": DataConfig, "synthetic": SyntheticConfig}
 """The config classes of :func:`checkpoint_config`'s sections (saved ones are read with their defaults)."""
 
 
 def checkpoint_config(cfg: Config, method: str) -> dict[str, Any]:
     variant, rotation = method_variant(cfg, method)
-    return {"seed": cfg.seed, "method": method, "variant": variant.tag, "rotation": rotation,
-            "model": to_dict(cfg.model), "localization": to_dict(cfg.localization), "data": to_dict(cfg.data),
-            "synthetic": to_dict(cfg.synthetic)}
+    return {"data_seed": cfg.data_seed, "train_seed": cfg.train_seed, "method": method, "variant": variant.tag,
+            "rotation": rotation, "model": to_dict(cfg.model), "localizer": to_dict(cfg.localizer),
+            "train_localizer": to_dict(cfg.train_localizer),
+            "data": to_dict(cfg.data), "synthetic": to_dict(cfg.synthetic)}
 
 
 def train_localizer(cfg: Config, method: str, scenes: Sequence[SceneFrames], encoder: MapEncoder, model_path: Path,
@@ -370,13 +376,13 @@ def train_localizer(cfg: Config, method: str, scenes: Sequence[SceneFrames], enc
                     ctx: DistContext | None = None) -> dict[str, Any]:
     """Train one localizer on ``scenes`` with the frozen ``encoder``; resume from a compatible checkpoint.
 
-    Writes ``model_path`` when all ``localization.steps`` are done; returns a summary with the history.
+    Writes ``model_path`` when all ``train_localizer.steps`` are done; returns a summary with the history.
     ``stop_after`` ends the run after that many steps (tests use it to simulate a kill).  Runs on
     ``cfg.device`` (``auto``: a GPU when present); the saved weights are the same either way up to float
     tolerance, and load on any device.  ``ctx`` (:func:`rnr.training.distributed.distributed`): this process's
     rank and device under torchrun; every process returns the same summary and only rank 0 writes files.
     """
-    lc = cfg.localization
+    lc, tl = cfg.localizer, cfg.train_localizer
     device = ctx.device if ctx is not None else resolve_device(cfg.device)
     ctx = ctx or DistContext(device=device)
     say = print if ctx.is_main else (lambda *_: None)
@@ -386,16 +392,16 @@ def train_localizer(cfg: Config, method: str, scenes: Sequence[SceneFrames], enc
                          f"pe={encoder.pe}")
     encoder = encoder.to(device).eval().requires_grad_(False)
     t_prep = time.perf_counter()
-    prep_rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 4, 0]))
-    turns = [2 * math.pi * k / lc.key_rotations for k in range(1, lc.key_rotations)]
+    prep_rng = np.random.default_rng(np.random.SeedSequence([cfg.train_seed, 4, 0]))
+    turns = [2 * math.pi * k / tl.key_rotations for k in range(1, tl.key_rotations)]
     data, train_data = [], []
     for s in tqdm(scenes, desc=f"prepare {method}", unit="scene", disable=not ctx.is_main):
         data.append(prepare_scene(encoder, s, cfg, prep_rng))
         train_data += [data[-1]] + [rotated_scene(encoder, s, data[-1], t, cfg.model.map) for t in turns]
     prep_seconds = time.perf_counter() - t_prep
-    torch.manual_seed(cfg.seed)
+    torch.manual_seed(cfg.train_seed)
     net = LocalizationNet(lc, encoder.latent_dim, rotation).to(device)
-    optimizer = torch.optim.Adam(net.parameters(), lr=lc.lr)
+    optimizer = torch.optim.Adam(net.parameters(), lr=tl.lr)
     modules = {"net": net}
     ck_cfg = checkpoint_config(cfg, method)
     history: list[dict[str, float]] = []
@@ -409,40 +415,40 @@ def train_localizer(cfg: Config, method: str, scenes: Sequence[SceneFrames], enc
             restore(blob, modules, optimizer)  # load_state_dict copies the CPU-read state onto the net's device
             start, history = blob["step"], blob["history"]
             say(f"train_localizer[{method}]: resuming from step {start} ({checkpoint_path})")
-    end = lc.steps if stop_after is None else min(lc.steps, start + stop_after)
-    warmup = min(lc.warmup_steps, lc.steps // 4)
+    end = tl.steps if stop_after is None else min(tl.steps, start + stop_after)
+    warmup = min(tl.warmup_steps, tl.steps // 4)
     t0 = time.perf_counter()
     forward: torch.nn.Module = StepForward(net)
     if ctx.is_distributed:
         forward = DistributedDataParallel(forward, device_ids=None)
-    bar = tqdm(range(start, end), desc=f"train localizer {method}", unit="step", initial=start, total=lc.steps,
+    bar = tqdm(range(start, end), desc=f"train localizer {method}", unit="step", initial=start, total=tl.steps,
                disable=not ctx.is_main)
     for step in bar:
         net.train()
-        loss, stats = training_step(net, train_data, lc, cfg.seed, step, ctx, forward)
+        loss, stats = training_step(net, train_data, tl, cfg.train_seed, step, ctx, forward)
         if not torch.isfinite(loss):
             raise FloatingPointError(f"train_localizer[{method}]: loss is {float(loss)} at step {step}")
-        lr = lc.lr * warmup_cosine(step, lc.steps, warmup, lc.lr_final_ratio)
+        lr = tl.lr * warmup_cosine(step, tl.steps, warmup, tl.lr_final_ratio)
         for group in optimizer.param_groups:
             group["lr"] = lr
         optimizer.zero_grad(set_to_none=True)
         if stats["used"] > 0 or ctx.is_distributed:  # every process joins DDP's reduction
             loss.backward()
         if stats["used"] > 0:
-            if lc.grad_clip > 0:
-                stats["grad_norm"] = float(torch.nn.utils.clip_grad_norm_(net.parameters(), lc.grad_clip))
+            if tl.grad_clip > 0:
+                stats["grad_norm"] = float(torch.nn.utils.clip_grad_norm_(net.parameters(), tl.grad_clip))
             optimizer.step()
         stats["lr"] = lr
-        if lc.validate_every and (step + 1) % lc.validate_every == 0 and step + 1 < lc.steps:
+        if tl.validate_every and (step + 1) % tl.validate_every == 0 and step + 1 < tl.steps:
             net.eval()
             stats.update({k: v for k, v in evaluate(net, data).items() if k != "heldout_queries"})
         history.append({"step": step, **stats})
         if step % 10 == 0:
             bar.set_postfix(loss=f"{stats['loss']:.3f}", top1=f"{stats['top1_1m']:.2f}")
-        if ctx.is_main and ((step + 1) % lc.checkpoint_every == 0 or step + 1 == end):
+        if ctx.is_main and ((step + 1) % tl.checkpoint_every == 0 or step + 1 == end):
             save_checkpoint(checkpoint_path, step + 1, modules, optimizer, history, ck_cfg)
     seconds = time.perf_counter() - t0
-    finished = end == lc.steps
+    finished = end == tl.steps
     if finished and ctx.is_main:
         save_localizer(model_path, net, method, variant, lc)
     barrier(ctx)  # the files exist before any process returns
@@ -457,7 +463,7 @@ def train_localizer(cfg: Config, method: str, scenes: Sequence[SceneFrames], enc
         "first_loss": round(float(np.mean([h["loss"] for h in head])), 5) if history else float("nan"),
         "final_loss": round(float(np.mean([h["loss"] for h in tail])), 5) if history else float("nan"),
         "train_top1_1m": round(float(np.mean([h["top1_1m"] for h in tail])), 4) if history else float("nan"),
-        "skipped_queries": int(sum(lc.batch - h["used"] for h in history)),
+        "skipped_queries": int(sum(tl.batch - h["used"] for h in history)),
         "history": history,
     }
     if finished:
@@ -466,66 +472,9 @@ def train_localizer(cfg: Config, method: str, scenes: Sequence[SceneFrames], enc
     return summary
 
 
-# ---------------------------------------------------------------------------------------------- model files
-
-
-def save_localizer(path: Path, net: LocalizationNet, method: str, variant: Variant, lc: LocalizationConfig) -> None:
-    """Final weights and what they need (loads with ``weights_only=True``), written atomically."""
-    buf = io.BytesIO()
-    state = {k: v.detach().cpu() for k, v in net.state_dict().items()}
-    torch.save({"state": state, "method": method, "variant": variant.tag, "rotation": net.rotation,
-                "latent_dim": net.latent_dim, "architecture": {k: getattr(lc, k) for k in ARCHITECTURE}}, buf)
-    atomic_write_bytes(path, buf.getvalue())
-
-
-def load_localization_net(path: Path, lc: LocalizationConfig) -> tuple[LocalizationNet, dict[str, Any]]:
-    """A trained net and its file's header (method, variant, rotation); refuses another architecture."""
-    try:
-        blob = torch.load(path, map_location="cpu", weights_only=True)
-    except FileNotFoundError:
-        raise DataError(f"{path}: no such localizer (run train_localizer)") from None
-    except Exception as err:
-        raise DataError(f"{path}: not a readable localizer ({err})") from None
-    if not isinstance(blob, dict) or "state" not in blob or "architecture" not in blob:
-        raise DataError(f"{path}: not a localizer of this project")
-    ours = {k: getattr(lc, k) for k in ARCHITECTURE}
-    diffs = [f"localization.{k}: saved {blob['architecture'].get(k)!r}, configured {v!r}" for k, v in ours.items()
-             if blob["architecture"].get(k) != v]
-    if diffs:
-        raise DataError(f"{path}: trained with another localizer architecture ({'; '.join(diffs)})")
-    net = LocalizationNet(lc, int(blob["latent_dim"]), blob["rotation"])
-    net.load_state_dict(blob["state"])
-    net.eval()
-    return net, {k: blob[k] for k in ("method", "variant", "rotation", "latent_dim")}
-
-
 def load_encoder(cfg: Config, method: str, models_dir: Path = Path("models/autoencoder")) -> MapEncoder:
     """The frozen encoder of a method's autoencoder variant."""
     variant, _ = method_variant(cfg, method)
     encoder = load_model(autoencoder_path(cfg, method, models_dir), cfg.model, variant).encoder
     return encoder.eval().requires_grad_(False)
 
-
-def plot_localizer_curves(history: list[dict[str, float]], path: Path, title: str) -> None:
-    """Loss and top-1 accuracy within 1 m (per batch, and on the held-out queries where validated) against the step."""
-    from rnr.reporting.figures import plt, save_figure
-
-    steps = np.array([h["step"] for h in history])
-    fig, axes = plt.subplots(1, 2, figsize=(10, 3.4))
-    for ax, key, label in ((axes[0], "loss", "cross-entropy"), (axes[1], "top1_1m", "batch top-1 within 1 m")):
-        values = np.array([h[key] for h in history], dtype=np.float64)
-        window = max(1, len(values) // 25)
-        ax.plot(steps, values, color="#bbbbbb", lw=0.8, label="per step")
-        if len(values) >= window > 1:
-            smooth = np.convolve(values, np.ones(window) / window, mode="valid")
-            ax.plot(steps[window - 1:], smooth, color="#d62728", lw=1.8, label=f"mean of {window}")
-        if key == "top1_1m":
-            val = [(h["step"], h["heldout_top1_1m"]) for h in history if "heldout_top1_1m" in h]
-            if val:
-                ax.plot(*zip(*val, strict=True), "o-", color="#1f77b4", lw=1.4, ms=4, label="held-out queries")
-        ax.set_xlabel("step")
-        ax.set_ylabel(label)
-        ax.grid(alpha=0.3)
-        ax.legend(loc="best", fontsize=8)
-    fig.suptitle(title, fontsize=10)
-    save_figure(fig, path)

@@ -5,7 +5,7 @@ import torch
 
 from rnr.baselines.correlation_optim import CorrelationThenOptim
 from rnr.baselines.optim_tracking import OptimTracking
-from rnr.config import EncoderConfig, LocalizationConfig, MapConfig, OptimConfig
+from rnr.config import EncoderConfig, LocalizerConfig, MapConfig, OptimConfig
 from rnr.localization.localizer import CorrelationLocalizer
 from rnr.localization.net import LocalizationNet
 from rnr.localization.pose import body_delta, camera_tilt, planar_pose
@@ -23,7 +23,7 @@ def _correlation(fit):
         local = register_frames(encoder, rgb, torch.from_numpy(np.asarray(fit.depth, np.float32)),
                                 torch.from_numpy(fit.K).float(), torch.from_numpy(fit.poses).float(), grid, cfg)
     gmap.add(local.S, local.N)
-    lc = LocalizationConfig(window=12, rotations=8, feature_dim=4, unet_width=4, unet_levels=2, head_width=2)
+    lc = LocalizerConfig(window=12, rotations=8, feature_dim=4, unet_width=4, unet_levels=2, head_width=2)
     return CorrelationLocalizer(encoder, LocalizationNet(lc, 4, "plain").eval(), gmap, fit.K, lc)
 
 

@@ -62,7 +62,7 @@ def test_lazy_scenes_read_on_demand_and_keep_only_their_cache(tmp_path):
 def test_load_split_lazily_gives_the_same_scenes(tmp_path):
     import json
 
-    from rnr.training.autoencoder import load_split
+    from rnr.data.store import load_split
 
     (tmp_path / "train").mkdir()
     files = []

@@ -7,7 +7,7 @@ import torch
 from rnr.config import from_dict
 from rnr.evaluation.fixture_recon import load_real_scene, recon_on_scene
 from rnr.evaluation.recon import LpipsMetric
-from rnr.training.autoencoder import RNRMapModel, Variant
+from rnr.model import RNRMapModel, Variant
 
 TINY = {"model": {"map": {"size": 48}, "encoder": {"width": 8, "latent_dim": 4, "pe_bands": 2},
                   "renderer": {"layers": 2, "width": 16, "pe_bands": 2, "samples": 8}}}

@@ -9,7 +9,7 @@ from rnr.evaluation.colour_probe import scene_colour_r2
 from rnr.evaluation.height_share import scene_height_share
 from rnr.evaluation.pe_ablation import pe_channel_mask
 from rnr.mapping.encoder import MapEncoder
-from rnr.training.autoencoder import RNRMapModel, Variant
+from rnr.model import RNRMapModel, Variant
 from tests.conftest import tiny_room
 
 CFG = from_dict({"model": {"map": {"size": 48}, "encoder": {"width": 8, "latent_dim": 8, "pe_bands": 2},

@@ -15,14 +15,14 @@ from rnr.localization.net import LocalizationNet
 from rnr.localization.particle_filter import cluster_pose_stats
 from rnr.localization.pose import camera_tilt, planar_pose
 from rnr.mapping import GlobalMap, grid_for_scene, register_frames
-from rnr.training.autoencoder import RNRMapModel, Variant, frames_to_tensors
+from rnr.model import RNRMapModel, Variant, frames_to_tensors
 from tests.conftest import tiny_room
 
 TINY = {
     "model": {"map": {"size": 48}, "encoder": {"width": 8, "latent_dim": 4, "pe_bands": 2},
               "renderer": {"layers": 2, "width": 16, "pe_bands": 2, "samples": 8}},
-    "localization": {"window": 12, "rotations": 8, "feature_dim": 4, "unet_width": 4, "unet_levels": 1,
-                     "head_width": 2, "frame_stride": 2, "baseline_max_frames": 3},
+    "localizer": {"window": 12, "rotations": 8, "feature_dim": 4, "unet_width": 4, "unet_levels": 1, "head_width": 2},
+    "eval_localization": {"frame_stride": 2, "baseline_max_frames": 3},
     "particle_filter": {"particles": 64},
     "loc_nerf": {"max_particles": 16, "min_particles": 8, "batch_pixels": 8},
     "optim": {"iterations": 2},
@@ -38,7 +38,7 @@ def setup():
     for key, variant, rotation in (("rnr_map", Variant(False, False), "plain"),
                                    ("proposed", Variant(True, True), "weighted")):
         models[key] = RNRMapModel(cfg.model, variant).eval()
-        nets[key] = LocalizationNet(cfg.localization, 4, rotation).eval()
+        nets[key] = LocalizationNet(cfg.localizer, 4, rotation).eval()
     maps = []
     for scene in scenes:
         grid = grid_for_scene(scene.poses, cfg.model.map)
@@ -58,7 +58,7 @@ def test_every_method_runs_on_the_scene_frames_and_the_baselines_on_their_share(
     cfg, scenes, models, nets, maps = setup
     res = evaluate_scene(cfg, scenes[0], 0, models, maps[0], nets, with_example=True)
     assert set(res.records) == set(ALL_METHODS)
-    n = len(range(0, len(scenes[0]), cfg.localization.frame_stride))
+    n = len(range(0, len(scenes[0]), cfg.eval_localization.frame_stride))
     for m in ("rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf", "rnr_map_pp_pf_cluster"):
         assert [r.frame for r in res.records[m]] == list(range(0, len(scenes[0]), 2))
     assert len(res.records["loc_nerf"]) == len(res.records["rnr_map_optim"]) == res.baseline_frames == min(n, 3)
@@ -76,7 +76,7 @@ def test_assembled_table_pools_frames_and_repeats_on_the_baselines_frames(setup)
         assert out["localization"][m]["e_dist"] == pytest.approx(np.mean([r.e_dist for r in pooled]))
         assert out["details"][m]["frames"] == len(pooled)
     base = [r for res in results for r in res.records["rnr_map_pp_pf"][:res.baseline_frames]]
-    assert out["same_frames_as_baselines"]["rnr_map_pp_pf"] == summarise(base, cfg.localization.success_m)
+    assert out["same_frames_as_baselines"]["rnr_map_pp_pf"] == summarise(base, cfg.eval_localization.success_m)
     assert out["same_frames_as_baselines"]["loc_nerf"]["frames"] == out["details"]["loc_nerf"]["frames"]
     assert set(out["per_scene"]) == {s.name for s in scenes} and len(out["kidnapping"]["scenes"]) == 2
     pp, pf = out["details"]["rnr_map_pp"]["e_dist"], out["details"]["rnr_map_pp_pf"]["e_dist"]
@@ -110,13 +110,13 @@ def test_the_cluster_row_reads_out_the_same_filter_as_the_mean_row(setup):
     is the heaviest cluster of a default filter's particles, stepped beside it, at that frame."""
     cfg, scenes, models, nets, maps = setup
     assert cfg.particle_filter.estimate == "mean"
-    scene, lc, pf = scenes[0], cfg.localization, cfg.particle_filter
+    scene, lc, ev, pf = scenes[0], cfg.localizer, cfg.eval_localization, cfg.particle_filter
     res = evaluate_scene(cfg, scene, 0, models, maps[0], nets)
-    frames = evaluation_frames(scene, lc.frame_stride, lc.max_frames)
-    odo = noisy_odometry(planar_pose(scene.poses[frames]), lc.odometry_noise_xy, lc.odometry_noise_yaw_deg,
-                         np.random.default_rng([cfg.seed, 0]))
+    frames = evaluation_frames(scene, ev.frame_stride, ev.max_frames)
+    odo = noisy_odometry(planar_pose(scene.poses[frames]), ev.odometry_noise_xy, ev.odometry_noise_yaw_deg,
+                         np.random.default_rng([cfg.data_seed, 0]))
     loc = CorrelationLocalizer(models["proposed"].encoder, nets["proposed"], maps[0]["proposed"], scene.K, lc, pf,
-                               seed=cfg.seed)
+                               seed=cfg.data_seed)
     loc.reset(None)
     for k, (i, mean_rec, cluster_rec) in enumerate(zip(frames, res.records["rnr_map_pp_pf"],
                                                        res.records["rnr_map_pp_pf_cluster"], strict=True)):

@@ -8,7 +8,7 @@ from rnr.evaluation.pe_ablation import MASKS, evaluate_masks, masked_position, p
 from rnr.evaluation.recon import build_scene_map
 from rnr.mapping.encoder import MapEncoder
 from rnr.mapping.positional import gamma_channels_first
-from rnr.training.autoencoder import RNRMapModel, Variant
+from rnr.model import RNRMapModel, Variant
 from tests.reliability.tiny_project import TINY_PARAMS, tiny_frames
 
 

@@ -4,7 +4,7 @@ import torch
 
 from rnr.config import from_dict
 from rnr.evaluation.recon import build_scene_map
-from rnr.training.autoencoder import RNRMapModel, Variant
+from rnr.model import RNRMapModel, Variant
 from tests.reliability.tiny_project import TINY_PARAMS, tiny_frames
 
 

@@ -16,7 +16,8 @@ from rnr.evaluation.training_length import (
     summarise_lengths,
     train_with_snapshots,
 )
-from rnr.training.autoencoder import Variant, load_model, train_autoencoder
+from rnr.model import Variant, load_model
+from rnr.training.autoencoder import train_autoencoder
 from tests.conftest import tiny_room
 from tests.training.test_autoencoder import TINY as AUTOENCODER_TINY
 

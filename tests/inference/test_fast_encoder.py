@@ -67,7 +67,7 @@ def test_an_unknown_dtype_is_refused():
 
 def _tiny_model(inference):
     from rnr.config import from_dict
-    from rnr.training.autoencoder import RNRMapModel, Variant
+    from rnr.model import RNRMapModel, Variant
     from tests.reliability.tiny_project import TINY_PARAMS
 
     cfg = from_dict({**TINY_PARAMS, "inference": inference})

@@ -6,20 +6,19 @@ import numpy as np
 import pytest
 import torch
 
-from rnr.config import EncoderConfig, LocalizationConfig, MapConfig, ParticleFilterConfig, SyntheticConfig
+from rnr.config import EncoderConfig, LocalizerConfig, MapConfig, ParticleFilterConfig, SyntheticConfig
 from rnr.data.synthetic import intrinsics_matrix, make_scene, make_trajectory
 from rnr.errors import DataError
 from rnr.localization.api import Localizer
 from rnr.localization.heatmap import Heatmap
 from rnr.localization.localizer import CorrelationLocalizer, load_localizer
-from rnr.localization.net import LocalizationNet
+from rnr.localization.net import LocalizationNet, save_localizer
 from rnr.localization.pose import apply_delta, body_delta, camera_tilt, planar_pose
 from rnr.mapping import GlobalMap, MapEncoder, grid_for_scene, register_frames
-from rnr.training.autoencoder import Variant
-from rnr.training.localizer import save_localizer
+from rnr.model import Variant
 
 CAM = SyntheticConfig(width=40, height=30, fx=32.0, fy=32.0, cx=19.5, cy=14.5, frames_per_scene=8, max_rooms=1)
-LOC = LocalizationConfig(window=12, rotations=8, feature_dim=4, unet_width=4, unet_levels=2, head_width=2)
+LOC = LocalizerConfig(window=12, rotations=8, feature_dim=4, unet_width=4, unet_levels=2, head_width=2)
 MAP = MapConfig(size=48)
 
 

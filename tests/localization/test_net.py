@@ -6,10 +6,10 @@ import math
 import pytest
 import torch
 
-from rnr.config import LocalizationConfig
+from rnr.config import LocalizerConfig
 from rnr.localization.net import LocalizationNet, search_area
 
-TINY = LocalizationConfig(window=12, rotations=8, feature_dim=4, unet_width=4, unet_levels=2, head_width=2)
+TINY = LocalizerConfig(window=12, rotations=8, feature_dim=4, unet_width=4, unet_levels=2, head_width=2)
 
 
 def _key(U=64, seed=0, D=5):

@@ -8,7 +8,7 @@ import torch
 from rnr.config import (
     BagsConfig,
     EncoderConfig,
-    LocalizationConfig,
+    LocalizerConfig,
     MapConfig,
     NavigationConfig,
     ParticleFilterConfig,
@@ -115,7 +115,7 @@ def test_replaying_an_episode_bag_reproduces_the_online_estimates(lab, tmp_path,
         local = register_frames(encoder, rgb, depth, torch.from_numpy(robot.K).float(),
                                 torch.from_numpy(poses).float(), grid, map_cfg)
     gmap.add(local.S, local.N)
-    loc_cfg = LocalizationConfig(window=12, rotations=8, feature_dim=4, unet_width=4, unet_levels=2, head_width=2)
+    loc_cfg = LocalizerConfig(window=12, rotations=8, feature_dim=4, unet_width=4, unet_levels=2, head_width=2)
     net = LocalizationNet(loc_cfg, 4, "weighted").eval()
 
     def localizer():

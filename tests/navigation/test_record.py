@@ -95,7 +95,7 @@ def test_bag_frames_build_a_map_with_existing_code(recorded):
     import torch
 
     from rnr.evaluation.recon import build_scene_map
-    from rnr.training.autoencoder import RNRMapModel, Variant
+    from rnr.model import RNRMapModel, Variant
 
     cfg, out, _ = recorded
     torch.manual_seed(0)

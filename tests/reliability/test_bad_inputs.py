@@ -26,7 +26,8 @@ from rnr.data.store import save_scene
 from rnr.errors import DataError
 from rnr.mapping import GlobalMap, MapEncoder, MapGrid, register_frames
 from rnr.mapping.fusion import MapConfigError, load_map
-from rnr.training.autoencoder import RNRMapModel, Variant, checkpoint_config, load_model, save_model
+from rnr.model import RNRMapModel, Variant, load_model, save_model
+from rnr.training.autoencoder import checkpoint_config
 from rnr.training.checkpoint import load_checkpoint, save_checkpoint
 from tests.reliability.tiny_project import TINY_PARAMS, make_project, run_stage, tiny_frames
 

@@ -6,7 +6,8 @@ import torch
 
 from rnr.config import from_dict
 from rnr.evaluation.recon import LpipsMetric, build_scene_map, evaluate_scene
-from rnr.training.autoencoder import Variant, load_model, train_autoencoder
+from rnr.model import Variant, load_model
+from rnr.training.autoencoder import train_autoencoder
 from tests.reliability.tiny_project import TINY_PARAMS, tiny_frames
 
 TIMES = ("seconds", "seconds_per_step", "freg_ms_median")

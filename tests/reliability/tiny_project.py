@@ -19,7 +19,7 @@ from rnr.data.synthetic import intrinsics_matrix, make_scene, make_trajectory
 from tests.conftest import REPO
 
 TINY_PARAMS = {
-    "seed": 0,  # as in the shipped params.yaml: ruamel reads a 0 as its own ScalarInt (a resume once broke on it)
+    "data_seed": 0,  # as in the shipped params.yaml: ruamel reads a 0 as its own ScalarInt (a resume once broke on it)
     "device": "cpu",
     "model": {"map": {"size": 48}, "encoder": {"width": 8, "latent_dim": 8, "pe_bands": 2},
               "renderer": {"layers": 2, "width": 16, "pe_bands": 2, "samples": 8}},

@@ -104,10 +104,10 @@ def build(root: Path, proposed="true_true"):
     return report, (root / "reports" / "README.md").read_text()
 
 
-def test_every_stage_lands_in_metrics_json_with_the_headline(tmp_path):
+def test_every_stage_lands_in_details_json_with_the_headline(tmp_path):
     write_inputs(tmp_path)
     build(tmp_path)
-    m = json.loads((tmp_path / "reports/metrics.json").read_text())
+    m = json.loads((tmp_path / "reports/details.json").read_text())
     assert list(m)[0] == "headline"
     assert m["headline"] == {"recon_full_psnr": pytest.approx(19.2), "loc_rr_pf": 0.982,
                              "nav_success": pytest.approx(24 / 32), "loc_ms": 28.7}
@@ -117,7 +117,8 @@ def test_every_stage_lands_in_metrics_json_with_the_headline(tmp_path):
     assert m["navigation"]["rnr_nav"]["laboratory"] == {"success": 0.85, "k": 17, "n": 20}
     assert m["navigation"]["rnr_map_optim"]["total"] == {"success": 0.25, "k": 8, "n": 32}
     assert m["bench"]["scaling"] == {"map_128": 28.7} and "device" not in m["bench"]
-    assert m["stages"] == {"prepare_data": {"seconds": 320.5}, "train_autoencoder_true_true": {"seconds": 397.4}}
+    assert m["stages"] == {"prepare_data": {"seconds": 320.5}, "train_autoencoder_true_true": {"seconds": 397.4},
+                           "replay_jackal": {"seconds": 126.0}}  # replay.json's own time, under its stage
     assert m["recon"]["true_true"]["full"]["psnr"] == pytest.approx(19.2)
 
 
@@ -149,7 +150,7 @@ def test_tables_show_ours_beside_the_paper(tmp_path):
     # README: every table with the paper's numbers, the figure linked relatively, stage times, the data
     assert loc_md.splitlines()[2] in readme and "95.0 (19/20)" in readme and "19.20 (19.11)" in readme
     assert "![" in readme and "](figures/recon_samples.png)" in readme
-    assert "| `train_autoencoder_true_true` | 397.4 |" in readme and "**717.9**" in readme
+    assert "| `train_autoencoder_true_true` | 397.4 |" in readme and "**843.9**" in readme
     assert "| test | synthetic | 1 | 198 | 2 invalid_pose |" in readme
     assert "LPIPS n/a: no lpips" in readme
 
@@ -250,10 +251,11 @@ def test_bad_inputs_name_the_file_and_key(tmp_path, name, data, message):
 def test_render_from_a_metrics_dict_reproduces_the_stage_outputs(tmp_path):
     write_inputs(tmp_path)
     build(tmp_path)
-    metrics = json.loads((tmp_path / "reports/metrics.json").read_text())
+    metrics = json.loads((tmp_path / "reports/details.json").read_text())
     out = tmp_path / "again"
     render_from_metrics(copy.deepcopy(metrics), out, info=RunInfo(profile="default"))
-    assert json.loads((out / "metrics.json").read_text()) == metrics
+    assert json.loads((out / "details.json").read_text()) == metrics
+    assert (out / "metrics.json").read_text() == (tmp_path / "reports/metrics.json").read_text()
     for name in ("localization.tex", "navigation.md", "navigation.tex", "bench.tex", "replay.md"):
         assert (out / "tables" / name).read_text() == (tmp_path / "reports/tables" / name).read_text()
     # notes and the device are not metrics: the re-rendered tables lack only those
@@ -267,6 +269,13 @@ def test_render_from_a_metrics_dict_reproduces_the_stage_outputs(tmp_path):
     assert "50.0 (97.1)" in (tmp_path / "third/tables/localization.md").read_text()
     with pytest.raises(DataError, match="missing section"):
         render_from_metrics({"recon": metrics["recon"]}, tmp_path / "x")
+    # given the headline-only metrics.json, --from-metrics reads the details.json beside it; alone it says so
+    render(tmp_path / "reports/metrics.json", tmp_path / "fourth")
+    assert (tmp_path / "fourth/README.md").is_file()
+    assert (tmp_path / "fourth/tables/localization.tex").read_text() == (out / "tables/localization.tex").read_text()
+    headline_only = json.loads((tmp_path / "reports/metrics.json").read_text())
+    with pytest.raises(DataError, match="headline-only metrics.json; render from the details.json"):
+        render_from_metrics(headline_only, tmp_path / "x")
 
 
 def test_profile_detection_and_param_diffs():
@@ -338,7 +347,7 @@ def test_the_cluster_read_out_row_appears_when_localization_json_has_it(tmp_path
 def test_the_replayed_drives_land_in_metrics_and_the_readme(tmp_path):
     write_inputs(tmp_path)
     _, readme = build(tmp_path)
-    m = json.loads((tmp_path / "reports/metrics.json").read_text())
+    m = json.loads((tmp_path / "reports/details.json").read_text())
     lab = m["replay"]["laboratory"]
     assert lab["localization_pf"] == {"e_dist": 3.78, "e_ori": 12.5, "rr": 0.237, "ms": 51.6, "frames": 300}
     assert lab["localization_nav"]["start_checks"] == 2 and lab["localization_nav"]["start_found_frame"] == 9
@@ -373,7 +382,7 @@ def test_a_replay_without_the_rnr_nav_track_has_two_rows_and_bad_values_name_the
 def test_metrics_without_a_replay_still_render(tmp_path):
     write_inputs(tmp_path)
     build(tmp_path)
-    metrics = json.loads((tmp_path / "reports/metrics.json").read_text())
+    metrics = json.loads((tmp_path / "reports/details.json").read_text())
     del metrics["replay"]
     render_from_metrics(metrics, tmp_path / "old", info=RunInfo(profile="default"))
     assert not (tmp_path / "old/tables/replay.md").exists()
@@ -383,7 +392,7 @@ def test_metrics_without_a_replay_still_render(tmp_path):
 def test_the_failures_headings_land_in_metrics_and_the_readme_and_bad_values_name_the_key(tmp_path):
     write_inputs(tmp_path)
     _, readme = build(tmp_path)
-    m = json.loads((tmp_path / "reports/metrics.json").read_text())
+    m = json.loads((tmp_path / "reports/details.json").read_text())
     assert m["localization_failures"]["rnr_map"] == {"frames": 600, "failures": 83, "near_0": 0.3, "near_90": 0.4,
                                                      "near_180": 0.3, "residual_deg": 4.2}
     assert "| RNR-Map | 83 of 600 | 30 % | 40 % | 30 % | 4.2 |" in readme
@@ -398,14 +407,14 @@ def test_the_failures_headings_land_in_metrics_and_the_readme_and_bad_values_nam
     del data["failure_headings"]
     write_inputs(tmp_path, **{"reports/localization.json": data})
     _, readme = build(tmp_path)
-    assert "localization_failures" not in json.loads((tmp_path / "reports/metrics.json").read_text())
+    assert "localization_failures" not in json.loads((tmp_path / "reports/details.json").read_text())
     assert "How the failed frames are wrong" not in readme
 
 
 def test_the_paired_comparison_lands_in_metrics_and_the_readme_and_bad_values_name_the_key(tmp_path):
     write_inputs(tmp_path)
     _, readme = build(tmp_path)
-    m = json.loads((tmp_path / "reports/metrics.json").read_text())
+    m = json.loads((tmp_path / "reports/details.json").read_text())
     assert m["localization_paired"]["rnr_map_pp_vs_rnr_map"]["only_b"] == 45
     row = "| RNR-Map | 86.1 → 90.2 % | 20 / 45 frames | 0.003 | -0.074 m | 350 of 600 frames | 1.2e-05 |"
     assert row in readme
@@ -438,7 +447,7 @@ def test_the_error_breakdown_lands_in_metrics_and_the_readme_and_bad_values_name
                                "loc_nerf": breakdown_entry()}
     write_inputs(tmp_path, **{"reports/localization.json": data})
     _, readme = build(tmp_path)
-    m = json.loads((tmp_path / "reports/metrics.json").read_text())
+    m = json.loads((tmp_path / "reports/details.json").read_text())
     assert list(m["localization_breakdown"]) == ["rnr_map", "rnr_map_pp_pf"]  # Table II's order; no Loc-NeRF
     assert "scenes" not in m["localization_breakdown"]["rnr_map"]
     row = "| RNR-Map++ w/ PF | 8 of 240 | 0.100 | 30 % | 5 / 20 % | 0.110 / 98.7 | 3 (1) | 4 | 2 |"
@@ -457,5 +466,206 @@ def test_the_error_breakdown_lands_in_metrics_and_the_readme_and_bad_values_name
     del data["error_breakdown"]
     write_inputs(tmp_path, **{"reports/localization.json": data})
     _, readme = build(tmp_path)
-    assert "localization_breakdown" not in json.loads((tmp_path / "reports/metrics.json").read_text())
+    assert "localization_breakdown" not in json.loads((tmp_path / "reports/details.json").read_text())
     assert "Where the distance error comes from" not in readme
+
+
+# --------------------------------------------------------------------------- metrics.json: the headline only
+
+
+def _flat(data, prefix=""):
+    out = {}
+    for k, v in data.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def test_metrics_json_holds_the_headline_numbers_only_under_the_details_keys(tmp_path):
+    loc = localization_json()
+    loc["localization"]["rnr_map_pp_pf_cluster"] = {"e_dist": 0.101, "e_ori": 3.9, "rr": 0.99, "ms": 29.0}
+    write_inputs(tmp_path, **{"reports/localization.json": loc})
+    build(tmp_path)
+    metrics = _flat(json.loads((tmp_path / "reports/metrics.json").read_text()))
+    details = _flat(json.loads((tmp_path / "reports/details.json").read_text()))
+    assert 40 <= len(metrics) <= 80 < len(details)
+    assert all(details[k] == v for k, v in metrics.items())  # the same numbers under the same keys
+    groups = {}
+    for key in metrics:
+        groups.setdefault(key.split(".")[0], set()).add(key.split(".", 1)[1])
+    assert groups["headline"] == {"recon_full_psnr", "loc_rr_pf", "nav_success", "loc_ms"}
+    assert groups["recon"] == {f"{t}.full.{m}" for t in VARIANT_ORDER for m in ("psnr", "ssim")}
+    assert groups["localization"] == {f"{m}.{k}" for m in ("loc_nerf", "rnr_map", "rnr_map_pf", "rnr_map_pp",
+                                                              "rnr_map_pp_pf", "rnr_map_pp_pf_cluster")
+                                      for k in ("e_dist", "e_ori", "rr", "ms")}
+    assert groups["navigation"] == {f"{m}.{e}" for m in ("rnr_nav", "rnr_map_optim")
+                                    for e in ("laboratory.success", "corridor.success", "total.success", "loc_ms")}
+    assert groups["bench"] == {"f_reg_ms", "localization_pf_ms", "loc_nerf_ratio", "optim_ratio"}
+    assert groups["replay"] == {f"{e}.{t}.rr" for e in ("laboratory", "corridor")
+                                for t in ("localization_pf", "localization_correlation", "localization_nav")}
+    assert set(groups) == {"headline", "recon", "localization", "navigation", "bench", "replay"}
+
+
+def _dvc_stages():
+    return yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
+
+
+def _expand(name, stage):
+    """(item name, {placeholder: value}) of every item of a matrix / foreach stage of dvc.yaml."""
+    if "matrix" in stage:
+        return [(f"{name}_{str(w).lower()}_{str(p).lower()}", {"${item.weight}": str(w).lower(),
+                                                             "${item.pe}": str(p).lower()})
+                for w in stage["matrix"]["weight"] for p in stage["matrix"]["pe"]]
+    if "foreach" in stage:
+        return [(f"{name}_{key}", {"${key}": key}) for key in stage["foreach"]]
+    return [(name, {})]
+
+
+def _declared(kind):
+    """Every path of dvc.yaml's ``kind`` (outs / metrics / plots) entries, items expanded, with its options."""
+    out = {}
+    for name, stage in _dvc_stages().items():
+        body = stage.get("do", stage)
+        for _, subst in _expand(name, stage):
+            for entry in body.get(kind, []):
+                path, opts = next(iter(entry.items())) if isinstance(entry, dict) else (entry, {})
+                for k, v in subst.items():
+                    path = path.replace(k, v)
+                out[path] = opts or {}
+    return out
+
+
+def test_dvc_yaml_declares_the_headline_as_its_only_metrics_and_every_report_json_as_an_uncached_out():
+    assert set(_declared("metrics")) == {"reports/metrics.json"}
+    outs = _declared("outs")
+    jsons = [p for p in outs if p.startswith("reports/") and p.endswith(".json")]
+    assert "reports/details.json" in jsons and "reports/localization.json" in jsons
+    assert "reports/stages/train_autoencoder_true_true.json" in jsons and len(jsons) >= 20
+    assert all(outs[p].get("cache") is False for p in outs if p.startswith("reports/"))
+
+
+def test_the_pipeline_stages_and_figures_the_report_knows_are_dvc_yamls():
+    from rnr.reporting.report import PIPELINE_STAGES, figure_captions
+
+    names = [item for name, stage in _dvc_stages().items() for item, _ in _expand(name, stage)]
+    assert sorted(PIPELINE_STAGES) == sorted(names)
+    pngs = {Path(p).stem for p in _declared("plots") if p.startswith("reports/figures/") and p.endswith(".png")}
+    assert set(figure_captions()) == pngs
+
+
+# --------------------------------------------------------------------------- the README
+
+
+def test_stage_times_list_every_stage_that_reports_one_and_name_those_that_do_not(tmp_path):
+    loc, nav, bench = localization_json(), navigation_json(), bench_json()
+    loc["seconds"], nav["seconds"], bench["seconds"] = 262.7, 1410.5, 220.6
+    runs = {"runs": [{"kind": "laboratory", "seconds": 3.25}, {"kind": "corridor", "seconds": 1.25}]}
+    write_inputs(tmp_path, **{"reports/localization.json": loc, "reports/navigation.json": nav,
+                              "reports/bench.json": bench, "reports/stages/record_jackal.json": runs,
+                              "reports/stages/train_localizer_proposed.json": {"seconds": 60.0}})
+    report, readme = build(tmp_path)
+    times = readme.split("## Stage times")[1]
+    rows = [line.split("|")[1].strip(" `") for line in times.splitlines() if line.startswith("| `")]
+    assert rows == ["prepare_data", "train_autoencoder_true_true", "train_localizer_proposed", "eval_localization",
+                    "record_jackal", "replay_jackal", "navigate", "bench"]  # the pipeline's order
+    assert "| `record_jackal` | 4.5 |" in times and "sum of its drives' recording times" in times
+    total = 320.5 + 397.4 + 60.0 + 262.7 + 4.5 + 126.0 + 1410.5 + 220.6
+    assert f"| **sum** | **{total:.1f}** |" in times
+    assert ("Stages that report no time: `resize`, `train_autoencoder_false_false`, `train_autoencoder_true_false`, "
+            "`train_autoencoder_false_true`, `build_maps_*`, `eval_recon_*`, `recon_report`, "
+            "`train_localizer_rnr_map` (and this report stage).") in times
+    assert report.metrics["stages"]["navigate"] == {"seconds": 1410.5}
+
+
+def test_the_readme_embeds_only_the_figures_of_the_pipelines_stages_with_their_own_captions(tmp_path):
+    from rnr.reporting.report import figures_in
+
+    write_inputs(tmp_path)
+    figures = tmp_path / "reports/figures"
+    figures.mkdir(parents=True)
+    for stem in ("loss_true_true", "loss_localizer_proposed", "loss_localizer_rnr_map", "recon_samples",
+                 "recon_fixture", "recon_steps", "bench_scaling"):  # two written by scripts/, not by a stage
+        (figures / f"{stem}.png").write_bytes(b"\x89PNG")
+    names = figures_in(tmp_path / "reports")
+    assert names == ["loss_true_true.png", "recon_samples.png", "loss_localizer_rnr_map.png",
+                     "loss_localizer_proposed.png", "bench_scaling.png"]
+    raw = load_inputs(tmp_path)
+    report = collect(raw, "false_true")
+    write_report(report, RunInfo(figures=names + ["recon_fixture.png"]), tmp_path / "reports")
+    readme = (tmp_path / "reports/README.md").read_text()
+    assert "recon_fixture" not in readme and "recon_steps" not in readme
+    assert "**Autoencoder training loss, variant `true_true` (weight_pe): RNR-Map++ (weight + PE)**" in readme
+    assert "**Localizer training loss and top-1 accuracy: RNR-Map++, the proposed model (F_k, F_q, F_E on the frozen " \
+           "`false_true` encoder, weighted rotation)**" in readme
+    assert "](figures/loss_localizer_rnr_map.png)" in readme
+    assert "Autoencoder training loss, variant localizer" not in readme
+    assert readme.index("loss_localizer_proposed.png") < readme.index("bench_scaling.png")
+
+
+def test_ties_read_as_ties_at_the_printed_precision(tmp_path):
+    loc = localization_json()
+    loc["localization"]["rnr_map_pf"]["e_dist"] = 1.6651
+    loc["localization"]["rnr_map_pp_pf"]["e_dist"] = 1.6649
+    write_inputs(tmp_path, **{"reports/localization.json": loc})
+    report, readme = build(tmp_path)
+    assert "RNR-Map++ is as accurate as RNR-Map (1.665 vs 1.665 m;" in readme
+    assert "less accurate" not in readme and "more accurate than RNR-Map (1.665" not in readme
+    status = {t.claim: t for t in targets(report.metrics)}
+    claim = status["RNR-Map++ localizes more accurately than RNR-Map (e_dist, without / with PF)"]
+    assert claim.met is False and "with PF: -0.000 m is under half the paper's -0.037 m" in claim.why
+    assert f"the paper's claim is missed here ({claim.why})" in readme
+
+
+def test_the_loc_nerf_speed_ratio_of_the_prose_is_the_timing_tables(tmp_path):
+    loc, bench = localization_json(), bench_json()
+    loc["localization"]["loc_nerf"]["ms"] = 2.9  # Table II's times would give 0.1x
+    bench["bench"]["loc_nerf_ratio"] = 0.3
+    write_inputs(tmp_path, **{"reports/localization.json": loc, "reports/bench.json": bench})
+    _, readme = build(tmp_path)
+    assert "it takes 0.3× our time (paper: 69.2×)" in readme
+    assert "0.1×" not in readme
+    assert "| Loc-NeRF time / ours (w/ PF) | 0.3× | 69.2× |" in readme
+    assert "| Loc-NeRF is slower than RNR-Map++ w/ PF (time ratio, same frame) | 69.2× | 0.3× | **missed** |" in readme
+    assert "0.3× goes the other way from the paper's 69.2×" in readme
+
+
+def _recon_with(psnr):
+    results = {tag: {"seen": {"psnr": v, "ssim": 0.6}, "full": {"psnr": v, "ssim": 0.6, "map_gain_db": 1.0}}
+               for tag, v in psnr.items()}
+    return recon_metrics(results)
+
+
+@pytest.mark.parametrize("psnr, met, prose", [
+    # PE: +0.90 dB without the weighted map, -0.52 with it (the mean, +0.19 dB, "raised" Full PSNR before)
+    ({"false_false": 18.0, "true_false": 19.02, "false_true": 18.9, "true_true": 18.5}, False,
+     "PE changes Full PSNR by +0.90 dB / -0.52 dB (without the weighted map / with it; paper: +2.65 dB / +2.50 dB): "
+     "the paper's claim is missed here (without the weighted map: +0.90 dB is under half the paper's +2.65 dB; "
+     "with it: -0.52 dB goes the other way from the paper's +2.50 dB)"),
+    # both gains of the paper's sign and over half its size
+    ({"false_false": 16.0, "true_false": 16.2, "false_true": 18.0, "true_true": 18.4}, True,
+     "PE raises Full PSNR by +2.00 dB / +2.20 dB (without the weighted map / with it; paper: +2.65 dB / +2.50 dB);"),
+])
+def test_the_prose_and_the_claims_table_agree_on_the_pe_gain(tmp_path, psnr, met, prose):
+    write_inputs(tmp_path, **{"reports/recon.json": _recon_with(psnr)})
+    report, readme = build(tmp_path)
+    claim = "PE raises Full PSNR (without / with the weighted map)"
+    assert {t.claim: t.met for t in targets(report.metrics)}[claim] is met
+    assert prose in readme
+    row = next(line for line in readme.splitlines() if line.startswith(f"| {claim} | +2.65 dB / +2.50 dB |"))
+    assert row.endswith("| met |" if met else "| **missed** |")
+    assert ("missed: " + claim in readme) is not met
+    assert "counts as met only when our effect has the paper's sign and at least half its size" in readme
+
+
+def test_relative_claims_need_the_papers_sign_and_half_its_size():
+    from rnr.reporting.reading import order, relative_met
+
+    assert relative_met(0.19, 2.65) is False and relative_met(1.33, 2.65) is True and relative_met(1.32, 2.65) is False
+    assert relative_met(-1.5, 2.0) is False and relative_met(0.0, 2.0) is False and relative_met(None, 2.0) is None
+    assert relative_met(-0.05, -0.082) is True and relative_met(-0.04, -0.082) is False
+    assert relative_met(8.4, 69.2, log=True) is True and relative_met(8.2, 69.2, log=True) is False  # sqrt = 8.32
+    assert relative_met(0.3, 69.2, log=True) is False
+    assert order(1.6651, 1.6649, 3) == 0 and order(1.6656, 1.6649, 3) == 1 and order(None, 1.0, 3) is None
+    assert order(-0.0001, 0.0, 3) == 0 and order(0.97051, 0.971, 1, 100.0) == 0

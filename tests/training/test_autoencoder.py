@@ -11,18 +11,14 @@ from rnr.data.store import SceneFrames
 from rnr.errors import DataError
 from rnr.mapping import height_r2
 from rnr.mapping.colour_probe import colour_r2, colour_share
+from rnr.model import RNRMapModel, Variant, frames_to_tensors, load_model, save_model
 from rnr.training.autoencoder import (
     COLOUR_RIDGE,
     ClipPieces,
-    RNRMapModel,
-    Variant,
     draw_clip,
-    frames_to_tensors,
-    load_model,
     logit_l2_penalty,
     parameter_groups,
     sample_clip,
-    save_model,
     train_autoencoder,
     training_step,
 )

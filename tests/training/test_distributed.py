@@ -8,7 +8,8 @@ import pytest
 import torch
 
 from rnr.config import ConfigError, from_dict
-from rnr.training.autoencoder import ClipPieces, RNRMapModel, Variant, draw_clip, piece_loss, training_step
+from rnr.model import RNRMapModel, Variant
+from rnr.training.autoencoder import ClipPieces, draw_clip, piece_loss, training_step
 from rnr.training.distributed import env_ranks, resolve_device, shard_clips, shard_range
 from tests.reliability.tiny_project import TINY_PARAMS, make_project, run_stage, tiny_frames
 
@@ -105,10 +106,10 @@ def test_torchrun_two_cpu_processes_train_the_localizer_like_one(tmp_path, scene
     where 1 process ends, up to float summation order; rank 0 alone writes and reports."""
     import shutil
 
-    params = {"localization": {"window": 12, "rotations": 8, "feature_dim": 4, "unet_width": 4, "unet_levels": 1,
-                               "head_width": 2, "steps": 6, "batch": 4, "lr": 0.01, "checkpoint_every": 3,
-                               "origin_shift_cells": 3, "query_pool": 0, "eval_queries": 2, "warmup_steps": 1,
-                               "validate_every": 0}}
+    params = {"localizer": {"window": 12, "rotations": 8, "feature_dim": 4, "unet_width": 4, "unet_levels": 1,
+                            "head_width": 2},
+              "train_localizer": {"steps": 6, "batch": 4, "lr": 0.01, "checkpoint_every": 3, "origin_shift_cells": 3,
+                                  "query_pool": 0, "eval_queries": 2, "warmup_steps": 1, "validate_every": 0}}
     base = make_project(tmp_path / "base", {"train": scenes}, params)
     result = run_stage(base, "train_autoencoder", "true", "true")
     assert result.returncode == 0, result.stdout + result.stderr

@@ -10,10 +10,10 @@ import torch
 from rnr.config import ConfigError, from_dict
 from rnr.data.store import SceneFrames
 from rnr.errors import DataError
+from rnr.localization.net import load_localization_net
 from rnr.localization.pose import planar_pose
 from rnr.mapping import MapEncoder
 from rnr.training.localizer import (
-    load_localization_net,
     method_variant,
     pose_target,
     prepare_scene,
@@ -26,10 +26,9 @@ from tests.conftest import tiny_room
 
 TINY = {
     "model": {"map": {"size": 48}, "encoder": {"width": 8, "latent_dim": 4, "pe_bands": 2}},
-    "localization": {"window": 12, "rotations": 8, "feature_dim": 4, "unet_width": 4, "unet_levels": 1,
-                     "head_width": 2, "steps": 12, "batch": 4, "lr": 0.01, "checkpoint_every": 4,
-                     "origin_shift_cells": 3, "query_pool": 0, "eval_queries": 3, "warmup_steps": 2,
-                     "validate_every": 4},
+    "localizer": {"window": 12, "rotations": 8, "feature_dim": 4, "unet_width": 4, "unet_levels": 1, "head_width": 2},
+    "train_localizer": {"steps": 12, "batch": 4, "lr": 0.01, "checkpoint_every": 4, "origin_shift_cells": 3,
+                        "query_pool": 0, "eval_queries": 3, "warmup_steps": 2, "validate_every": 4},
 }
 
 
@@ -63,7 +62,7 @@ def test_killed_run_resumes_to_the_same_result_and_learns(tiny_scene, tmp_path):
     assert all(torch.equal(a[k], b[k]) for k in a)
     assert full["final_loss"] < full["first_loss"]
     assert full["rotation"] == "weighted" and full["variant"] == "true_true" and full["heldout_queries"] == 3
-    net, header = load_localization_net(tmp_path / "a.pt", cfg.localization)
+    net, header = load_localization_net(tmp_path / "a.pt", cfg.localizer)
     assert header["method"] == "proposed" and net.rotation == "weighted"
 
 
@@ -74,11 +73,11 @@ def test_rnr_map_uses_the_plain_variant_and_refuses_another_encoder(tiny_scene, 
         train_localizer(cfg, "rnr_map", [tiny_scene], _encoder(cfg, "proposed"), tmp_path / "m.pt", tmp_path / "c")
     with pytest.raises(ValueError, match="method"):
         method_variant(cfg, "loc_nerf")
-    short = dataclasses.replace(cfg, localization=dataclasses.replace(cfg.localization, steps=2))
+    short = dataclasses.replace(cfg, train_localizer=dataclasses.replace(cfg.train_localizer, steps=2))
     out = train_localizer(short, "rnr_map", [tiny_scene], _encoder(cfg, "rnr_map"), tmp_path / "m.pt",
                           tmp_path / "m.ckpt")
     assert out["rotation"] == "plain" and (tmp_path / "m.pt").exists()
-    other = dataclasses.replace(short.localization, feature_dim=3)
+    other = dataclasses.replace(short.localizer, feature_dim=3)
     with pytest.raises(DataError, match="feature_dim"):
         load_localization_net(tmp_path / "m.pt", other)
 
@@ -86,18 +85,18 @@ def test_rnr_map_uses_the_plain_variant_and_refuses_another_encoder(tiny_scene, 
 def test_proposed_rotation_switch_trains_the_proposed_encoder_with_plain_rotation(tiny_scene, tmp_path):
     cfg = from_dict(TINY)
     assert method_variant(cfg, "proposed") == (method_variant(cfg, "proposed")[0], "weighted")
-    plain = dataclasses.replace(cfg, localization=dataclasses.replace(cfg.localization, steps=2,
-                                                                      proposed_rotation="plain"))
+    plain = dataclasses.replace(cfg, train_localizer=dataclasses.replace(cfg.train_localizer, steps=2),
+                                localizer=dataclasses.replace(cfg.localizer, proposed_rotation="plain"))
     variant, rotation = method_variant(plain, "proposed")
     assert (variant.tag, rotation) == ("true_true", "plain")
     assert method_variant(plain, "rnr_map")[1] == "plain"
     out = train_localizer(plain, "proposed", [tiny_scene], _encoder(cfg, "proposed"), tmp_path / "p.pt",
                           tmp_path / "p.ckpt")
     assert out["rotation"] == "plain" and out["variant"] == "true_true"
-    net, header = load_localization_net(tmp_path / "p.pt", plain.localization)
+    net, header = load_localization_net(tmp_path / "p.pt", plain.localizer)
     assert net.rotation == "plain" and header["rotation"] == "plain"
-    with pytest.raises(ConfigError, match="localization.proposed_rotation"):
-        from_dict(TINY | {"localization": TINY.get("localization", {}) | {"proposed_rotation": "diagonal"}})
+    with pytest.raises(ConfigError, match="localizer.proposed_rotation"):
+        from_dict(TINY | {"localizer": TINY.get("localizer", {}) | {"proposed_rotation": "diagonal"}})
 
 
 def test_target_is_a_gaussian_over_cells_and_linear_between_yaw_bins():
@@ -150,13 +149,13 @@ def test_a_rotated_key_map_is_the_scene_registered_in_the_turned_world(tiny_scen
 
 
 def test_training_on_turned_key_maps_runs_resumes_and_learns(tiny_scene, tmp_path):
-    cfg = from_dict({**TINY, "localization": {**TINY["localization"], "key_rotations": 3}})
+    cfg = from_dict({**TINY, "train_localizer": {**TINY["train_localizer"], "key_rotations": 3}})
     enc = _encoder(cfg, "proposed")
     full = train_localizer(cfg, "proposed", [tiny_scene], enc, tmp_path / "a.pt", tmp_path / "a.ckpt")
     train_localizer(cfg, "proposed", [tiny_scene], enc, tmp_path / "b.pt", tmp_path / "b.ckpt", stop_after=5)
     resumed = train_localizer(cfg, "proposed", [tiny_scene], enc, tmp_path / "b.pt", tmp_path / "b.ckpt")
     assert resumed["history"] == full["history"]
-    as_recorded = {**TINY, "localization": {**TINY["localization"], "key_rotations": 1}}
+    as_recorded = {**TINY, "train_localizer": {**TINY["train_localizer"], "key_rotations": 1}}
     plain = train_localizer(from_dict(as_recorded), "proposed", [tiny_scene], enc, tmp_path / "c.pt",
                             tmp_path / "c.ckpt")
     assert [h["loss"] for h in plain["history"]] != [h["loss"] for h in full["history"]]

@@ -1,0 +1,7 @@
+"""``python -m rnr.config``."""
+
+import sys
+
+from rnr.config.cli import main
+
+sys.exit(main())

@@ -1,0 +1,67 @@
+"""RNR-Map++'s model: the map grid, the encoder, the renderer, and inference precision."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from rnr.config.fields import param, section
+
+
+@dataclass
+class MapConfig:
+    """The RNR-Map grid (eq. 1) and which back-projected points are registered."""
+
+    size: int = param(128, "cells per side, U = V (the paper's 128)", ge=8)
+    cell_size: float = param(0.25, "cell side s in metres (the paper's 0.25 m)", gt=0)
+    height_min: float = param(-0.1, "lowest registered point height above the floor, metres", ge=-5)
+    height_max: float = param(2.8, "highest registered point height above the floor, metres", le=10)
+    max_depth_m: float = param(6.0, "depth beyond this is not registered, metres", gt=0)
+
+
+@dataclass
+class EncoderConfig:
+    """The RNR-Map++ encoder: RGB-D (+ positional encoding) to latents C_t and weight logits B_t."""
+
+    latent_dim: int = param(32, "latent size D per pixel and per map cell", ge=1)
+    width: int = param(64, "channels of the convolutional layers", ge=4)
+    pe_bands: int = param(6, "frequency bands L of the positional encoding gamma(q) (eq. 5)", ge=1, le=16)
+    logit_bound: float = param(5.0, "weight logits are bound * tanh(raw / bound): beta ratios stay within exp(2 bound)", gt=0)
+    center_logits: bool = param(False, "subtract each image's mean raw logit before the bound: softmax ignores the "
+                                       "common mode, which otherwise drifts into the tanh bound and leaves beta uniform")
+    pe_init: Literal["shared", "zero"] = param("shared", "initial stem weights of the positional-encoding channels: shared = "
+                                               "PyTorch's default over all input channels (the 6 L PE channels then "
+                                               "shrink the RGB-D weights' initial scale by sqrt(in channels / 4)); zero = "
+                                               "RGB-D weights as in the encoder without PE, PE weights 0 (docs/studies/pe-what-it-does.md)")
+
+
+@dataclass
+class RendererConfig:
+    """The map-conditioned radiance field and its volume renderer (GSN-style)."""
+
+    layers: int = param(4, "MLP layers (GSN: 8)", ge=1)
+    width: int = param(64, "MLP width (GSN: 128)", ge=8)
+    pe_bands: int = param(6, "frequency bands of the in-cell position and height encoding (GSN: 10)", ge=1, le=16)
+    samples: int = param(24, "samples per ray (GSN: 64)", ge=2)
+    near: float = param(0.1, "nearest sample along a ray, metres", ge=0)
+    far: float = param(6.0, "farthest sample along a ray, metres", gt=0)
+    latent_rms: float = param(1.0, "map latents are rescaled to this RMS per dimension before the FiLM layers "
+                                   "(the encoder's unit-norm latents have 1/sqrt(D))", gt=0)
+
+
+@dataclass
+class ModelConfig:
+    """Map grid, encoder and renderer of RNR-Map++ (shared by all Weight x PE variants)."""
+
+    map: MapConfig = section(MapConfig, "map grid and registration filter")
+    encoder: EncoderConfig = section(EncoderConfig, "encoder")
+    renderer: RendererConfig = section(RendererConfig, "renderer")
+
+
+@dataclass
+class InferenceConfig:
+    """Precision of the trained encoders at inference: F_reg of every map, query maps, goal and start images
+    (``rnr/inference/fast_encoder.py``).  Training always runs in float32."""
+
+    dtype: Literal["float32", "bfloat16"] = param("float32", "float32 (the reported tables) or bfloat16 autocast of the encoder's convolutions (2-3x faster on CPUs with AMX and on recent GPUs; latent cosine to float32 >= 0.99)")
+    channels_last: bool = param(True, "channels-last memory for the encoder (on a Zen 3 CPU in float32: the encoder 1.3x, a localization step 1.1x faster; latents within 1e-6 of the default layout, not bit-equal)")

@@ -1,0 +1,77 @@
+"""The whole ``params.yaml``: one field per section, and the checks that span sections."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from rnr.config.data import DataConfig, ResizeConfig, SplitConfig, SyntheticConfig
+from rnr.config.evaluation import EvalLocalizationConfig, EvalReconConfig
+from rnr.config.fields import ConfigError, param, section
+from rnr.config.localization import LocalizerConfig, LocNerfConfig, OptimConfig, ParticleFilterConfig
+from rnr.config.model import InferenceConfig, ModelConfig
+from rnr.config.navigation import BagsConfig, NavigationConfig
+from rnr.config.runtime import BenchConfig, RuntimeConfig
+from rnr.config.training import TrainAutoencoderConfig, TrainLocalizerConfig
+
+
+@dataclass
+class Config:
+    """The whole ``params.yaml``."""
+
+    data_seed: int = param(0, "seed of the data: scene generation, scene draws, the navigation environments and the evaluation protocol's noise", ge=0, le=2**32 - 1)
+    train_seed: int = param(0, "seed of training: initial weights and the draws of clips, rays and queries (a seed study varies this alone)", ge=0, le=2**32 - 1)
+    weight: bool = param(True, "proposed model uses the weighted map (softmax pixel weights, eq. 6)")
+    pe: bool = param(True, "proposed model uses the positional encoding of pixel positions (eq. 5)")
+    device: Literal["auto", "cpu", "cuda"] = param("auto", "auto: a GPU when one is present, else the CPU")
+    data: DataConfig = section(DataConfig, "scene selection")
+    synthetic: SyntheticConfig = section(SyntheticConfig, "embedded synthetic scenes")
+    resize: ResizeConfig = section(ResizeConfig, "resize stage")
+    model: ModelConfig = section(ModelConfig, "RNR-Map++ model sizes")
+    train_autoencoder: TrainAutoencoderConfig = section(TrainAutoencoderConfig, "autoencoder training")
+    eval_recon: EvalReconConfig = section(EvalReconConfig, "reconstruction evaluation")
+    localizer: LocalizerConfig = section(LocalizerConfig, "correlation localizer architecture")
+    train_localizer: TrainLocalizerConfig = section(TrainLocalizerConfig, "localizer training")
+    eval_localization: EvalLocalizationConfig = section(EvalLocalizationConfig, "Table II's evaluation protocol")
+    particle_filter: ParticleFilterConfig = section(ParticleFilterConfig, "particle filter")
+    loc_nerf: LocNerfConfig = section(LocNerfConfig, "Loc-NeRF baseline")
+    optim: OptimConfig = section(OptimConfig, "optimisation-based tracking baseline")
+    navigation: NavigationConfig = section(NavigationConfig, "RNR-Nav simulation")
+    bags: BagsConfig = section(BagsConfig, "ROS 2 bag topics")
+    inference: InferenceConfig = section(InferenceConfig, "inference precision of the trained encoders")
+    bench: BenchConfig = section(BenchConfig, "benchmarks")
+    runtime: RuntimeConfig = section(RuntimeConfig, "execution settings that do not change results")
+
+    def __post_init__(self) -> None:
+        s = self.synthetic
+        if s.min_rooms > s.max_rooms:
+            raise ConfigError(f"synthetic.min_rooms ({s.min_rooms}) exceeds synthetic.max_rooms ({s.max_rooms})")
+        if s.camera_height_min > s.camera_height_max:
+            raise ConfigError("synthetic.camera_height_min exceeds synthetic.camera_height_max")
+        if s.robot_camera_height_min > s.robot_camera_height_max:
+            raise ConfigError("synthetic.robot_camera_height_min exceeds synthetic.robot_camera_height_max")
+        n = self.navigation
+        if n.obstacle_max_height < n.robot_height:
+            raise ConfigError(f"navigation.obstacle_max_height ({n.obstacle_max_height}) is below navigation.robot_height "
+                              f"({n.robot_height}): the occupancy map would miss obstacles the robot hits")
+        t = self.train_autoencoder
+        if t.context_every >= t.clip_frames:
+            raise ConfigError("train_autoencoder.context_every must be below train_autoencoder.clip_frames "
+                              "(a clip needs unseen frames)")
+        r = self.model.renderer
+        if r.near >= r.far:
+            raise ConfigError(f"model.renderer.near ({r.near}) must be below model.renderer.far ({r.far})")
+        m = self.model.map
+        if m.height_min >= m.height_max:
+            raise ConfigError("model.map.height_min must be below model.map.height_max")
+        for name in ("train", "test"):
+            split: SplitConfig = getattr(self.data, name)
+            if isinstance(split.scenes, int) and split.scenes < 1:
+                raise ConfigError(f"data.{name}.scenes must be at least 1, got {split.scenes}")
+            if isinstance(split.scenes, list):
+                if split.source == "synthetic":
+                    raise ConfigError(f"data.{name}.scenes: a list of names needs source: scannet; synthetic takes a count")
+                if not split.scenes:
+                    raise ConfigError(f"data.{name}.scenes: the list of scene names is empty")
+            if split.source == "scannet" and not split.root:
+                raise ConfigError(f"data.{name}.root must name a ScanNet folder when data.{name}.source is scannet")

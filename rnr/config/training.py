@@ -1,0 +1,57 @@
+"""Training of the autoencoders and of the localizers."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from rnr.config.fields import param
+
+
+@dataclass
+class TrainAutoencoderConfig:
+    """Autoencoder training of encoder + renderer on clips of the training scenes."""
+
+    steps: int = param(600, "optimisation steps per Weight x PE variant", ge=1)
+    lr: float = param(1e-3, "Adam learning rate (the peak of the schedule)", gt=0)
+    warmup_steps: int = param(0, "linear learning-rate warm-up over the first steps (0 = none)", ge=0)
+    lr_final_ratio: float = param(1.0, "the learning rate decays by a half cosine to this fraction of lr at the last "
+                                       "step (1 = constant, the default; docs/studies/table1-training-length.md)",
+                                  ge=0, le=1)
+    clip_frames: int = param(8, "frames per clip (context frames build the map, the rest are unseen targets)", ge=2)
+    clip_stride: int = param(3, "frames skipped between consecutive clip frames", ge=1)
+    context_every: int = param(2, "every n-th clip frame is a context frame (seen by the map)", ge=1)
+    rays: int = param(1024, "rays rendered per step, half from seen and half from unseen frames", ge=16)
+    depth_weight: float = param(1.0, "weight of the L1 depth loss, depth in metres (0.1, the original tracking's "
+                                     "L1(depth)/10, left the 600-step model's geometry unlearned)", ge=0)
+    grad_clip: float = param(1.0, "clip the gradient norm to this before each Adam step (0 = off)", ge=0)
+    logit_lr_scale: float = param(1.0, "learning rate of the weight-logit head as a multiple of lr (Adam moves every "
+                                       "parameter by about lr a step, however small its gradient)", gt=0)
+    logit_l2: float = param(0.0, "weight of an L2 penalty on the weight logits (mean over the registered pixels): "
+                                 "a restoring force against the head's random walk into the tanh bound (docs/studies/weight-head.md)", ge=0)
+    height_decorrelation: float = param(0.0, "weight of a penalty on the share of the latents' variance within map "
+                                             "cells that the pixels' heights alone explain (rnr.mapping.height_share; "
+                                             "docs/studies/pe-what-it-does.md)", ge=0)
+    colour_retention: float = param(0.1, "weight of a penalty 1 - R^2 of a linear read-out of the context pixels' colour "
+                                         "from their latents (rnr.mapping.colour_probe, a ridge fit; docs/studies/"
+                                         "colour-retention.md)", ge=0)
+    checkpoint_every: int = param(100, "steps between checkpoints (a killed run resumes from the last one)", ge=1)
+    clips_per_step: int = param(1, "clips per step (each rays rays); torchrun processes share them, the result does not depend on their number", ge=1)
+
+
+@dataclass
+class TrainLocalizerConfig:
+    """Training of the correlation localizers on a frozen encoder (the ``train_localizer`` stage)."""
+
+    steps: int = param(3000, "training steps of each localizer (1500 until 2026-12-21: docs/studies/localizer-training.md)", ge=1)
+    lr: float = param(1e-3, "Adam learning rate (the peak of the schedule)", gt=0)
+    warmup_steps: int = param(50, "linear learning-rate warm-up over the first steps (at most a quarter of them)", ge=0)
+    lr_final_ratio: float = param(0.05, "the learning rate decays by a half cosine to this fraction of lr at the last step (1 = constant)", ge=0, le=1)
+    grad_clip: float = param(1.0, "clip the gradient's global norm to this (0 = no clipping)", ge=0)
+    batch: int = param(8, "queries per training step", ge=1)
+    target_sigma_cells: float = param(1.0, "std of the Gaussian target around the true (u, v) cell, in cells (0 = one-hot)", ge=0)
+    origin_shift_cells: int = param(8, "key maps' origins are shifted by up to this many cells in training", ge=0)
+    key_rotations: int = param(4, "training key maps per scene: the scene as recorded and its map frames registered again in the world turned about the vertical by k * 360 / K degrees, 0 < k < K (1 = as recorded only)", ge=1)
+    checkpoint_every: int = param(100, "steps between checkpoints (a killed run resumes from the last one)", ge=1)
+    validate_every: int = param(250, "steps between held-out top-1 evaluations in training (0 = only at the end)", ge=0)
+    query_pool: int = param(96, "training frames per scene whose query maps are precomputed (0 = all frames)", ge=0)
+    eval_queries: int = param(4, "held-out frames per training scene for the stage's top-1 accuracy", ge=0)
