@@ -381,7 +381,7 @@ stages:
       - stages/__init__.py
       - stages/_common.py
       - stages/record_jackal.py
-    params: [data_seed, synthetic, navigation, bags]
+    params: [data_seed, synthetic, navigation.robot, navigation.sim, navigation.occupancy, bags]
     outs:
       - data/bags
       - reports/stages/record_jackal.json:

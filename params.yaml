@@ -94,6 +94,7 @@ train_autoencoder:
   logit_lr_scale: 1.0    # weight-logit head's lr / lr; 0.1 keeps it off the tanh bound (docs/studies/weight-head.md)
   logit_l2: 0.0          # L2 penalty on the weight logits: a restoring force against their random walk (docs/studies/weight-head.md)
   height_decorrelation: 0.0 # penalty on the latents' within-cell variance explained by height alone (docs/studies/pe-what-it-does.md)
+  diagnostics: false      # true: height and colour R² of the latents every step (the report's height_r2*, colour_r2*; ~10 % of a step)
   colour_retention: 0.1   # penalty 1 - R² of a linear colour read-out of the context pixels' latents (docs/studies/colour-retention.md)
   checkpoint_every: 100
   clips_per_step: 1      # torchrun processes share a step's clips and rays
@@ -171,77 +172,82 @@ optim:
   depth_weight: 0.1
 
 navigation:
-  robot_length: 0.51           # Jackal footprint
-  robot_width: 0.43
-  robot_height: 0.6            # sim: obstacles with their underside above this (table tops) do not collide
-  safety_margin: 0.1
-  occupancy_resolution: 0.05
-  forward_m: 0.25
-  turn_deg: 10.0
-  actuation_noise_xy: 0.02
-  actuation_noise_yaw_deg: 1.0
-  odometry_drift: 0.02
-  local_goal_m: 1.0
-  replan_jump_m: 0.5
-  stop_m: 0.3
-  stop_requires_converged: true  # near the target with an unsettled filter: turn in place (one full turn at most)
-  success_m: 0.5
-  max_steps: 186           # the look-around included
-  look_around_steps: 36     # a full turn in place before planning, so the filter sees all round
-  camera_height: 0.45
-  camera_pitch_deg: 0.0
-  mapping_frames: 300
-  kinect_width: 640             # simulated Kinect v1 (sim.py renders at the f=128 size)
-  kinect_height: 480
-  kinect_fx: 525.0
-  kinect_fy: 525.0
-  kinect_cx: 319.5
-  kinect_cy: 239.5
-  depth_min_m: 0.5
-  depth_max_m: 5.0
-  depth_noise: 0.0019
-  edge_hole_prob: 0.5
-  record_focal: 128.0           # recorded bags at the map focal (525: full VGA)
-  mapping_rate_hz: 10.0
-  mapping_grid_m: 2.0
-  obstacle_min_height: 0.05     # occupancy height band above the floor
-  obstacle_max_height: 0.6
-  floor_max_height: 0.03
-  occupancy_max_depth_m: 3.0
-  obstacle_min_points: 2
-  inflate_unknown: true         # conservative safe region
-  unknown_hole_max_m2: 0.01    # unknown pockets this small, enclosed by free floor, count as free (depth holes)
-  snap_m: 0.5
-  clearance_cost_m: 0.25
-  goal_min_confidence: 0.005
-  goal_candidates: 64           # rnr_nav_check: heatmap modes checked against the occupancy map
-  goal_scan_points: 400
-  goal_scan_sigma_m: 0.1
-  goal_scan_kappa: 20.0
-  goal_yaw_sweep: true         # rnr_nav_check: each candidate cell also tried at its best-fitting yaw bin
-  goal_search: true             # rnr_nav_check: candidates also from a scan search of the whole occupancy map
-  goal_search_stride_m: 0.25
-  goal_search_yaw_bins: 36
-  goal_search_modes: 64
-  goal_search_points: 100
-  goal_refine_m: 0.25
-  goal_refine_deg: 10.0
-  goal_min_inliers: 0.5
-  goal_min_margin: 1.0          # ... refused as ambiguous when another place (> goal_margin_m) fits within this (nats)
-  goal_margin_m: 1.0
-  goal_photo: true              # rnr_nav_check: the goal pose must look like the mapping drive's keyframes from there
-  goal_photo_points: 400
-  goal_photo_min_height: 0.1    # floor points are left out (floors look alike)
-  goal_photo_tau: 0.03          # colour tolerance (sim colours are exact; ~0.1 for a real camera)
-  goal_photo_depth_tol_m: 0.05  # keyframe depth agreement, x (1 + z)
-  goal_photo_nats: 50.0         # share x this is added to a candidate's score
-  goal_min_photo: 0.5           # refused (no match) below this confirmed share
-  start_check: true             # rnr_nav_check: the first frame is located like the goal; the filter starts there
-  start_check_every: 9          # ... tried again every 9 look-around steps (90 degrees) until found
-  track_recovery: false         # rnr_nav_check: no particle injection once the start check placed the filter
-  track_scan: true              # rnr_nav_check: the filter also weighs the depth on the occupancy map
-  track_scan_points: 100
-  track_scan_kappa: 20.0
+  robot:
+    robot_length: 0.51           # Jackal footprint
+    robot_width: 0.43
+    robot_height: 0.6            # sim: obstacles with their underside above this (table tops) do not collide
+    forward_m: 0.25
+    turn_deg: 10.0
+    camera_height: 0.45
+    camera_pitch_deg: 0.0
+  sim:
+    actuation_noise_xy: 0.02
+    actuation_noise_yaw_deg: 1.0
+    odometry_drift: 0.02
+    success_m: 0.5
+    max_steps: 186           # the look-around included
+    mapping_frames: 300
+    kinect_width: 640             # simulated Kinect v1 (sim.py renders at the f=128 size)
+    kinect_height: 480
+    kinect_fx: 525.0
+    kinect_fy: 525.0
+    kinect_cx: 319.5
+    kinect_cy: 239.5
+    depth_min_m: 0.5
+    depth_max_m: 5.0
+    depth_noise: 0.0019
+    edge_hole_prob: 0.5
+    record_focal: 128.0           # recorded bags at the map focal (525: full VGA)
+    mapping_rate_hz: 10.0
+    mapping_grid_m: 2.0
+  occupancy:
+    safety_margin: 0.1
+    occupancy_resolution: 0.05
+    obstacle_min_height: 0.05     # occupancy height band above the floor
+    obstacle_max_height: 0.6
+    floor_max_height: 0.03
+    occupancy_max_depth_m: 3.0
+    obstacle_min_points: 2
+    inflate_unknown: true         # conservative safe region
+    unknown_hole_max_m2: 0.01    # unknown pockets this small, enclosed by free floor, count as free (depth holes)
+  planner:
+    local_goal_m: 1.0
+    replan_jump_m: 0.5
+    stop_m: 0.3
+    stop_requires_converged: true  # near the target with an unsettled filter: turn in place (one full turn at most)
+    look_around_steps: 36     # a full turn in place before planning, so the filter sees all round
+    snap_m: 0.5
+    clearance_cost_m: 0.25
+    goal_min_confidence: 0.005
+  goal_check:
+    goal_candidates: 64           # rnr_nav_check: heatmap modes checked against the occupancy map
+    goal_scan_points: 400
+    goal_scan_sigma_m: 0.1
+    goal_scan_kappa: 20.0
+    goal_yaw_sweep: true         # rnr_nav_check: each candidate cell also tried at its best-fitting yaw bin
+    goal_search: true             # rnr_nav_check: candidates also from a scan search of the whole occupancy map
+    goal_search_stride_m: 0.25
+    goal_search_yaw_bins: 36
+    goal_search_modes: 64
+    goal_search_points: 100
+    goal_refine_m: 0.25
+    goal_refine_deg: 10.0
+    goal_min_inliers: 0.5
+    goal_min_margin: 1.0          # ... refused as ambiguous when another place (> goal_margin_m) fits within this (nats)
+    goal_margin_m: 1.0
+    goal_photo: true              # rnr_nav_check: the goal pose must look like the mapping drive's keyframes from there
+    goal_photo_points: 400
+    goal_photo_min_height: 0.1    # floor points are left out (floors look alike)
+    goal_photo_tau: 0.03          # colour tolerance (sim colours are exact; ~0.1 for a real camera)
+    goal_photo_depth_tol_m: 0.05  # keyframe depth agreement, x (1 + z)
+    goal_photo_nats: 50.0         # share x this is added to a candidate's score
+    goal_min_photo: 0.5           # refused (no match) below this confirmed share
+    start_check: true             # rnr_nav_check: the first frame is located like the goal; the filter starts there
+    start_check_every: 9          # ... tried again every 9 look-around steps (90 degrees) until found
+    track_recovery: false         # rnr_nav_check: no particle injection once the start check placed the filter
+    track_scan: true              # rnr_nav_check: the filter also weighs the depth on the occupancy map
+    track_scan_points: 100
+    track_scan_kappa: 20.0
 
 bags:                          # name a real Jackal's topics here to replay its bags unchanged
   rgb_topic: /camera/rgb/image_color

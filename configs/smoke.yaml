@@ -57,9 +57,11 @@ optim:
   iterations: 2
   rays: 32
 navigation:
-  mapping_frames: 40
-  max_steps: 8
-  look_around_steps: 2
+  sim:
+    mapping_frames: 40
+    max_steps: 8
+  planner:
+    look_around_steps: 2
 bench:
   warmup: 0
   repeats: 1

@@ -20,7 +20,7 @@ def main(cfg: Config) -> str:
     for kind in KINDS:
         runs.append(record_mapping_run(kind, cfg, cfg.data_seed, OUT / f"{kind}_mapping"))
         runs.append(record_mapping_run(kind, cfg, cfg.data_seed, OUT / f"{kind}_drive", reverse=True,
-                                       frames=cfg.navigation.mapping_frames, robot_seed=cfg.data_seed + 1000)
+                                       frames=cfg.navigation.sim.mapping_frames, robot_seed=cfg.data_seed + 1000)
                     | {"kind": f"{kind} drive"})
     atomic_write_json(METRICS, {"runs": runs})
     return "; ".join(f"{r['kind']}: {r['frames']} frames, {r['travel_m']} m, {r['bag_bytes'] / 1e6:.1f} MB bag "

@@ -35,3 +35,21 @@ def tiny_room(frames: int, map_fraction: float, seed: int = 11):
         name="tiny", rgb=np.stack([r[0] for r in renders]),
         depth=np.stack([np.round(r[1] * 1000).astype(np.uint16) for r in renders]), poses=poses, K=K,
         frame_ids=np.arange(len(poses)), map_frames=map_frame_indices(len(poses), map_fraction), T_align=np.eye(4))
+
+
+def nav_config(base=None, **flat):
+    """A :class:`~rnr.config.NavigationConfig` (``base``, default the defaults) with ``flat`` keys (``max_steps=8``,
+    ``goal_search=False``) set in whichever subsection holds them: tests name the keys, not where they live."""
+    import dataclasses
+
+    from rnr.config import NavigationConfig
+
+    cfg = NavigationConfig() if base is None else base
+    for name, value in flat.items():
+        holders = [f.name for f in dataclasses.fields(cfg)
+                   if name in {g.name for g in dataclasses.fields(getattr(cfg, f.name))}]
+        if len(holders) != 1:
+            raise KeyError(f"navigation has no key {name!r}")
+        sub = getattr(cfg, holders[0])
+        cfg = dataclasses.replace(cfg, **{holders[0]: dataclasses.replace(sub, **{name: value})})
+    return cfg

@@ -40,7 +40,8 @@ def test_every_field_has_a_doc():
         ({"synthetic": {"min_rooms": 4, "max_rooms": 2}}, "synthetic.min_rooms"),
         ({"colour": True}, "unknown key(s) colour"),
         ({"resize": {"max_depth_m": float("nan")}}, "resize.max_depth_m: expected a finite number"),
-        ({"navigation": {"robot_height": 0.9}}, "obstacle_max_height (0.6) is below navigation.robot_height"),
+        ({"navigation": {"robot": {"robot_height": 0.9}}},
+         "obstacle_max_height (0.6) is below navigation.robot.robot_height"),
         ({"runtime": {"scene_cache": -1}}, "runtime.scene_cache: -1 is out of range"),
     ],
 )

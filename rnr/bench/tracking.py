@@ -131,9 +131,9 @@ def navigation_decision(cfg: Config, case: LocalizationCase | None = None) -> li
     step = tracking_step(case)
     inputs = case.inputs
     # the scene's true occupancy: the benchmark walk's cameras (1-1.7 m high) see too little floor for from_frames
-    occupied, origin = inputs.scene.occupancy_grid(cfg.navigation.occupancy_resolution)
+    occupied, origin = inputs.scene.occupancy_grid(cfg.navigation.occupancy.occupancy_resolution)
     occupancy = OccupancyMap(np.where(occupied, OCCUPIED, FREE).astype(np.uint8), origin,
-                             cfg.navigation.occupancy_resolution)
+                             cfg.navigation.occupancy.occupancy_resolution)
     localizer = CorrelationLocalizer(case.encoder, case.net, case.gmap, step.K, cfg.localizer, cfg.particle_filter,
                                      seed=cfg.data_seed, tilt=step.tilt)
     goals = planar_pose(inputs.poses[::-1])

@@ -4,33 +4,30 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from rnr.config.fields import param
+from rnr.config.fields import param, section
 
 
 @dataclass
-class NavigationConfig:
-    """RNR-Nav in simulation (Section IV-C, Table III)."""
+class RobotConfig:
+    """The robot: the Jackal's footprint, its actions and its camera mount (Section IV-C)."""
 
     robot_length: float = param(0.51, "Jackal footprint length, metres", gt=0)
     robot_width: float = param(0.43, "Jackal footprint width, metres", gt=0)
     robot_height: float = param(0.6, "sim: the Jackal with its Kinect mount is this tall; obstacles whose underside is higher (table tops) do not collide, metres (keep obstacle_max_height at or above it)", gt=0)
-    safety_margin: float = param(0.1, "obstacles are inflated by the robot radius plus this, metres", ge=0)
-    occupancy_resolution: float = param(0.05, "occupancy grid cell, metres", gt=0)
     forward_m: float = param(0.25, "the forward action's travel, metres", gt=0)
     turn_deg: float = param(10.0, "the turn actions' angle, degrees", gt=0)
+    camera_height: float = param(0.45, "Kinect mount height above the floor, metres", gt=0)
+    camera_pitch_deg: float = param(0.0, "Kinect mount pitch, degrees (up positive)")
+
+
+@dataclass
+class SimConfig:
+    """The simulator of Table III: actuation and odometry noise, the simulated Kinect v1, the recorded
+    mapping drive, and the episodes' budget and success radius."""
+
     actuation_noise_xy: float = param(0.02, "std of the actuation noise of a forward step, metres", ge=0)
     actuation_noise_yaw_deg: float = param(1.0, "std of the actuation noise of a step's heading, degrees", ge=0)
     odometry_drift: float = param(0.02, "wheel odometry: relative std of the reported travel and turn", ge=0)
-    local_goal_m: float = param(1.0, "local goal this far along the planned path, metres", gt=0)
-    replan_jump_m: float = param(0.5, "replan when the pose estimate jumps by more than this, metres", gt=0)
-    stop_m: float = param(0.30, "stop when the estimated distance to the target is below this, metres", gt=0)
-    stop_requires_converged: bool = param(True, "STOP only on a converged estimate (Estimate.converged); near the target with an unconverged one the robot turns in place, for at most a full turn, until it settles")
-    success_m: float = param(0.5, "an episode succeeds when the robot stops within this of the goal, metres", gt=0)
-    max_steps: int = param(186, "actions per episode before it counts as a failure (the look-around included)", ge=1)
-    look_around_steps: int = param(36, "global localization: the robot first turns in place (LEFT) this many steps, a full turn at 10 degrees, so the filter sees all round before it plans (0 = drive at once)", ge=0)
-    camera_height: float = param(0.45, "Kinect mount height above the floor, metres", gt=0)
-    camera_pitch_deg: float = param(0.0, "Kinect mount pitch, degrees (up positive)")
-    mapping_frames: int = param(300, "frames of the recorded mapping drive of each environment", ge=10)
     kinect_width: int = param(640, "sim Kinect v1 image width, pixels", ge=16)
     kinect_height: int = param(480, "sim Kinect v1 image height, pixels", ge=16)
     kinect_fx: float = param(525.0, "sim Kinect v1 focal length fx, pixels", gt=0)
@@ -41,9 +38,20 @@ class NavigationConfig:
     depth_max_m: float = param(5.0, "sim Kinect: depth beyond this reads 0 (invalid), metres", gt=0)
     depth_noise: float = param(0.0019, "sim Kinect: depth noise std is depth_noise * z^2, metres", ge=0)
     edge_hole_prob: float = param(0.5, "sim Kinect: probability that a pixel on a depth discontinuity reads 0", ge=0, le=1)
+    mapping_frames: int = param(300, "frames of the recorded mapping drive of each environment", ge=10)
     record_focal: float = param(128.0, "focal length of the images in the recorded bags (128: at the map focal, 156x117; 525: full VGA)", gt=0)
     mapping_rate_hz: float = param(10.0, "frame rate of the recorded mapping drive (message stamps)", gt=0)
     mapping_grid_m: float = param(2.0, "mapping drive: spacing of the viewpoints it visits (it turns a full circle at each), metres", gt=0)
+    success_m: float = param(0.5, "an episode succeeds when the robot stops within this of the goal, metres", gt=0)
+    max_steps: int = param(186, "actions per episode before it counts as a failure (the look-around included)", ge=1)
+
+
+@dataclass
+class OccupancyConfig:
+    """The occupancy map from depth, and the safe region around obstacles."""
+
+    occupancy_resolution: float = param(0.05, "occupancy grid cell, metres", gt=0)
+    safety_margin: float = param(0.1, "obstacles are inflated by the robot radius plus this, metres", ge=0)
     obstacle_min_height: float = param(0.05, "occupancy: points higher than this above the floor are obstacles, metres", gt=0)
     obstacle_max_height: float = param(0.6, "occupancy: ... up to this height (the Jackal with its Kinect mount), metres", gt=0)
     floor_max_height: float = param(0.03, "occupancy: points within this of the floor mark their cell free, metres", gt=0)
@@ -51,9 +59,27 @@ class NavigationConfig:
     obstacle_min_points: int = param(2, "occupancy: a cell is an obstacle when at least this many points fall in the height band", ge=1)
     inflate_unknown: bool = param(True, "safe region: unknown cells are inflated like obstacles (conservative); false: only unknown cells themselves are unsafe")
     unknown_hole_max_m2: float = param(0.01, "safe region: an unknown pocket up to this area whose every neighbour cell is free (a hole in the seen floor: depth dropouts, sparse coverage) counts as free; pockets touching an obstacle or the grid's edge stay unknown; 0 = none, m^2", ge=0)
+
+
+@dataclass
+class PlannerConfig:
+    """RNR-Nav's navigation module: local goals, replanning, the look-around and the stop rule (the paper's)."""
+
+    local_goal_m: float = param(1.0, "local goal this far along the planned path, metres", gt=0)
+    replan_jump_m: float = param(0.5, "replan when the pose estimate jumps by more than this, metres", gt=0)
+    stop_m: float = param(0.30, "stop when the estimated distance to the target is below this, metres", gt=0)
+    stop_requires_converged: bool = param(True, "STOP only on a converged estimate (Estimate.converged); near the target with an unconverged one the robot turns in place, for at most a full turn, until it settles")
+    look_around_steps: int = param(36, "global localization: the robot first turns in place (LEFT) this many steps, a full turn at 10 degrees, so the filter sees all round before it plans (0 = drive at once)", ge=0)
     snap_m: float = param(0.5, "planner: start and goal snap to the nearest safe cell within this; farther means no path, metres", ge=0)
     clearance_cost_m: float = param(0.25, "planner: cells closer than this beyond the safe radius cost up to 3x, keeping paths off the margin's edge, metres", ge=0)
     goal_min_confidence: float = param(0.005, "set_goal raises GoalNotFound when locate_goal's confidence (heatmap mass within 0.5 m and one yaw bin of its peak) is below this; a flat heatmap over ~400 cells gives ~0.002, the default run's goal images 0.007-0.08", ge=0)
+
+
+@dataclass
+class GoalCheckConfig:
+    """``rnr_nav_check`` (beyond the paper): the goal and start images checked against the occupancy map and
+    the mapping drive's keyframes, and the filter weighing each frame's depth."""
+
     goal_candidates: int = param(64, "rnr_nav_check: heatmap modes (non-maximum suppressed) checked against the occupancy map for the goal pose", ge=1)
     goal_scan_points: int = param(400, "rnr_nav_check: at most this many obstacle-band and this many floor points of the goal depth", ge=1)
     goal_scan_sigma_m: float = param(0.1, "rnr_nav_check: likelihood field std of an obstacle point's distance to the nearest occupied cell, metres", gt=0)
@@ -82,6 +108,18 @@ class NavigationConfig:
     track_scan: bool = param(True, "rnr_nav_check: the particle filter also weighs each frame's depth on the occupancy map's likelihood field (false: the goal check alone)")
     track_scan_points: int = param(100, "rnr_nav_check tracking: at most this many obstacle-band and this many floor points per frame", ge=1)
     track_scan_kappa: float = param(20.0, "rnr_nav_check tracking: the frame's scan log-likelihood is divided by this", gt=0)
+
+
+@dataclass
+class NavigationConfig:
+    """RNR-Nav in simulation (Section IV-C, Table III), by what each part configures: a stage depends on the
+    subsections it reads (``record_jackal`` on ``navigation.robot`` and ``navigation.sim`` only)."""
+
+    robot: RobotConfig = section(RobotConfig, "the robot and its camera mount")
+    sim: SimConfig = section(SimConfig, "the simulator, its Kinect, the mapping drive and the episodes")
+    occupancy: OccupancyConfig = section(OccupancyConfig, "the occupancy map and the safe region")
+    planner: PlannerConfig = section(PlannerConfig, "RNR-Nav's planner and stop rule")
+    goal_check: GoalCheckConfig = section(GoalCheckConfig, "the goal check of rnr_nav_check (beyond the paper)")
 
 
 @dataclass

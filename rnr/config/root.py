@@ -51,9 +51,10 @@ class Config:
         if s.robot_camera_height_min > s.robot_camera_height_max:
             raise ConfigError("synthetic.robot_camera_height_min exceeds synthetic.robot_camera_height_max")
         n = self.navigation
-        if n.obstacle_max_height < n.robot_height:
-            raise ConfigError(f"navigation.obstacle_max_height ({n.obstacle_max_height}) is below navigation.robot_height "
-                              f"({n.robot_height}): the occupancy map would miss obstacles the robot hits")
+        if n.occupancy.obstacle_max_height < n.robot.robot_height:
+            raise ConfigError(f"navigation.occupancy.obstacle_max_height ({n.occupancy.obstacle_max_height}) is below "
+                              f"navigation.robot.robot_height "
+                              f"({n.robot.robot_height}): the occupancy map would miss obstacles the robot hits")
         t = self.train_autoencoder
         if t.context_every >= t.clip_frames:
             raise ConfigError("train_autoencoder.context_every must be below train_autoencoder.clip_frames "

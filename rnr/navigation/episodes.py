@@ -3,8 +3,8 @@
 An episode starts the robot at one landmark and gives it the goal image taken at another.  Every
 step the robot observes (RGB + Kinect-like depth), the navigator localizes and decides, and the
 robot executes the action with actuation noise while its wheel odometry drifts.  The episode ends
-when the navigator says STOP (success when the *true* pose is within ``navigation.success_m`` of
-the goal landmark), when the robot collides (failure), or after ``navigation.max_steps`` actions.
+when the navigator says STOP (success when the *true* pose is within ``navigation.sim.success_m`` of
+the goal landmark), when the robot collides (failure), or after ``navigation.sim.max_steps`` actions.
 
 The localizer is fed exactly what a recorded bag gives back (depth in millimetre steps; odometry
 as the body-frame delta between consecutive integrated odometry poses), so replaying an episode's
@@ -123,7 +123,7 @@ def run_episode(robot: SimRobot, navigator: Navigator, env: str, method: str, st
             on_frame(BagFrame(stamp, rgb, depth, robot.K, odo, robot.T_wc), est.xya)
         if action == Action.STOP:
             break
-        if len(actions) >= cfg.max_steps:
+        if len(actions) >= cfg.sim.max_steps:
             reason = "step_limit"
             break
         result = robot.step(action)
@@ -132,7 +132,7 @@ def run_episode(robot: SimRobot, navigator: Navigator, env: str, method: str, st
             break
     error = float(np.hypot(*(robot.pose[:2] - goal_pose[:2])))
     if reason is None:
-        reason = "success" if error < cfg.success_m else "stopped_far"
+        reason = "success" if error < cfg.sim.success_m else "stopped_far"
     goal_error = math.nan if goal_est is None else float(np.hypot(*(goal_est[:2] - goal_pose[:2])))
     return EpisodeResult(env=env, method=method, start=start, goal=goal, success=reason == "success", reason=reason,
                          steps=len(actions), final_error_m=error, truth=np.array(truth).reshape(-1, 3),

@@ -83,7 +83,7 @@ def scan_from_depth(depth: np.ndarray, K: np.ndarray, tilt: CameraTilt, cfg: Nav
     """Body-frame floor and obstacle points of ``depth`` [H, W] metres (0 / non-finite invalid), intrinsics
     ``K`` [3, 3], camera mount ``tilt`` (height above the floor, pitch, roll)."""
     floor, obstacle = classify_depth(depth, K, pose_matrix(np.zeros(3), tilt), cfg)
-    return Scan(_thin(obstacle, cfg.goal_scan_points), _thin(floor, cfg.goal_scan_points))
+    return Scan(_thin(obstacle, cfg.goal_check.goal_scan_points), _thin(floor, cfg.goal_check.goal_scan_points))
 
 
 class LikelihoodField:
@@ -263,15 +263,16 @@ def scan_search(field: LikelihoodField, scan: Scan, cfg: NavigationConfig) -> tu
     class) scored on every pose of :func:`search_grid` (``goal_search_stride_m``, ``goal_search_yaw_bins``),
     and the ``goal_search_modes`` best after :func:`pose_nms` (radius two grid strides and two yaw bins)
     -> (xya [k, 3], scan log-likelihood [k] of the thinned scan)."""
-    grid = search_grid(field, cfg.goal_search_stride_m, cfg.goal_search_yaw_bins)
+    grid = search_grid(field, cfg.goal_check.goal_search_stride_m, cfg.goal_check.goal_search_yaw_bins)
     if len(grid) == 0 or len(scan) == 0:
         return np.zeros((0, 3)), np.zeros(0)
-    thin = Scan(_thin(scan.obstacle, cfg.goal_search_points), _thin(scan.floor, cfg.goal_search_points))
+    points = cfg.goal_check.goal_search_points
+    thin = Scan(_thin(scan.obstacle, points), _thin(scan.floor, points))
     ll = np.concatenate([field.log_likelihood(grid[i:i + _SEARCH_CHUNK], thin)
                          for i in range(0, len(grid), _SEARCH_CHUNK)])
-    top = np.argsort(-ll, kind="stable")[:_SEARCH_SHORTLIST * cfg.goal_search_modes]  # NMS over the best only
-    keep = top[pose_nms(grid[top], ll[top], cfg.goal_search_modes, 2 * cfg.goal_search_stride_m,
-                        2 * 360.0 / cfg.goal_search_yaw_bins)]
+    top = np.argsort(-ll, kind="stable")[:_SEARCH_SHORTLIST * cfg.goal_check.goal_search_modes]  # NMS: the best only
+    keep = top[pose_nms(grid[top], ll[top], cfg.goal_check.goal_search_modes, 2 * cfg.goal_check.goal_search_stride_m,
+                        2 * 360.0 / cfg.goal_check.goal_search_yaw_bins)]
     return grid[keep], ll[keep]
 
 
@@ -335,24 +336,25 @@ class GoalCheck:
 def check_goal(hm: Heatmap, field: LikelihoodField, scan: Scan, cfg: NavigationConfig,
                appearance: Callable[[np.ndarray], np.ndarray] | None = None) -> GoalCheck:
     """The goal pose: the heatmap candidate (refined) with the best heatmap log-probability + scan log-likelihood
-    (+ ``cfg.goal_photo_nats`` x its photometric share, when ``appearance(poses [k, 3]) -> shares [k]`` is given)."""
-    poses, log_prob = heatmap_candidates(hm, cfg.goal_candidates)
+    (+ ``cfg.goal_check.goal_photo_nats`` x its photometric share, when ``appearance(poses [k, 3]) -> shares [k]``
+    is given)."""
+    poses, log_prob = heatmap_candidates(hm, cfg.goal_check.goal_candidates)
     if len(poses) == 0:
         raise ValueError("check_goal: the heatmap has no finite entry")
-    if cfg.goal_yaw_sweep:
+    if cfg.goal_check.goal_yaw_sweep:
         poses, log_prob = yaw_sweep(hm, field, scan, poses, log_prob)
-    if cfg.goal_search:
+    if cfg.goal_check.goal_search:
         found, _ = scan_search(field, scan, cfg)
         poses = np.concatenate([poses, found])
         log_prob = np.concatenate([log_prob, heatmap_log_prob_at(hm, found)])
-    refined, ll = refine_poses(field, scan, poses, cfg.goal_refine_m, cfg.goal_refine_deg)
+    refined, ll = refine_poses(field, scan, poses, cfg.goal_check.goal_refine_m, cfg.goal_check.goal_refine_deg)
     total = log_prob + ll
     photo = None
     if appearance is not None:
         photo = np.asarray(appearance(refined), dtype=np.float64).reshape(len(refined))
-        total = total + cfg.goal_photo_nats * photo
+        total = total + cfg.goal_check.goal_photo_nats * photo
     j = int(np.argmax(total))
-    far = np.hypot(*(refined[:, :2] - refined[j, :2]).T) > cfg.goal_margin_m
+    far = np.hypot(*(refined[:, :2] - refined[j, :2]).T) > cfg.goal_check.goal_margin_m
     margin = float(total[j] - total[far].max()) if far.any() else math.inf
     return GoalCheck(refined[j], field.inlier_share(refined[j], scan), margin, refined, log_prob, ll, j, photo)
 
@@ -363,9 +365,9 @@ class ParticleScanLikelihood:
     ``goal_scan_sigma_m``, divided by ``track_scan_kappa``), as a function of the particles [N, 3]."""
 
     def __init__(self, occupancy: OccupancyMap, K: np.ndarray, cfg: NavigationConfig):
-        self.field = LikelihoodField(occupancy, cfg.goal_scan_sigma_m, cfg.track_scan_kappa)
+        self.field = LikelihoodField(occupancy, cfg.goal_check.goal_scan_sigma_m, cfg.goal_check.track_scan_kappa)
         self.K = np.asarray(K, dtype=np.float64)
-        self.cfg = replace(cfg, goal_scan_points=cfg.track_scan_points)
+        self.cfg = replace(cfg, goal_check=replace(cfg.goal_check, goal_scan_points=cfg.goal_check.track_scan_points))
 
     def __call__(self, depth: np.ndarray, tilt: CameraTilt):
         scan = scan_from_depth(depth, self.K, tilt, self.cfg)

@@ -54,9 +54,9 @@ def goal_points(rgb: np.ndarray, depth: np.ndarray, K: np.ndarray, tilt: CameraT
     valid = np.isfinite(d) & (d > 0)
     cam = backproject(np.where(valid, d, 0.0), K)[valid]  # [Q, 3]
     height = transform_points(pose_matrix(np.zeros(3), tilt), cam)[:, 2]
-    keep = np.nonzero(height > cfg.goal_photo_min_height)[0]
-    if len(keep) > cfg.goal_photo_points:
-        keep = keep[np.linspace(0, len(keep) - 1, cfg.goal_photo_points).round().astype(np.int64)]
+    keep = np.nonzero(height > cfg.goal_check.goal_photo_min_height)[0]
+    if len(keep) > cfg.goal_check.goal_photo_points:
+        keep = keep[np.linspace(0, len(keep) - 1, cfg.goal_check.goal_photo_points).round().astype(np.int64)]
     colour = np.asarray(rgb, dtype=np.float64)[valid][keep] / 255.0
     return GoalPoints(cam[keep], colour)
 
@@ -103,7 +103,7 @@ class KeyframeAppearance:
             return np.zeros(len(poses_xya))
         T_wc = pose_matrix(poses_xya, tilt).reshape(-1, 4, 4)
         N, H, W = self.depth.shape
-        K, tau, tol = self.K, self.cfg.goal_photo_tau, self.cfg.goal_photo_depth_tol_m
+        K, tau, tol = self.K, self.cfg.goal_check.goal_photo_tau, self.cfg.goal_check.goal_photo_depth_tol_m
         frames = np.arange(N)[:, None]
         out = np.empty(len(poses_xya))
         for m, T in enumerate(T_wc):
@@ -139,9 +139,9 @@ def photometric_share_reference(appearance: KeyframeAppearance, pose_xya: np.nda
             if not (0 <= u < W and 0 <= v < H):
                 continue
             d = float(appearance.depth[n, v, u])
-            if d <= 0 or abs(d - c[2]) > cfg.goal_photo_depth_tol_m * (1.0 + c[2]):
+            if d <= 0 or abs(d - c[2]) > cfg.goal_check.goal_photo_depth_tol_m * (1.0 + c[2]):
                 continue
-            if float(np.abs(appearance.rgb[n, v, u] - colour).mean()) <= cfg.goal_photo_tau:
+            if float(np.abs(appearance.rgb[n, v, u] - colour).mean()) <= cfg.goal_check.goal_photo_tau:
                 confirmed += 1
                 break
     return confirmed / len(points)

@@ -5,21 +5,22 @@
 matches nothing or that no safe path reaches (:class:`GoalNotFound`).  ``Navigator.act`` then, per
 frame, asks the localizer for the current pose and returns one of the four actions:
 
-* LEFT for the first ``cfg.look_around_steps`` frames of an episode (a full turn in place by default): the
+* LEFT for the first ``cfg.planner.look_around_steps`` frames of an episode (a full turn in place by default): the
   start pose is unknown, and the particle filter settles far more often when it has seen all round
   before the robot commits to a path;
 * STOP when the estimated distance to the target (or to the safe cell the goal snapped to) is below
-  ``cfg.stop_m`` and the estimate has converged (``Estimate.converged``; with ``cfg.stop_requires_converged``):
+  ``cfg.planner.stop_m`` and the estimate has converged (``Estimate.converged``; with
+  ``cfg.planner.stop_requires_converged``):
   an unconverged particle filter's mean can sit on the target while the particles are spread along a
   corridor, so the robot first turns in place, for at most one full turn, until the estimate settles;
 * the path from the estimated pose (A* on the safe region, cells near its edge dearer by
-  ``cfg.clearance_cost_m``, shortcut by line of sight) is (re)planned when there is none yet, when the local goal is
-  reached (within 3/4 of a forward step), when the estimate jumps by more than ``cfg.replan_jump_m``
+  ``cfg.planner.clearance_cost_m``, shortcut by line of sight) is (re)planned when there is none yet, when the local
+  goal is reached (within 3/4 of a forward step), when the estimate jumps by more than ``cfg.planner.replan_jump_m``
   from where the last estimate and the odometry put it, or when a forward step is blocked;
-* the local goal is the point ``cfg.local_goal_m`` along the path, pulled back until the straight
+* the local goal is the point ``cfg.planner.local_goal_m`` along the path, pulled back until the straight
   line from the robot to it stays on safe cells;
-* LEFT / RIGHT (``cfg.turn_deg``) until the heading to the local goal is within half a turn step,
-  then FORWARD (``cfg.forward_m``) if the whole step stays on safe cells (a robot already inside the
+* LEFT / RIGHT (``cfg.robot.turn_deg``) until the heading to the local goal is within half a turn step,
+  then FORWARD (``cfg.robot.forward_m``) if the whole step stays on safe cells (a robot already inside the
   inflated margin may only move where its clearance does not shrink).
 
 When no path exists from the estimate (e.g. a global localizer not yet converged puts the robot
@@ -73,10 +74,10 @@ class Navigator:
         """[U, V] metres from each free cell to the nearest blocking cell (0 if not free)."""
         self.safe = self.clearance > self.radius
         """[U, V] bool: the safe region the planner and the forward check keep to."""
-        self.cost = clearance_cost(self.clearance, self.radius, cfg.clearance_cost_m)
+        self.cost = clearance_cost(self.clearance, self.radius, cfg.planner.clearance_cost_m)
         """[U, V] >= 1: planning cost per cell, dearer near the safe region's edge."""
-        self._snap_cells = cfg.snap_m / occupancy.resolution
-        self._turn = math.radians(cfg.turn_deg)
+        self._snap_cells = cfg.planner.snap_m / occupancy.resolution
+        self._turn = math.radians(cfg.robot.turn_deg)
         self._full_turn = math.ceil(2 * math.pi / self._turn - 1e-9)
         self.target: np.ndarray | None = None
         self.goal_xy: np.ndarray | None = None
@@ -112,8 +113,8 @@ class Navigator:
         """Locate the goal image and make its pose the target; returns the target (x, y, alpha) [3].
 
         Raises :class:`GoalNotFound` when ``locate_goal``'s confidence is below its ``min_confidence``
-        attribute (default ``cfg.goal_min_confidence``),
-        when the target is farther than ``cfg.snap_m`` from the safe region, or when no safe path leads
+        attribute (default ``cfg.planner.goal_min_confidence``),
+        when the target is farther than ``cfg.planner.snap_m`` from the safe region, or when no safe path leads
         there from ``start`` (x, y, alpha) [3] (default: the last estimate, if any).
         """
         xya, confidence = self.locate_goal(goal_rgb, goal_depth, tilt)
@@ -128,8 +129,8 @@ class Navigator:
                                "low_confidence", confidence)
         goal_cell = snap_to_safe(self.safe, tuple(self.occupancy.world_to_cell(xya[:2])), self._snap_cells)
         if goal_cell is None:
-            raise GoalNotFound(f"goal at ({xya[0]:.2f}, {xya[1]:.2f}) is farther than navigation.snap_m = "
-                               f"{self.cfg.snap_m} m from the safe region", "unsafe_goal", confidence)
+            raise GoalNotFound(f"goal at ({xya[0]:.2f}, {xya[1]:.2f}) is farther than navigation.planner.snap_m = "
+                               f"{self.cfg.planner.snap_m} m from the safe region", "unsafe_goal", confidence)
         goal_xy = self.occupancy.cell_to_world(goal_cell)
         if start is None and self.last_estimate is not None:
             start = self.last_estimate.xya
@@ -166,12 +167,13 @@ class Navigator:
     def _checks_start(self) -> bool:
         """Whether this frame gets a start check: the first frame, then (while none has found the start) every
         ``start_check_every`` look-around steps; only for a ``locate_goal`` that ``locates_start``."""
-        if not (self.cfg.start_check and getattr(self.locate_goal, "locates_start", False)) or self._start_found:
+        checks_start = self.cfg.goal_check.start_check and getattr(self.locate_goal, "locates_start", False)
+        if not checks_start or self._start_found:
             return False
         if self.steps == 0:
             return self.last_estimate is None
-        every = self.cfg.start_check_every
-        return every > 0 and self._looked < self.cfg.look_around_steps and self.steps % every == 0
+        every = self.cfg.goal_check.start_check_every
+        return every > 0 and self._looked < self.cfg.planner.look_around_steps and self.steps % every == 0
 
     def _check_start(self, rgb: np.ndarray, depth: np.ndarray, tilt: CameraTilt | None) -> bool:
         """Locate this frame as a goal image is located; when found, the localizer starts around that pose
@@ -198,8 +200,8 @@ class Navigator:
 
     def _confidence_threshold(self) -> tuple[float, str]:
         """(the confidence ``locate_goal`` must reach, the param that sets it): its own, or ``goal_min_confidence``."""
-        return (getattr(self.locate_goal, "min_confidence", self.cfg.goal_min_confidence),
-                getattr(self.locate_goal, "confidence_param", "navigation.goal_min_confidence"))
+        return (getattr(self.locate_goal, "min_confidence", self.cfg.planner.goal_min_confidence),
+                getattr(self.locate_goal, "confidence_param", "navigation.planner.goal_min_confidence"))
 
     def decide(self, estimate: Estimate, odometry_delta: np.ndarray | None = None) -> Action:
         """The navigation module alone: the action for a pose ``estimate`` (``odometry_delta`` [3] is the
@@ -217,17 +219,19 @@ class Navigator:
         if previous is not None and self.path_world is not None:
             predicted = previous.xya if odometry_delta is None else apply_delta(previous.xya, odometry_delta)
             jump = float(np.hypot(*(pose[:2] - predicted[:2])))
-            if jump > self.cfg.replan_jump_m:
+            if jump > self.cfg.planner.replan_jump_m:
                 reason = "jump"
         if self.status == "stopped":
             action = Action.STOP
-        elif self._looked < self.cfg.look_around_steps:
+        elif self._looked < self.cfg.planner.look_around_steps:
             self._looked += 1
             if self._looked == 1:
-                self.events.append({"step": self.steps, "kind": "look_around", "steps": self.cfg.look_around_steps})
+                self.events.append({"step": self.steps, "kind": "look_around",
+                                    "steps": self.cfg.planner.look_around_steps})
             action = Action.LEFT
-        elif min(np.hypot(*(pose[:2] - self.target[:2])), np.hypot(*(pose[:2] - self.goal_xy))) < self.cfg.stop_m:
-            if self.cfg.stop_requires_converged and not estimate.converged and self._settling < self._full_turn:
+        elif (min(np.hypot(*(pose[:2] - self.target[:2])), np.hypot(*(pose[:2] - self.goal_xy)))
+              < self.cfg.planner.stop_m):
+            if self.cfg.planner.stop_requires_converged and not estimate.converged and self._settling < self._full_turn:
                 self._settling += 1  # at the target by an unsettled estimate: look round until it settles
                 if self._settling == 1:
                     self.events.append({"step": self.steps, "kind": "settle", "x": float(pose[0]), "y": float(pose[1])})
@@ -247,7 +251,7 @@ class Navigator:
         """Replan if needed, then turn towards the local goal or step forward."""
         if self.path_world is None:
             reason = reason or "start"
-        elif np.hypot(*(pose[:2] - self.local_goal)) < _REACHED * self.cfg.forward_m:
+        elif np.hypot(*(pose[:2] - self.local_goal)) < _REACHED * self.cfg.robot.forward_m:
             reason = reason or "local_goal"
         if reason is not None:
             self._replan(pose, reason)
@@ -310,7 +314,7 @@ class Navigator:
         """Whether a forward step from ``pose`` along ``heading`` stays on safe cells (from inside the margin:
         never nearer to a blocking cell than now, and ending on a free cell)."""
         a = pose[:2]
-        b = a + self.cfg.forward_m * np.array([math.cos(heading), math.sin(heading)])
+        b = a + self.cfg.robot.forward_m * np.array([math.cos(heading), math.sin(heading)])
         cells = segment_cells(self._grid_point(a), self._grid_point(b))
         inside = self.occupancy.contains(cells)
         if not inside.all():
@@ -338,7 +342,7 @@ class Navigator:
                             "ms": 1e3 * (time.perf_counter() - t0)})
 
     def _pick_local_goal(self, xy: np.ndarray) -> np.ndarray:
-        """The point ``cfg.local_goal_m`` along ``path_world``, pulled back along the path until the robot at
+        """The point ``cfg.planner.local_goal_m`` along ``path_world``, pulled back along the path until the robot at
         ``xy`` sees it along safe cells; if it sees none, the farthest such point seen from the path's first
         cell (the robot's own cell or the one it snapped to: shortcut segments are visible from there)."""
         path = self.path_world
@@ -347,7 +351,7 @@ class Navigator:
         seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
         arc = np.concatenate([[0.0], np.cumsum(seg)])
         points = []
-        for s in np.arange(min(self.cfg.local_goal_m, arc[-1]), 0.0, -0.5 * self.occupancy.resolution):
+        for s in np.arange(min(self.cfg.planner.local_goal_m, arc[-1]), 0.0, -0.5 * self.occupancy.resolution):
             k = min(int(np.searchsorted(arc, s, side="right")) - 1, len(seg) - 1)
             points.append(path[k] + (s - arc[k]) / max(seg[k], 1e-12) * (path[k + 1] - path[k]))
         for origin in (xy, path[0]):

@@ -41,36 +41,36 @@ _UNSAFE_FREE = (250, 200, 160)  # free but within the inflation radius
 
 def robot_radius(cfg: NavigationConfig) -> float:
     """The circumscribed radius of the robot's rectangular footprint, metres."""
-    return 0.5 * math.hypot(cfg.robot_length, cfg.robot_width)
+    return 0.5 * math.hypot(cfg.robot.robot_length, cfg.robot.robot_width)
 
 
 def safe_radius(cfg: NavigationConfig) -> float:
     """How far the safe region keeps from blocking cells: robot radius plus ``safety_margin``, metres."""
-    return robot_radius(cfg) + cfg.safety_margin
+    return robot_radius(cfg) + cfg.occupancy.safety_margin
 
 
 def safe_clearance(occupancy: OccupancyMap, cfg: NavigationConfig) -> np.ndarray:
     """The clearance [U, V] metres the navigator's safe region is cut from (``inflate_unknown`` and the floor
     holes of ``unknown_hole_max_m2`` as configured): safe = ``safe_clearance(...) > safe_radius(cfg)``."""
-    return occupancy.clearance(cfg.inflate_unknown, hole_cells(cfg, occupancy.resolution))
+    return occupancy.clearance(cfg.occupancy.inflate_unknown, hole_cells(cfg, occupancy.resolution))
 
 
 def hole_cells(cfg: NavigationConfig, resolution: float) -> int:
     """``unknown_hole_max_m2`` in cells of ``resolution`` metres (rounded to the nearest whole cell)."""
-    return int(round(cfg.unknown_hole_max_m2 / resolution ** 2))
+    return int(round(cfg.occupancy.unknown_hole_max_m2 / resolution ** 2))
 
 
 def classify_depth(depth: np.ndarray, K: np.ndarray, T_wc: np.ndarray, cfg: NavigationConfig
                    ) -> tuple[np.ndarray, np.ndarray]:
     """The occupancy height rule on one depth frame: ``depth`` [H, W] metres (0 / non-finite invalid, only
-    nearer than ``cfg.occupancy_max_depth_m`` used), ``K`` [3, 3], ``T_wc`` [4, 4] into a floor-at-0 frame ->
+    nearer than ``cfg.occupancy.occupancy_max_depth_m`` used), ``K`` [3, 3], ``T_wc`` [4, 4] into a floor-at-0 frame ->
     (floor points [F, 2], obstacle-band points [P, 2]) as that frame's (x, y)."""
     d = np.asarray(depth, dtype=np.float64)
-    valid = np.isfinite(d) & (d > 0) & (d <= cfg.occupancy_max_depth_m)
+    valid = np.isfinite(d) & (d > 0) & (d <= cfg.occupancy.occupancy_max_depth_m)
     pts = transform_points(T_wc, backproject(np.where(valid, d, 0.0), K)[valid])
     z = pts[:, 2]
-    floor = np.abs(z) <= cfg.floor_max_height
-    obstacle = (z > cfg.obstacle_min_height) & (z <= cfg.obstacle_max_height)
+    floor = np.abs(z) <= cfg.occupancy.floor_max_height
+    obstacle = (z > cfg.occupancy.obstacle_min_height) & (z <= cfg.occupancy.obstacle_max_height)
     return pts[floor, :2], pts[obstacle, :2]
 
 
@@ -178,9 +178,9 @@ class OccupancyMap:
         """The occupancy map seen by depth frames ``depth`` [N, H, W] metres (0 / non-finite invalid)
         with intrinsics ``K`` [3, 3] and camera-to-world poses ``T_wc`` [N, 4, 4] (floor at z = 0).
 
-        Points nearer than ``cfg.occupancy_max_depth_m`` are classified by height: within
-        ``cfg.floor_max_height`` of the floor -> free; in (``obstacle_min_height``, ``obstacle_max_height``]
-        -> obstacle votes.  A cell is OCCUPIED with at least ``cfg.obstacle_min_points`` votes, else
+        Points nearer than ``cfg.occupancy.occupancy_max_depth_m`` are classified by height: within
+        ``cfg.occupancy.floor_max_height`` of the floor -> free; in (``obstacle_min_height``, ``obstacle_max_height``]
+        -> obstacle votes.  A cell is OCCUPIED with at least ``cfg.occupancy.obstacle_min_points`` votes, else
         FREE if floor was seen in it (or, with ``driven``, if it lies under a camera position, within half
         the robot width: the robot drove there), else UNKNOWN.  ``bounds`` (x0, y0, x1, y1) fixes the
         grid; by default it spans the classified points and camera positions plus one cell.
@@ -197,10 +197,11 @@ class OccupancyMap:
         for i, T in enumerate(T_wc):
             if not is_valid_pose(T):
                 raise ValueError(f"T_wc[{i}] is not a finite rigid transform (frame {i})")
-        if cfg.obstacle_max_height <= cfg.obstacle_min_height:
-            raise ValueError(f"navigation.obstacle_max_height ({cfg.obstacle_max_height}) must exceed "
-                             f"navigation.obstacle_min_height ({cfg.obstacle_min_height})")
-        res = cfg.occupancy_resolution
+        if cfg.occupancy.obstacle_max_height <= cfg.occupancy.obstacle_min_height:
+            raise ValueError(f"navigation.occupancy.obstacle_max_height ({cfg.occupancy.obstacle_max_height}) "
+                             f"must exceed "
+                             f"navigation.occupancy.obstacle_min_height ({cfg.occupancy.obstacle_min_height})")
+        res = cfg.occupancy.occupancy_resolution
 
         def classified(i: int) -> tuple[np.ndarray, np.ndarray]:
             return classify_depth(depth[i], K, T_wc[i], cfg)
@@ -228,9 +229,9 @@ class OccupancyMap:
                 counts += np.bincount(uv[:, 0] * shape[1] + uv[:, 1], minlength=counts.size)
         free = (n_floor > 0).reshape(shape)
         if driven:
-            free |= grid._discs(cams, 0.5 * cfg.robot_width)
+            free |= grid._discs(cams, 0.5 * cfg.robot.robot_width)
         grid.state[free] = FREE
-        grid.state[(n_obstacle >= cfg.obstacle_min_points).reshape(shape)] = OCCUPIED
+        grid.state[(n_obstacle >= cfg.occupancy.obstacle_min_points).reshape(shape)] = OCCUPIED
         return grid
 
     def _discs(self, centres: np.ndarray, radius: float) -> np.ndarray:

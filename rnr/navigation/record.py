@@ -2,9 +2,9 @@
 the way back from such a bag (simulated or from a real robot) to resized frames that build a map.
 
 :func:`record_mapping_run` drives the simulated robot (:mod:`rnr.navigation.sim`) over the whole
-floor: it visits viewpoints ``cfg.navigation.mapping_grid_m`` apart (nearest first, along shortest
+floor: it visits viewpoints ``cfg.navigation.sim.mapping_grid_m`` apart (nearest first, along shortest
 paths that keep the robot's circumscribed radius plus the safety margin from everything), turns a
-full circle at each, and records ``cfg.navigation.mapping_frames`` frames spread evenly over the
+full circle at each, and records ``cfg.navigation.sim.mapping_frames`` frames spread evenly over the
 drive (a radian of turning counts as 0.25 m of travel).  It writes ``<out>/bag/`` (rosbag2, see
 :mod:`rnr.io.bags`) and ``<out>/environment.json`` (landmarks, occupancy ground truth, the scene).
 
@@ -44,7 +44,7 @@ START_STAMP_NS = 1_700_000_000_000_000_000
 def drive_clearance(cfg: Config) -> float:
     """How far the drive keeps the robot's centre from everything: circumscribed radius + safety margin."""
     nav = cfg.navigation
-    return math.hypot(nav.robot_length / 2, nav.robot_width / 2) + nav.safety_margin
+    return math.hypot(nav.robot.robot_length / 2, nav.robot.robot_width / 2) + nav.occupancy.safety_margin
 
 
 def coverage_drive(scene: Scene, cfg: Config) -> np.ndarray:
@@ -64,7 +64,7 @@ def coverage_drive(scene: Scene, cfg: Config) -> np.ndarray:
     region = labels == labels[s_cell]
     if not region[s_cell]:
         raise ValueError(f"{scene.kind} scene {scene.seed}: the drive's start {start[:2]} is not {need:.2f} m clear")
-    step = cfg.navigation.mapping_grid_m
+    step = cfg.navigation.sim.mapping_grid_m
     xb0, yb0, xb1, yb1 = scene.layout.bounds
     gx, gy = np.meshgrid(np.arange(xb0 + step / 2, xb1, step), np.arange(yb0 + step / 2, yb1, step), indexing="ij")
     views = []
@@ -133,7 +133,7 @@ def record_mapping_run(kind: str, cfg: Config, seed: int, out_dir: Path | str, *
     """Drive the simulated Jackal over environment ``kind`` and write ``out_dir/bag`` (rosbag2) and
     ``out_dir/environment.json``; returns a summary (frames, metres, bag bytes, seconds).
 
-    The mapping drive is the coverage drive with ``navigation.mapping_frames`` frames; a *localization*
+    The mapping drive is the coverage drive with ``navigation.sim.mapping_frames`` frames; a *localization*
     drive for replay is the same environment driven the other way (``reverse``) with fewer ``frames``
     and its own noise (``robot_seed``)."""
     t0 = time.perf_counter()
@@ -144,8 +144,8 @@ def record_mapping_run(kind: str, cfg: Config, seed: int, out_dir: Path | str, *
     if reverse:
         drive = drive[::-1].copy()
         drive[:, 2] = wrap_angle(drive[:, 2] + np.pi)
-    poses = frame_poses(drive, frames or nav.mapping_frames)
-    robot = SimRobot(scene, nav, seed if robot_seed is None else robot_seed, focal=nav.record_focal, crop=0)
+    poses = frame_poses(drive, frames or nav.sim.mapping_frames)
+    robot = SimRobot(scene, nav, seed if robot_seed is None else robot_seed, focal=nav.sim.record_focal, crop=0)
     robot.reset(poses[0])
     start = poses[0]
     mount = camera_pose(np.zeros(3), robot.tilt)
@@ -157,19 +157,19 @@ def record_mapping_run(kind: str, cfg: Config, seed: int, out_dir: Path | str, *
                 if r.collided:
                     raise RuntimeError(f"{kind} mapping drive collided at frame {i} (pose {np.round(p, 3).tolist()})")
             rgb, depth = robot.observe()
-            yield BagFrame(START_STAMP_NS + round(i * 1e9 / nav.mapping_rate_hz), rgb, depth, robot.K,
+            yield BagFrame(START_STAMP_NS + round(i * 1e9 / nav.sim.mapping_rate_hz), rgb, depth, robot.K,
                            body_delta(start, robot.odometry_pose), robot.T_wc)
 
     info = write_jackal_bag(out_dir / "bag", frames(), cfg.bags, T_base_camera=mount)
-    occ, origin = scene.occupancy_grid(nav.occupancy_resolution)
+    occ, origin = scene.occupancy_grid(nav.occupancy.occupancy_resolution)
     travel = float(np.linalg.norm(np.diff(poses[:, :2], axis=0), axis=1).sum())
     atomic_write_json(out_dir / "environment.json", {
         "kind": kind, "seed": seed, "landmarks": [m.metadata() for m in scene.landmarks],
-        "occupancy": {"resolution": nav.occupancy_resolution, "origin": [round(float(v), 6) for v in origin],
+        "occupancy": {"resolution": nav.occupancy.occupancy_resolution, "origin": [round(float(v), 6) for v in origin],
                       "shape": list(occ.shape), "axes": "u along x, v along y; rows are u",
                       "rows": ["".join("1" if c else "0" for c in row) for row in occ]},
         "camera": {"K": robot.K.tolist(), "size": list(robot.size), "T_base_camera": mount.tolist()},
-        "drive": {"frames": len(poses), "travel_m": round(travel, 3), "rate_hz": nav.mapping_rate_hz},
+        "drive": {"frames": len(poses), "travel_m": round(travel, 3), "rate_hz": nav.sim.mapping_rate_hz},
         "scene": scene.metadata()})
     return {"kind": kind, "frames": info["frames"], "travel_m": round(travel, 2), "bag_bytes": info["bytes"],
             "seconds": round(time.perf_counter() - t0, 2)}

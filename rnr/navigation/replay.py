@@ -233,15 +233,17 @@ def replay_summary(out: dict[str, Any]) -> str:
 
 def replay_as_rnr_nav(cfg: Config, models: dict, maps: dict, mapping, occ, drive, frames: np.ndarray,
                       deltas: np.ndarray) -> tuple[list, list[dict]]:
-    """The drive through RNR-Nav's localization (``rnr_nav_check``): the start check (``navigation.start_check``,
-    retried every ``navigation.start_check_every`` frames until found) and the filter with the depth's
-    occupancy likelihood (``navigation.track_scan``).  Returns the frame records and the start-check events."""
-    keyframes = KeyframeAppearance.from_scene(mapping, cfg.navigation) if cfg.navigation.goal_photo else None
+    """The drive through RNR-Nav's localization (``rnr_nav_check``): the start check
+    (``navigation.goal_check.start_check``,
+    retried every ``navigation.goal_check.start_check_every`` frames until found) and the filter with the depth's
+    occupancy likelihood (``navigation.goal_check.track_scan``).  Returns the frame records and the start-check
+    events."""
+    keyframes = KeyframeAppearance.from_scene(mapping, cfg.navigation) if cfg.navigation.goal_check.goal_photo else None
     track, locate = build_method("rnr_nav_check", cfg, models, maps, drive.K, camera_tilt(drive.poses[0]),
                                  cfg.data_seed, occ, keyframes)
-    min_confidence = getattr(locate, "min_confidence", cfg.navigation.goal_min_confidence)
-    return replay_drive(track, drive, frames, deltas, locate if cfg.navigation.start_check else None,
-                        cfg.navigation.start_check_every, min_confidence)
+    min_confidence = getattr(locate, "min_confidence", cfg.navigation.planner.goal_min_confidence)
+    return replay_drive(track, drive, frames, deltas, locate if cfg.navigation.goal_check.start_check else None,
+                        cfg.navigation.goal_check.start_check_every, min_confidence)
 
 
 def read_environment(path: Path) -> dict:

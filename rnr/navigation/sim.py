@@ -1,8 +1,8 @@
 """A simulated Jackal UGV with a Kinect v1 in a synthetic scene (Section IV-C's robot, in simulation).
 
-The robot is a rectangle ``cfg.robot_length x cfg.robot_width`` centred on its planar pose
+The robot is a rectangle ``cfg.robot.robot_length x cfg.robot.robot_width`` centred on its planar pose
 ``(x, y, alpha)`` (alpha: heading from +x towards +y).  The camera sits above that centre on a fixed
-mount (height ``cfg.camera_height``, pitch ``cfg.camera_pitch_deg``), looking along alpha, so the
+mount (height ``cfg.robot.camera_height``, pitch ``cfg.robot.camera_pitch_deg``), looking along alpha, so the
 camera's planar pose is the robot's pose.  Its images are rendered directly at the size a resize to
 focal ``focal`` gives (Kinect 640x480 at fx 525 -> 152 x 113 at f = 128 with the 2-pixel crop), with
 the intrinsics scaled the same way (:func:`rnr.data.resize.resized_camera`); depth gets Kinect-like
@@ -12,7 +12,7 @@ Actions (:class:`~rnr.navigation.actions.Action`) move the true pose by the comm
 actuation noise; the motion is swept in steps of at most 5 cm / 5 degrees and stops at the last pose
 whose exact footprint rectangle touches no wall or obstacle (obstacles of any height block, as in
 ``Scene.occupancy_grid``).  Wheel odometry reports the motion actually made, as a body-frame delta
-(:func:`rnr.localization.pose.body_delta`), with relative errors of std ``cfg.odometry_drift`` on the
+(:func:`rnr.localization.pose.body_delta`), with relative errors of std ``cfg.sim.odometry_drift`` on the
 travel and on the turn.
 """
 
@@ -37,15 +37,16 @@ _SWEEP_RAD = math.radians(5.0)  # the largest rotation between two collision che
 
 def kinect_intrinsics(cfg: NavigationConfig) -> np.ndarray:
     """K [3, 3] of the full-resolution Kinect v1 colour/depth camera (registered, shared)."""
-    return np.array([[cfg.kinect_fx, 0.0, cfg.kinect_cx], [0.0, cfg.kinect_fy, cfg.kinect_cy], [0.0, 0.0, 1.0]])
+    s = cfg.sim
+    return np.array([[s.kinect_fx, 0.0, s.kinect_cx], [0.0, s.kinect_fy, s.kinect_cy], [0.0, 0.0, 1.0]])
 
 
 def kinect_camera(cfg: NavigationConfig, focal: float, crop: int = 0) -> ResizedCamera:
     """The Kinect's view resampled to fx = fy = ``focal`` less ``crop`` pixels a side (K and (W, H))."""
     K = kinect_intrinsics(cfg)
-    if abs(focal - cfg.kinect_fx) < 1e-9 and abs(focal - cfg.kinect_fy) < 1e-9 and crop == 0:
-        return ResizedCamera(K=K, size=(cfg.kinect_width, cfg.kinect_height))
-    return resized_camera(K, (cfg.kinect_width, cfg.kinect_height), focal, crop)
+    if abs(focal - cfg.sim.kinect_fx) < 1e-9 and abs(focal - cfg.sim.kinect_fy) < 1e-9 and crop == 0:
+        return ResizedCamera(K=K, size=(cfg.sim.kinect_width, cfg.sim.kinect_height))
+    return resized_camera(K, (cfg.sim.kinect_width, cfg.sim.kinect_height), focal, crop)
 
 
 def camera_pose(pose_xya: np.ndarray, tilt: CameraTilt) -> np.ndarray:
@@ -59,12 +60,12 @@ def camera_pose(pose_xya: np.ndarray, tilt: CameraTilt) -> np.ndarray:
 
 def kinect_depth(depth_m: np.ndarray, cfg: NavigationConfig, rng: np.random.Generator) -> np.ndarray:
     """Kinect-like float32 depth [H, W] (metres, 0 = invalid) from noise-free z-depth: noise of std
-    ``cfg.depth_noise * z^2``, millimetre steps, holes at occlusion edges, 0 outside
-    ``[cfg.depth_min_m, cfg.depth_max_m]``."""
-    noise = SyntheticConfig(depth_noise=cfg.depth_noise, edge_hole_prob=cfg.edge_hole_prob,
-                            max_depth_m=cfg.depth_max_m)
+    ``cfg.sim.depth_noise * z^2``, millimetre steps, holes at occlusion edges, 0 outside
+    ``[cfg.sim.depth_min_m, cfg.sim.depth_max_m]``."""
+    noise = SyntheticConfig(depth_noise=cfg.sim.depth_noise, edge_hole_prob=cfg.sim.edge_hole_prob,
+                            max_depth_m=cfg.sim.depth_max_m)
     out = apply_depth_noise(depth_m, noise, rng)
-    out[out < cfg.depth_min_m] = 0
+    out[out < cfg.sim.depth_min_m] = 0
     return out
 
 
@@ -138,20 +139,20 @@ class SimRobot:
         self.scene, self.cfg, self.seed = scene, cfg, int(seed)
         self.camera = kinect_camera(cfg, focal, crop)
         self.K, self.size = self.camera.K, self.camera.size
-        self.tilt = CameraTilt(height=cfg.camera_height, pitch=math.radians(cfg.camera_pitch_deg), roll=0.0)
+        self.tilt = CameraTilt(height=cfg.robot.camera_height, pitch=math.radians(cfg.robot.camera_pitch_deg), roll=0.0)
         streams = [np.random.default_rng(np.random.SeedSequence(self.seed, spawn_key=(k,))) for k in range(3)]
         self._actuation, self._odometry, self._depth = streams
         self.pose: np.ndarray | None = None
         self.odometry_pose: np.ndarray | None = None
         self.collided = False
         self.steps = 0
-        self.blocking = scene.layout.below(cfg.robot_height)
+        self.blocking = scene.layout.below(cfg.robot.robot_height)
         """The layout as the robot meets it: obstacles it drives under (underside above ``robot_height``) left out."""
 
     # state ---------------------------------------------------------------------------
     def collides(self, pose_xya: np.ndarray) -> np.ndarray:
         """[...] whether the footprint at ``pose_xya`` [..., 3] hits a wall or an obstacle lower than the robot."""
-        return footprint_collides(self.blocking, pose_xya, self.cfg.robot_length, self.cfg.robot_width)
+        return footprint_collides(self.blocking, pose_xya, self.cfg.robot.robot_length, self.cfg.robot.robot_width)
 
     def reset(self, pose_xya) -> None:
         """Place the robot at ``pose_xya`` (x, y, alpha); ValueError if its footprint collides there."""
@@ -181,7 +182,7 @@ class SimRobot:
         if rng is not None:
             return rgb, kinect_depth(depth, self.cfg, rng)
         depth = depth.copy()
-        depth[(depth < self.cfg.depth_min_m) | (depth > self.cfg.depth_max_m)] = 0
+        depth[(depth < self.cfg.sim.depth_min_m) | (depth > self.cfg.sim.depth_max_m)] = 0
         return rgb, depth
 
     def observe(self) -> tuple[np.ndarray, np.ndarray]:
@@ -199,8 +200,8 @@ class SimRobot:
 
     # motion --------------------------------------------------------------------------
     def step(self, action: Action) -> StepResult:
-        """Execute ``action``: FORWARD ``cfg.forward_m``, LEFT / RIGHT ``cfg.turn_deg``, STOP nothing;
-        actuation noise of std ``cfg.actuation_noise_xy`` (forward steps) and ``actuation_noise_yaw_deg``
+        """Execute ``action``: FORWARD ``cfg.robot.forward_m``, LEFT / RIGHT ``cfg.robot.turn_deg``, STOP nothing;
+        actuation noise of std ``cfg.sim.actuation_noise_xy`` (forward steps) and ``actuation_noise_yaw_deg``
         (every move).  After a collision the episode is over (RuntimeError on the next step)."""
         action = Action(action)
         if action == Action.STOP:
@@ -208,13 +209,13 @@ class SimRobot:
             self.steps += 1
             return StepResult(False, np.zeros(3))
         cfg, rng = self.cfg, self._actuation
-        turn = math.radians(cfg.turn_deg)
-        delta = {Action.FORWARD: (cfg.forward_m, 0.0, 0.0), Action.LEFT: (0.0, 0.0, turn),
+        turn = math.radians(cfg.robot.turn_deg)
+        delta = {Action.FORWARD: (cfg.robot.forward_m, 0.0, 0.0), Action.LEFT: (0.0, 0.0, turn),
                  Action.RIGHT: (0.0, 0.0, -turn)}[action]
         delta = np.array(delta)
         if action == Action.FORWARD:
-            delta[:2] += rng.normal(0.0, cfg.actuation_noise_xy, 2)
-        delta[2] += rng.normal(0.0, math.radians(cfg.actuation_noise_yaw_deg))
+            delta[:2] += rng.normal(0.0, cfg.sim.actuation_noise_xy, 2)
+        delta[2] += rng.normal(0.0, math.radians(cfg.sim.actuation_noise_yaw_deg))
         return self.move(delta)
 
     def move(self, delta) -> StepResult:
@@ -238,6 +239,6 @@ class SimRobot:
 
     def odometry(self, moved: np.ndarray) -> np.ndarray:
         """Wheel odometry [3] of a true body-frame motion ``moved`` [3]: travel and turn scaled by
-        ``1 + N(0, cfg.odometry_drift)`` each (two draws from the odometry stream)."""
-        e = self._odometry.normal(0.0, self.cfg.odometry_drift, 2)
+        ``1 + N(0, cfg.sim.odometry_drift)`` each (two draws from the odometry stream)."""
+        e = self._odometry.normal(0.0, self.cfg.sim.odometry_drift, 2)
         return np.array([moved[0] * (1 + e[0]), moved[1] * (1 + e[0]), moved[2] * (1 + e[1])])

@@ -97,16 +97,18 @@ def navigation_markdown(nav: dict[str, Any]) -> str:
             "UGV with a Kinect v1.\n")
     if "rnr_nav_check" in nav:
         text += ("\nRNR-Nav + goal check (beyond the paper, rnr/navigation/goal_check.py and keyframes.py): the goal "
-                 "pose is the correlation heatmap mode (of the first `navigation.goal_candidates`, each cell also at "
-                 "the yaw its depth fits best with `navigation.goal_yaw_sweep`, and, with `navigation.goal_search`, "
-                 "the best poses of a search of the goal depth over the whole occupancy map; refined) that the "
-                 "goal image's depth fits best on the occupancy map and, with `navigation.goal_photo`, that the "
-                 "mapping drive's keyframes confirm best (same depth, same colour), instead of the heatmap's peak; a "
-                 "goal the keyframes do not confirm, or that two places explain alike, is refused; with "
-                 "`navigation.track_scan` the particle filter also weighs each frame's depth on the occupancy map's "
-                 "likelihood field. With `navigation.start_check` the first frame is located the same way (again "
-                 "every `navigation.start_check_every` steps of the first look-around until found) and the filter "
-                 "starts there, without particle injection afterwards unless `navigation.track_recovery`.\n")
+                 "pose is the correlation heatmap mode (of the first `navigation.goal_check.goal_candidates`, each "
+                 "cell also at the yaw its depth fits best with `navigation.goal_check.goal_yaw_sweep`, and, with "
+                 "`navigation.goal_check.goal_search`, the best poses of a search of the goal depth over the whole "
+                 "occupancy map; refined) that the goal image's depth fits best on the occupancy map and, with "
+                 "`navigation.goal_check.goal_photo`, that the mapping drive's keyframes confirm best (same depth, "
+                 "same colour), instead of the heatmap's peak; a goal the keyframes do not confirm, or that two "
+                 "places explain alike, is refused; with `navigation.goal_check.track_scan` the particle filter also "
+                 "weighs each frame's depth on the occupancy map's likelihood field. With "
+                 "`navigation.goal_check.start_check` the first frame is located the same way (again every "
+                 "`navigation.goal_check.start_check_every` steps of the first look-around until found) and the "
+                 "filter starts there, without particle injection afterwards unless "
+                 "`navigation.goal_check.track_recovery`.\n")
     timed = [m for m in _rows(nav) if isinstance(nav[m].get("goal_ms"), float)]
     if timed:
         text += ("\nLocating the goal image (once per episode, median): "

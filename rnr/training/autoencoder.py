@@ -160,7 +160,8 @@ class ClipPieces(nn.Module):
     (none without ``weight``), ``height_r2`` and ``height_r2_cell``, the mean
     :func:`~rnr.mapping.height_r2` of its clips over all their pixels and within cells, and ``colour_r2``
     and ``colour_r2_cell``, the mean :func:`~rnr.mapping.colour_probe.colour_r2` (how much of the context
-    frames' colour a linear fit on their latents recovers, per pixel and per cell).
+    frames' colour a linear fit on their latents recovers, per pixel and per cell), when ``diagnostics``
+    (``train_autoencoder.diagnostics``) is on.
     With ``logit_l2`` > 0 each prediction also holds ``logit_penalty`` (a scalar): ``logit_l2`` x the
     mean squared weight logit over the clip's registered pixels, times the piece's share of the clip's
     rays, so the pieces of a clip add up to one penalty; with ``height_decorrelation`` > 0 likewise
@@ -169,10 +170,10 @@ class ClipPieces(nn.Module):
     context pixels), which keeps their colour linearly readable from their latents."""
 
     def __init__(self, model: RNRMapModel, logit_l2: float = 0.0, height_decorrelation: float = 0.0,
-                 colour_retention: float = 0.0):
+                 colour_retention: float = 0.0, diagnostics: bool = True):
         super().__init__()
         self.model, self.logit_l2, self.height_decorrelation = model, logit_l2, height_decorrelation
-        self.colour_retention = colour_retention
+        self.colour_retention, self.measure = colour_retention, diagnostics
         self.diagnostics: dict[str, float] = {}
 
     def forward(self, draws: dict[int, ClipDraw], pieces: list[tuple[int, int, int]],
@@ -194,19 +195,20 @@ class ClipPieces(nn.Module):
             if self.logit_l2 > 0 and local.logits is not None:
                 pred["logit_penalty"] = self.logit_l2 * share * logit_l2_penalty(local.logits, local.mask)
             bands = model.encoder.pe_bands
-            with torch.no_grad():
-                r2 = float(height_r2(local.latents, local.heights, local.mask, bands))
-            with torch.set_grad_enabled(torch.is_grad_enabled() and self.height_decorrelation > 0):
-                r2_cell = height_r2(local.latents, local.heights, local.mask, bands, local.cells)
+            if self.measure or self.height_decorrelation > 0:
+                with torch.set_grad_enabled(torch.is_grad_enabled() and self.height_decorrelation > 0):
+                    r2_cell = height_r2(local.latents, local.heights, local.mask, bands, local.cells)
             if self.height_decorrelation > 0:
                 pred["height_penalty"] = (self.height_decorrelation * share * r2_cell).float()
             if self.colour_retention > 0:
                 kept = colour_share(local.latents, rgb, local.mask, ridge=COLOUR_RIDGE)
                 pred["colour_penalty"] = (self.colour_retention * share * (1 - kept)).float()
-            with torch.no_grad():
-                colour = (colour_r2(local.latents, rgb, local.mask),
-                          colour_r2(local.latents, rgb, local.mask, local.cells))
-            r2s.append((r2, float(r2_cell.detach()), *colour))
+            if self.measure:
+                with torch.no_grad():
+                    r2 = float(height_r2(local.latents, local.heights, local.mask, bands))
+                    colour = (colour_r2(local.latents, rgb, local.mask),
+                              colour_r2(local.latents, rgb, local.mask, local.cells))
+                r2s.append((r2, float(r2_cell.detach()), *colour))
             preds.append(pred)
         self.diagnostics = mean_spread(spreads)
         if r2s:
@@ -271,7 +273,8 @@ def training_step(model: RNRMapModel, scenes: Sequence[SceneFrames], cfg: TrainA
     (DDP-wrapped) :class:`ClipPieces` of ``model``; the statistics are all-reduced.
     """
     ctx = ctx or DistContext()
-    forward = forward or ClipPieces(model, cfg.logit_l2, cfg.height_decorrelation, cfg.colour_retention)
+    forward = forward or ClipPieces(model, cfg.logit_l2, cfg.height_decorrelation, cfg.colour_retention,
+                                    cfg.diagnostics)
     clips = cfg.clips_per_step
     pieces = shard_clips(clips, cfg.rays, ctx.rank, ctx.world_size)
     draws = {c: draw_clip(scenes, cfg, model.cfg, seed, step, c) for c, _, _ in pieces}
@@ -349,7 +352,7 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
             start, history = blob["step"], blob["history"]
             say(f"train_autoencoder[{variant.tag}]: resuming from step {start} ({checkpoint_path})")
     # no logits without weight: no logit penalty
-    pieces = ClipPieces(model, tcfg.logit_l2, tcfg.height_decorrelation, tcfg.colour_retention)
+    pieces = ClipPieces(model, tcfg.logit_l2, tcfg.height_decorrelation, tcfg.colour_retention, tcfg.diagnostics)
     forward: nn.Module = pieces
     if ctx.is_distributed:
         forward = DistributedDataParallel(pieces, device_ids=None)

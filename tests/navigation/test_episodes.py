@@ -10,7 +10,6 @@ from rnr.config import (
     EncoderConfig,
     LocalizerConfig,
     MapConfig,
-    NavigationConfig,
     ParticleFilterConfig,
     SyntheticConfig,
 )
@@ -24,15 +23,16 @@ from rnr.navigation.methods import heatmap_confidence
 from rnr.navigation.navigator import GoalNotFound, Navigator
 from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap
 from rnr.navigation.sim import SimRobot
+from tests.conftest import nav_config
 
-NAV = NavigationConfig(max_steps=120)
+NAV = nav_config(max_steps=120)
 
 
 @pytest.fixture(scope="module")
 def lab():
     scene = make_scene(SyntheticConfig(), seed=0, kind="laboratory")
-    occ_grid, origin = scene.occupancy_grid(NAV.occupancy_resolution)
-    occ = OccupancyMap(np.where(occ_grid, OCCUPIED, FREE).astype(np.uint8), origin, NAV.occupancy_resolution)
+    occ_grid, origin = scene.occupancy_grid(NAV.occupancy.occupancy_resolution)
+    occ = OccupancyMap(np.where(occ_grid, OCCUPIED, FREE).astype(np.uint8), origin, NAV.occupancy.occupancy_resolution)
     return scene, occ
 
 
@@ -62,7 +62,7 @@ def test_an_episode_with_the_true_pose_reaches_the_goal_and_is_recorded(lab, tmp
     recorder = EpisodeRecorder()
     result = run_episode(robot, nav, "laboratory", "oracle", start.name, goal.name, NAV, on_frame=recorder)
     assert result.success and result.reason == "success", result.reason
-    assert result.final_error_m < NAV.success_m and result.actions[-1] == "STOP"
+    assert result.final_error_m < NAV.sim.success_m and result.actions[-1] == "STOP"
     assert len(recorder.frames) == result.steps == len(result.truth)
     info = recorder.write(tmp_path / "bag", BagsConfig(), robot.tilt)
     assert info["frames"] == result.steps
@@ -122,7 +122,7 @@ def test_replaying_an_episode_bag_reproduces_the_online_estimates(lab, tmp_path,
         return CorrelationLocalizer(encoder, net, gmap, robot.K, loc_cfg, ParticleFilterConfig(particles=200),
                                     seed=5, tilt=robot.tilt, recovery_at_known_start=False)
 
-    cfg = NavigationConfig(max_steps=8, start_check_every=2)
+    cfg = nav_config(max_steps=8, start_check_every=2)
     locate = LateStart(goal, robot) if late_start else (lambda rgb, depth, tilt: (goal.pose, 1.0))
     nav = Navigator(localizer(), occ, cfg, locate)
     recorder = EpisodeRecorder()

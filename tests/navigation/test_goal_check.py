@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 import torch
 
-from rnr.config import NavigationConfig
 from rnr.geometry import transform_points
 from rnr.localization.heatmap import Heatmap
 from rnr.localization.pose import CameraTilt, pose_matrix
@@ -31,18 +30,12 @@ from rnr.navigation.goal_check import (
 )
 from rnr.navigation.navigator import GoalNotFound, Navigator
 from rnr.navigation.occupancy import FREE, OCCUPIED, UNKNOWN, OccupancyMap
+from tests.conftest import nav_config
+from tests.navigation.conftest import HeatmapOnly, K, symmetric_room, walled
 
-CFG = NavigationConfig(look_around_steps=0, goal_search=False)
+CFG = nav_config(look_around_steps=0, goal_search=False)
 """The heatmap's candidates only; the exhaustive scan search (``goal_search``) has its own tests below."""
-K = np.array([[128.0, 0.0, 75.5], [0.0, 128.0, 56.0], [0.0, 0.0, 1.0]])
 
-
-def walled(cells: tuple[int, int]) -> np.ndarray:
-    """A free [U, V] state grid with 2-cell walls all round."""
-    s = np.full(cells, FREE, np.uint8)
-    s[:2] = s[-2:] = OCCUPIED
-    s[:, :2] = s[:, -2:] = OCCUPIED
-    return s
 
 
 def l_room() -> OccupancyMap:
@@ -85,9 +78,9 @@ def test_scan_points_of_a_wall_lie_at_its_distance_in_the_obstacle_band():
     assert len(scan.obstacle) > 0 and len(scan.floor) == 0
     np.testing.assert_allclose(scan.obstacle[:, 0], 2.0, atol=1e-9)
     # as many obstacle points as pixels whose height is in the band (thinned to goal_scan_points)
-    band = (heights > CFG.obstacle_min_height) & (heights <= CFG.obstacle_max_height)
+    band = (heights > CFG.occupancy.obstacle_min_height) & (heights <= CFG.occupancy.obstacle_max_height)
     per_row = 152 - 10
-    assert len(scan.obstacle) == min(CFG.goal_scan_points, int(band.sum()) * per_row)
+    assert len(scan.obstacle) == min(CFG.goal_check.goal_scan_points, int(band.sum()) * per_row)
     assert scan.obstacle[:, 1].max() <= (151 - K[0, 2]) / K[0, 0] * 2.0 + 1e-9
     # a floor seen at a pitch: floor points, at the right range
     pitched = CameraTilt(height=0.45, pitch=math.radians(-30.0), roll=0.0)
@@ -96,7 +89,7 @@ def test_scan_points_of_a_wall_lie_at_its_distance_in_the_obstacle_band():
     rays = np.stack([(u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1], np.ones_like(u)], -1)
     world_rays = rays @ T[:3, :3].T
     z_cam = np.where(world_rays[..., 2] < -1e-6, -0.45 / np.minimum(world_rays[..., 2], -1e-6), 0.0)
-    z_cam[z_cam > CFG.occupancy_max_depth_m] = 0.0
+    z_cam[z_cam > CFG.occupancy.occupancy_max_depth_m] = 0.0
     floor_scan = scan_from_depth(z_cam.astype(np.float64), K, pitched, CFG)
     assert len(floor_scan.floor) > 0 and len(floor_scan.obstacle) == 0
     hit = transform_points(T, rays[z_cam > 0][:5] * z_cam[z_cam > 0][:5, None])
@@ -115,7 +108,7 @@ def test_heatmap_candidates_are_suppressed_modes_strongest_first():
 def box_corner_case():
     """The L room's likelihood field, the box-corner scan from ``truth`` = (3.6, 2.9, 40 deg), and a heatmap
     log_prob [36, 32, 24] (0.25 m cells over the room) whose only mode is a wrong one."""
-    field = LikelihoodField(l_room(), CFG.goal_scan_sigma_m, CFG.goal_scan_kappa)
+    field = LikelihoodField(l_room(), CFG.goal_check.goal_scan_sigma_m, CFG.goal_check.goal_scan_kappa)
     truth = np.array([3.6, 2.9, math.radians(40.0)])
     lp = torch.full((36, 32, 24), -math.inf)
     lp[30, 8, 18] = -0.5  # at (2.1, 4.6) facing 300 deg: nothing there fits
@@ -136,7 +129,7 @@ def test_the_mode_the_scan_fits_beats_a_stronger_wrong_mode():
     assert field.inlier_share(np.array([2.125, 4.625, math.radians(300.0)]), scan) < 0.5
     # refinement never lowers the likelihood
     start = np.array([[3.5, 3.0, math.radians(30.0)], [2.1, 4.6, 5.2]])
-    refined, ll = refine_poses(field, scan, start, CFG.goal_refine_m, CFG.goal_refine_deg)
+    refined, ll = refine_poses(field, scan, start, CFG.goal_check.goal_refine_m, CFG.goal_check.goal_refine_deg)
     assert (ll >= field.log_likelihood(start, scan) - 1e-12).all()
     assert np.hypot(*(refined[0, :2] - truth[:2])) < np.hypot(*(start[0, :2] - truth[:2]))
 
@@ -149,7 +142,8 @@ def _right_cell_wrong_yaw():
     lp[30, 8, 18] = -0.5  # (2.1, 4.6) facing 300 deg: nothing there fits
     lp[:, 14, 11] = -12.0  # every yaw of the truth's cell is possible ...
     lp[11, 14, 11] = -3.0  # ... but the heatmap prefers 110 deg there
-    return LikelihoodField(l_room(), CFG.goal_scan_sigma_m, CFG.goal_scan_kappa), box_corner_scan(truth), \
+    gc = CFG.goal_check
+    return LikelihoodField(l_room(), gc.goal_scan_sigma_m, gc.goal_scan_kappa), box_corner_scan(truth), \
         Heatmap(lp, (0.0, 0.0), 0.25), truth
 
 
@@ -170,18 +164,18 @@ def test_yaw_sweep_adds_each_cells_best_fitting_yaw_after_the_candidates():
 
 def test_the_yaw_sweep_finds_a_goal_whose_heatmap_yaw_is_70_degrees_off():
     field, scan, hm, truth = _right_cell_wrong_yaw()
-    cfg = NavigationConfig(look_around_steps=0, goal_candidates=2, goal_search=False)
+    cfg = nav_config(look_around_steps=0, goal_candidates=2, goal_search=False)
     found = check_goal(hm, field, scan, cfg)
     assert abs(math.remainder(found.xya[2] - truth[2], 2 * math.pi)) < math.radians(4.0)
     assert np.hypot(*(found.xya[:2] - truth[:2])) < 0.15 and found.inliers > 0.9
-    off = NavigationConfig(look_around_steps=0, goal_candidates=2, goal_yaw_sweep=False, goal_search=False)
+    off = nav_config(look_around_steps=0, goal_candidates=2, goal_yaw_sweep=False, goal_search=False)
     without = check_goal(hm, field, scan, off)
     assert abs(math.remainder(without.xya[2] - truth[2], 2 * math.pi)) > math.radians(40.0)  # refinement: +-10 deg
 
 
 def test_navigator_refuses_a_goal_below_the_locators_own_threshold():
     class Locator:
-        min_confidence, confidence_param = 0.5, "navigation.goal_min_inliers"
+        min_confidence, confidence_param = 0.5, "navigation.goal_check.goal_min_inliers"
 
         def __call__(self, rgb, depth, tilt):
             return np.array([4.0, 2.0, 0.0]), 0.3
@@ -194,24 +188,6 @@ def test_navigator_refuses_a_goal_below_the_locators_own_threshold():
     with pytest.raises(GoalNotFound, match="goal_min_inliers = 0.5") as err:
         nav.set_goal(np.zeros((4, 4, 3), np.uint8), np.ones((4, 4), np.float32))
     assert err.value.reason == "low_confidence" and err.value.confidence == pytest.approx(0.3)
-
-
-def symmetric_room() -> OccupancyMap:
-    """6 m x 4 m at 0.05 m with two identical 1 m boxes at (1.5, 2) and (4.5, 2): seen from in front, the same."""
-    s = walled((120, 80))
-    s[20:40, 30:50] = OCCUPIED
-    s[80:100, 30:50] = OCCUPIED
-    return OccupancyMap(s, (0.0, 0.0), 0.05)
-
-
-class HeatmapOnly:
-    """The correlation side of a goal locator: a fixed heatmap (the occupancy check is under test)."""
-
-    def __init__(self, hm: Heatmap):
-        self.hm, self.tilt = hm, CameraTilt(0.45, 0.0, 0.0)
-
-    def heatmap(self, rgb, depth, tilt=None):
-        return self.hm
 
 
 def test_a_goal_two_places_explain_equally_is_refused_as_ambiguous():
@@ -227,18 +203,19 @@ def test_a_goal_two_places_explain_equally_is_refused_as_ambiguous():
     locate = CheckedGoal(HeatmapOnly(Heatmap(lp, (0.0, 0.0), 0.25)), occ, K, CFG)
     with pytest.raises(GoalNotFound, match="goal_min_margin") as err:
         locate(np.zeros((113, 152, 3), np.uint8), depth, None)
-    assert err.value.reason == "ambiguous" and 0.0 <= locate.last.margin < CFG.goal_min_margin
+    assert err.value.reason == "ambiguous" and 0.0 <= locate.last.margin < CFG.goal_check.goal_min_margin
     # one box only: the same image is found in front of it
     single = symmetric_room()
     single.state[80:100, 30:50] = FREE
     locate = CheckedGoal(HeatmapOnly(Heatmap(lp, (0.0, 0.0), 0.25)), single, K, CFG)
     xya, inliers = locate(np.zeros((113, 152, 3), np.uint8), depth, None)
-    assert abs(xya[0] - 1.5) < 0.3 and xya[1] < 1.1 and inliers > 0.9 and locate.last.margin >= CFG.goal_min_margin
+    assert abs(xya[0] - 1.5) < 0.3 and xya[1] < 1.1 and inliers > 0.9
+    assert locate.last.margin >= CFG.goal_check.goal_min_margin
 
 
 def test_the_search_grid_is_every_free_block_centre_at_every_yaw():
     occ = l_room()
-    field = LikelihoodField(occ, CFG.goal_scan_sigma_m, CFG.goal_scan_kappa)
+    field = LikelihoodField(occ, CFG.goal_check.goal_scan_sigma_m, CFG.goal_check.goal_scan_kappa)
     grid = search_grid(field, 0.25, 12)
     cells = occ.world_to_cell(grid[:, :2])
     assert (occ.state[cells[:, 0], cells[:, 1]] == FREE).all()
@@ -288,7 +265,7 @@ def test_heatmap_log_prob_at_reads_the_nearest_bin_and_floors_unsupported_poses(
 def test_the_search_finds_a_goal_whose_place_the_heatmap_misses():
     field, scan, truth, lp = box_corner_case()  # the heatmap's only mode is the wrong one
     hm = Heatmap(lp, (0.0, 0.0), 0.25)
-    search = NavigationConfig(look_around_steps=0, goal_search=True, goal_search_modes=16)
+    search = nav_config(look_around_steps=0, goal_search=True, goal_search_modes=16)
     found, ll = scan_search(field, scan, search)
     assert len(found) == 16 and (np.diff(ll) <= 0).all()
     assert np.hypot(*(found[0, :2] - truth[:2])) < 0.3  # the best grid pose lies next to the truth

@@ -5,21 +5,20 @@ checked goal locator picks the right box, and refuses a goal image of a box the 
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest
 import torch
 
-from rnr.config import NavigationConfig
 from rnr.localization.heatmap import Heatmap
 from rnr.localization.pose import CameraTilt, pose_matrix
 from rnr.navigation.keyframes import KeyframeAppearance, goal_points, photometric_share_reference
 from rnr.navigation.methods import CheckedGoal
 from rnr.navigation.navigator import GoalNotFound
-from tests.navigation.test_goal_check import HeatmapOnly, K, symmetric_room
+from tests.conftest import nav_config
+from tests.navigation.conftest import HeatmapOnly, K, symmetric_room
 
-CFG = NavigationConfig(look_around_steps=0, goal_search=False)
+CFG = nav_config(look_around_steps=0, goal_search=False)
 """The heatmap's candidates only (the scan search's case is the last part of the checked-goal test)."""
 TILT = CameraTilt(0.45, 0.0, 0.0)
 H, W = 113, 152
@@ -84,7 +83,7 @@ def test_vectorised_share_equals_the_loop_reference(red_blue):
     scene, kf = red_blue
     rgb, depth = render(scene, (1.5, 0.5, math.pi / 2))
     points = goal_points(rgb, depth, K, TILT, CFG)
-    assert 100 < len(points) <= CFG.goal_photo_points
+    assert 100 < len(points) <= CFG.goal_check.goal_photo_points
     poses = np.array([[1.5, 0.5, math.pi / 2], [1.6, 0.55, 1.5], [4.5, 0.5, math.pi / 2], [3.0, 2.0, 0.3]])
     fast = kf.share(poses, points, TILT)
     slow = np.array([photometric_share_reference(kf, p, points, TILT) for p in poses])
@@ -99,7 +98,7 @@ def test_the_share_tells_apart_what_geometry_cannot(red_blue):
     points = goal_points(rgb, depth, K, TILT, CFG)
     # floor points are left out; everything kept is above goal_photo_min_height
     T0 = pose_matrix(np.zeros(3), TILT)
-    assert (points.camera @ T0[2, :3] + T0[2, 3] > CFG.goal_photo_min_height).all()
+    assert (points.camera @ T0[2, :3] + T0[2, 3] > CFG.goal_check.goal_photo_min_height).all()
     at_truth, shifted = kf.share(np.array([[3.0, 3.5, -math.pi / 2], [3.5, 3.5, -math.pi / 2]]), points, TILT)
     assert at_truth > 0.95 and shifted < 0.6  # 0.5 m along the wall: the same geometry, other stripes
     # a goal from a room whose boxes have other colours is confirmed far less at its own pose
@@ -123,20 +122,20 @@ def test_a_checked_goal_with_keyframes_picks_the_box_it_saw_and_refuses_a_foreig
         geometric(rgb, depth, TILT)
     assert err.value.reason == "ambiguous"  # geometry alone cannot tell the boxes apart
     locate = CheckedGoal(HeatmapOnly(two_box_heatmap()), symmetric_room(), K, CFG, kf)
-    assert locate.confidence_param == "navigation.goal_min_photo"
+    assert locate.confidence_param == "navigation.goal_check.goal_min_photo"
     xya, share = locate(rgb, depth, TILT)
     assert abs(xya[0] - 1.5) < 0.3 and abs(xya[1] - 0.5) < 0.6 and share > 0.9
-    assert locate.last.margin >= CFG.goal_min_margin
+    assert locate.last.margin >= CFG.goal_check.goal_min_margin
     assert locate.last.photo[locate.last.chosen] == share and locate.last.photo.min() < 0.1
     # a green box the mapping drive never saw: refused, naming the param, instead of driven to
     rgb_g, depth_g = render(room((GREEN, GREEN)), (1.5, 0.5, math.pi / 2))
     depth_g = np.where((rgb_g == GREEN).all(-1), depth_g, 0.0)
     with pytest.raises(GoalNotFound, match="goal_min_photo") as err:
         locate(rgb_g, depth_g, TILT)
-    assert err.value.reason == "no_match" and err.value.confidence < CFG.goal_min_photo
+    assert err.value.reason == "no_match" and err.value.confidence < CFG.goal_check.goal_min_photo
     # with the scan search the candidates cover the whole room: the red box's four faces look alike, so the
     # goal may be found before any of them, but never before the blue box
-    search = CheckedGoal(HeatmapOnly(two_box_heatmap()), symmetric_room(), K, replace(CFG, goal_search=True), kf)
+    search = CheckedGoal(HeatmapOnly(two_box_heatmap()), symmetric_room(), K, nav_config(CFG, goal_search=True), kf)
     xya, share = search(rgb, depth, TILT)
     ahead = xya[:2] + 1.0 * np.array([math.cos(xya[2]), math.sin(xya[2])])  # the face 1 m ahead
     assert 0.9 < ahead[0] < 2.1 and 1.4 < ahead[1] < 2.6 and share > 0.9  # on the red box (x 1-2, y 1.5-2.5)

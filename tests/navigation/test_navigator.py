@@ -8,20 +8,19 @@ not localization); the robot loop applies the real action semantics of ``Navigat
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from rnr.config import NavigationConfig
 from rnr.localization.api import Estimate
 from rnr.localization.pose import apply_delta, body_delta
 from rnr.navigation.actions import Action
 from rnr.navigation.navigator import GoalNotFound, Navigator
 from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap
+from tests.conftest import nav_config
 
-CFG = NavigationConfig(look_around_steps=0)  # the look-around has its own test
+CFG = nav_config(look_around_steps=0)  # the look-around has its own test
 RGB, DEPTH = np.zeros((4, 4, 3), np.uint8), np.ones((4, 4), np.float32)
 
 
@@ -66,8 +65,9 @@ def drive(nav: Navigator, loc: TruePose, max_steps: int = 300):
         if action == Action.STOP:
             break
         previous = loc.pose.copy()
-        step = {Action.FORWARD: (CFG.forward_m, 0.0, 0.0), Action.LEFT: (0.0, 0.0, math.radians(CFG.turn_deg)),
-                Action.RIGHT: (0.0, 0.0, -math.radians(CFG.turn_deg))}[action]
+        turn = math.radians(CFG.robot.turn_deg)
+        step = {Action.FORWARD: (CFG.robot.forward_m, 0.0, 0.0), Action.LEFT: (0.0, 0.0, turn),
+                Action.RIGHT: (0.0, 0.0, -math.radians(CFG.robot.turn_deg))}[action]
         loc.pose = apply_delta(loc.pose, np.array(step))
         poses.append(loc.pose.copy())
     return np.array(poses), actions
@@ -80,7 +80,7 @@ def test_drives_round_the_wall_to_the_goal_and_stops_within_stop_m_inside_the_sa
     nav.set_goal(RGB, DEPTH, start=loc.pose)
     poses, actions = drive(nav, loc)
     assert actions[-1] == Action.STOP and nav.status == "stopped"
-    assert np.hypot(*(poses[-1, :2] - goal[:2])) < CFG.stop_m
+    assert np.hypot(*(poses[-1, :2] - goal[:2])) < CFG.planner.stop_m
     assert len(actions) < 120 and actions.count(Action.FORWARD) >= 18  # ~6 m of path round the wall
     # every forward step stays on safe cells (sampled along the motion)
     for a, b in zip(poses[:-1], poses[1:], strict=True):
@@ -108,14 +108,14 @@ def test_stops_at_once_when_the_target_is_within_stop_m():
     nav, loc = navigator(room_with_wall(), (1.2, 1.1, 0.0))
     nav.set_goal(RGB, DEPTH)
     assert nav.act(RGB, DEPTH, None) == Action.STOP
-    assert nav.events[-1]["kind"] == "stop" and nav.events[-1]["target_m"] < CFG.stop_m
+    assert nav.events[-1]["kind"] == "stop" and nav.events[-1]["target_m"] < CFG.planner.stop_m
 
 
 def test_an_unconverged_estimate_at_the_target_turns_to_settle_before_it_stops():
     nav, loc = navigator(room_with_wall(), (1.2, 1.1, 0.0))
     nav.set_goal(RGB, DEPTH)
     loc.converged = False
-    full_turn = round(360 / CFG.turn_deg)
+    full_turn = round(360 / CFG.robot.turn_deg)
     assert [nav.act(RGB, DEPTH, None) for _ in range(3)] == [Action.LEFT] * 3
     assert [e["kind"] for e in nav.events].count("settle") == 1 and nav.status == "navigating"
     loc.converged = True  # it settles: stop at once
@@ -126,14 +126,14 @@ def test_an_unconverged_estimate_at_the_target_turns_to_settle_before_it_stops()
     actions = [nav.act(RGB, DEPTH, None) for _ in range(full_turn + 1)]
     assert actions == [Action.LEFT] * full_turn + [Action.STOP] and not nav.events[-1]["converged"]
     # without the gate it stops on the unconverged estimate
-    gate_off = Navigator(loc, room_with_wall(), dataclasses.replace(CFG, stop_requires_converged=False),
+    gate_off = Navigator(loc, room_with_wall(), nav_config(CFG, stop_requires_converged=False),
                          lambda rgb, depth, tilt: (np.array([1.2, 1.1, 0.0]), 0.9))
     gate_off.set_goal(RGB, DEPTH)
     assert gate_off.act(RGB, DEPTH, None) == Action.STOP
 
 
 def test_goal_not_found_on_low_confidence_and_no_goal_set():
-    nav, _ = navigator(room_with_wall(), (5.0, 1.0, 0.0), confidence=0.5 * CFG.goal_min_confidence)
+    nav, _ = navigator(room_with_wall(), (5.0, 1.0, 0.0), confidence=0.5 * CFG.planner.goal_min_confidence)
     with pytest.raises(GoalNotFound, match="goal_min_confidence") as e:
         nav.set_goal(RGB, DEPTH)
     assert e.value.reason == "low_confidence" and nav.target is None
@@ -159,10 +159,10 @@ def test_a_goal_near_a_wall_snaps_into_the_safe_region_and_stops_there():
     occ = room_with_wall()
     nav, loc = navigator(occ, (2.3, 1.0, 0.0))  # 0.2 m from the wall: inside the inflated margin
     nav.set_goal(RGB, DEPTH, start=loc.pose)
-    assert 0.1 < nav.events[-1]["snapped_m"] <= CFG.snap_m
+    assert 0.1 < nav.events[-1]["snapped_m"] <= CFG.planner.snap_m
     poses, actions = drive(nav, loc)
     assert actions[-1] == Action.STOP
-    assert np.hypot(*(poses[-1, :2] - nav.goal_xy)) < CFG.stop_m
+    assert np.hypot(*(poses[-1, :2] - nav.goal_xy)) < CFG.planner.stop_m
 
 
 def test_replans_when_the_estimate_jumps_but_not_for_the_robots_own_motion():
@@ -171,11 +171,11 @@ def test_replans_when_the_estimate_jumps_but_not_for_the_robots_own_motion():
     drive(nav, loc, max_steps=20)
     reasons = [e["reason"] for e in nav.events if e["kind"] == "replan"]
     assert "jump" not in reasons
-    loc.offset = np.array([0.0, 2.0 * CFG.replan_jump_m, 0.0])
+    loc.offset = np.array([0.0, 2.0 * CFG.planner.replan_jump_m, 0.0])
     nav.act(RGB, DEPTH, np.zeros(3))
     replan = [e for e in nav.events if e["kind"] == "replan"][-1]
     assert replan["reason"] == "jump" and replan["step"] == nav.steps
-    assert replan["y"] == pytest.approx(loc.pose[1] + 2.0 * CFG.replan_jump_m)
+    assert replan["y"] == pytest.approx(loc.pose[1] + 2.0 * CFG.planner.replan_jump_m)
     # the path now starts where the estimate is
     assert np.hypot(*(nav.path_world[0] - (loc.pose[:2] + loc.offset[:2]))) < 0.1
 
@@ -185,7 +185,7 @@ def test_with_no_path_from_the_estimate_it_looks_around_then_stops():
     nav, loc = navigator(occ, (5.0, 1.0, 0.0), start=(3.0, 1.0, 0.0))  # estimate inside the wall
     nav.set_goal(RGB, DEPTH)
     actions = [nav.act(RGB, DEPTH, None if k == 0 else np.zeros(3)) for k in range(40)]
-    turns = math.ceil(360 / CFG.turn_deg)
+    turns = math.ceil(360 / CFG.robot.turn_deg)
     assert actions[:turns] == [Action.LEFT] * turns and actions[turns] == Action.STOP
     assert nav.status == "no_path" and nav.path_world is None
 
@@ -204,14 +204,14 @@ def test_a_start_inside_the_margin_drives_out_without_nearing_the_wall():
     nav, loc = navigator(occ, (5.0, 1.0, 0.0), start=(1.0, 0.3, math.pi))  # 0.2 m from the bottom wall
     nav.set_goal(RGB, DEPTH, start=loc.pose)
     poses, actions = drive(nav, loc)
-    assert actions[-1] == Action.STOP and np.hypot(*(poses[-1, :2] - (5.0, 1.0))) < CFG.stop_m
+    assert actions[-1] == Action.STOP and np.hypot(*(poses[-1, :2] - (5.0, 1.0))) < CFG.planner.stop_m
     cells = occ.world_to_cell(poses[:, :2])
     clearance = nav.clearance[cells[:, 0], cells[:, 1]]
     assert clearance.min() >= clearance[0] - 1e-9
 
 
 def test_an_episode_starts_with_a_full_turn_in_place_then_drives_to_the_goal():
-    cfg = NavigationConfig(look_around_steps=36)
+    cfg = nav_config(look_around_steps=36)
     loc = TruePose((1.0, 1.0, -math.pi / 2))
     goal = np.array([2.0, 1.0, 0.0])
     nav = Navigator(loc, room_with_wall(), cfg, lambda rgb, depth, tilt: (goal, 0.9))
@@ -219,7 +219,7 @@ def test_an_episode_starts_with_a_full_turn_in_place_then_drives_to_the_goal():
     actions = []
     for _ in range(36):
         actions.append(nav.act(RGB, DEPTH, None))
-        loc.pose = apply_delta(loc.pose, np.array([0.0, 0.0, math.radians(cfg.turn_deg)]))
+        loc.pose = apply_delta(loc.pose, np.array([0.0, 0.0, math.radians(cfg.robot.turn_deg)]))
     assert actions == [Action.LEFT] * 36 and nav.path_world is None
     assert [e["kind"] for e in nav.events].count("look_around") == 1
     np.testing.assert_allclose(loc.pose[2] % (2 * math.pi), 1.5 * math.pi, atol=1e-9)  # back where it started
@@ -269,7 +269,7 @@ def test_a_locator_that_locates_starts_sets_the_filters_start_from_the_first_fra
     for every, checks in ((3, [0, 3, 6]), (0, [0])):
         loc = Recording((1.0, 1.0, -math.pi / 2))
         locate = Checked(GoalNotFound("two places", "ambiguous"))
-        cfg = dataclasses.replace(CFG, start_check_every=every, look_around_steps=36)
+        cfg = nav_config(CFG, start_check_every=every, look_around_steps=36)
         nav = Navigator(loc, room_with_wall(), cfg, locate)
         nav.set_goal(RGB, DEPTH)
         for _ in range(8):
@@ -277,13 +277,13 @@ def test_a_locator_that_locates_starts_sets_the_filters_start_from_the_first_fra
         assert [e["step"] for e in nav.events if e["kind"] == "start_check"] == checks and loc.resets == 0
     loc = Recording((1.0, 1.0, -math.pi / 2))
     locate = Checked((1.0, 1.1, -1.5))
-    nav = Navigator(loc, room_with_wall(), dataclasses.replace(CFG, start_check_every=3, look_around_steps=36), locate)
+    nav = Navigator(loc, room_with_wall(), nav_config(CFG, start_check_every=3, look_around_steps=36), locate)
     nav.set_goal(RGB, DEPTH)
     for _ in range(8):
         nav.act(RGB, DEPTH, np.zeros(3) if nav.steps else None)
     assert locate.calls == 2 and loc.resets == 1
     # off by the param, or for a locator that does not locate starts (the paper's heatmap peak)
-    for cfg, checked in ((dataclasses.replace(CFG, start_check=False), True), (CFG, False)):
+    for cfg, checked in ((nav_config(CFG, start_check=False), True), (CFG, False)):
         loc = Recording((1.0, 1.0, -math.pi / 2))
         locate = Checked((1.0, 1.1, -1.5))
         locate.locates_start = checked

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from rnr.config import NavigationConfig, SyntheticConfig
+from rnr.config import SyntheticConfig
 from rnr.data.synthetic import make_scene, poses_from_angles
 from rnr.data.synthetic_geometry import Layout, Obstacle, Room
 from rnr.errors import DataError
@@ -24,8 +24,9 @@ from rnr.navigation.occupancy import (
     safe_clearance,
     safe_radius,
 )
+from tests.conftest import nav_config
 
-CFG = NavigationConfig()
+CFG = nav_config()
 K = np.array([[40.0, 0.0, 39.5], [0.0, 40.0, 29.5], [0.0, 0.0, 1.0]])  # 80 x 60, wide field of view
 
 
@@ -54,17 +55,17 @@ def test_from_frames_finds_the_obstacles_and_frees_the_floor_of_a_synthetic_scen
     xy = xy[scene.is_free(xy, 0.4)][:12]
     T = _look_around(scene, xy)
     occ = OccupancyMap.from_frames(_render_depth(scene, T), K, T, CFG, bounds=scene.layout.bounds)
-    gt, origin = scene.occupancy_grid(CFG.occupancy_resolution)
+    gt, origin = scene.occupancy_grid(CFG.occupancy.occupancy_resolution)
     assert occ.shape == gt.shape and np.allclose(occ.origin_xy, origin)
     # free cells are free in the ground truth (up to the cells on a footprint's edge)
     assert (occ.free & ndimage.binary_erosion(gt)).sum() <= 0.002 * occ.free.sum()
     # obstacle cells lie on a footprint (up to one cell)
     assert (occ.occupied & ~ndimage.binary_dilation(gt)).sum() <= 0.002 * occ.occupied.sum()
     # most of the walkable floor is seen free
-    walkable, _ = scene.occupancy_grid(CFG.occupancy_resolution, inflate=0.2)
+    walkable, _ = scene.occupancy_grid(CFG.occupancy.occupancy_resolution, inflate=0.2)
     assert (occ.free & ~walkable).sum() > 0 and occ.free[~walkable].mean() > 0.85
     # every footprint standing in the height band is found
-    band = [o for o in scene.layout.obstacles if o.lo[2] < CFG.obstacle_min_height < o.hi[2]]
+    band = [o for o in scene.layout.obstacles if o.lo[2] < CFG.occupancy.obstacle_min_height < o.hi[2]]
     assert len(band) >= 3
     for o in band:
         lo, hi = occ.world_to_cell(np.array(o.lo[:2])), occ.world_to_cell(np.array(o.hi[:2]))
@@ -211,20 +212,20 @@ def test_floor_holes_no_longer_cut_the_safe_region():
     state = np.full((41, 41), FREE, np.uint8)
     state[20, 20] = UNKNOWN  # a depth hole in the middle of a seen floor
     occ = OccupancyMap(state, (0.0, 0.0), 0.05)
-    cfg = dataclasses.replace(CFG, unknown_hole_max_m2=0.01)
+    cfg = nav_config(CFG, unknown_hole_max_m2=0.01)
     assert hole_cells(cfg, 0.05) == 4
     r = safe_radius(cfg)
     assert not occ.inflate(r)[20, 20] and not occ.inflate(r)[20, 25]  # the raw map: the hole blocks a disc
     safe = safe_clearance(occ, cfg) > r
     assert safe[20, 20] and safe[20, 25]
     assert (safe == occ.inflate(r, hole_max_cells=4)).all()
-    off = dataclasses.replace(CFG, unknown_hole_max_m2=0.0)
+    off = nav_config(CFG, unknown_hole_max_m2=0.0)
     assert (safe_clearance(occ, off) == occ.clearance(True)).all()
 
 
 def test_safe_radius_is_the_circumscribed_footprint_plus_the_margin():
     assert robot_radius(CFG) == pytest.approx(0.5 * math.hypot(0.51, 0.43))
-    assert safe_radius(CFG) == pytest.approx(robot_radius(CFG) + CFG.safety_margin)
+    assert safe_radius(CFG) == pytest.approx(robot_radius(CFG) + CFG.occupancy.safety_margin)
 
 
 def test_save_and_load_round_trip_and_name_a_bad_file(tmp_path):

@@ -3,7 +3,6 @@ only as configured, the environment's ground truth beside it, and the bag turned
 
 from __future__ import annotations
 
-import dataclasses
 import json
 
 import numpy as np
@@ -15,11 +14,12 @@ from rnr.io.bags import read_jackal_bag, read_mount
 from rnr.localization.pose import body_delta, planar_pose
 from rnr.navigation.record import bag_to_scene_frames, coverage_drive, drive_clearance, frame_poses, record_mapping_run
 from rnr.navigation.sim import SimRobot, footprint_collides
+from tests.conftest import nav_config
 
 
 def _cfg(frames: int = 24) -> Config:
     cfg = Config()
-    cfg.navigation = dataclasses.replace(cfg.navigation, mapping_frames=frames, mapping_grid_m=3.0)
+    cfg.navigation = nav_config(cfg.navigation, mapping_frames=frames, mapping_grid_m=3.0)
     return cfg
 
 
@@ -29,7 +29,8 @@ def test_coverage_drive_is_safe_and_covers_the_floor():
     drive = coverage_drive(scene, cfg)
     assert np.allclose(drive[0], scene.landmarks[0].pose)
     assert scene.is_free(drive[:, :2], drive_clearance(cfg) - 0.05).all()
-    assert not footprint_collides(scene.layout, drive, cfg.navigation.robot_length, cfg.navigation.robot_width).any()
+    robot = cfg.navigation.robot
+    assert not footprint_collides(scene.layout, drive, robot.robot_length, robot.robot_width).any()
     steps = np.linalg.norm(np.diff(drive[:, :2], axis=0), axis=1)
     assert steps.max() < 0.1  # dense: consecutive poses are close
     for m in scene.landmarks:  # the drive passes near every landmark
@@ -52,7 +53,7 @@ def test_record_writes_bag_and_ground_truth(recorded):
     assert len(frames) == 24 and frames[0].rgb.shape == (117, 156, 3)  # the Kinect at f = 128, uncropped
     assert np.allclose(np.diag(frames[0].K)[:2], 128.0)
     stamps = np.array([f.stamp_ns for f in frames])
-    assert np.allclose(np.diff(stamps), 1e9 / cfg.navigation.mapping_rate_hz, atol=1)
+    assert np.allclose(np.diff(stamps), 1e9 / cfg.navigation.sim.mapping_rate_hz, atol=1)
     truth = planar_pose(np.stack([f.T_wc for f in frames]))
     start = truth[0]
     odo = np.stack([f.odometry for f in frames])
@@ -63,7 +64,7 @@ def test_record_writes_bag_and_ground_truth(recorded):
     occ = np.array([[c == "1" for c in row] for row in env["occupancy"]["rows"]])
     assert occ.shape == tuple(env["occupancy"]["shape"]) and 0.2 < occ.mean() < 0.8
     mount = read_mount(out / "bag", cfg.bags)
-    assert np.isclose(mount[2, 3], cfg.navigation.camera_height)
+    assert np.isclose(mount[2, 3], cfg.navigation.robot.camera_height)
 
 
 def test_bag_to_scene_frames_matches_the_navigation_camera(recorded):
@@ -81,7 +82,7 @@ def test_bag_to_scene_frames_matches_the_navigation_camera(recorded):
 
 def test_odometry_without_drift_is_the_true_motion(tmp_path):
     cfg = _cfg(12)
-    cfg.navigation = dataclasses.replace(cfg.navigation, odometry_drift=0.0)
+    cfg.navigation = nav_config(cfg.navigation, odometry_drift=0.0)
     record_mapping_run("laboratory", cfg, 1, tmp_path / "lab")
     frames = read_jackal_bag(tmp_path / "lab" / "bag", cfg.bags)
     truth = planar_pose(np.stack([f.T_wc for f in frames]))

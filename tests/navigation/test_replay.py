@@ -3,7 +3,6 @@ the occupancy map against the environment's ground truth, and a drive replayed w
 
 from __future__ import annotations
 
-import dataclasses
 import json
 
 import numpy as np
@@ -25,12 +24,13 @@ from rnr.navigation.replay import (
     replay_drive,
     scene_from_bag,
 )
+from tests.conftest import nav_config
 
 
 @pytest.fixture(scope="module")
 def recorded(tmp_path_factory):
     cfg = Config()
-    cfg.navigation = dataclasses.replace(cfg.navigation, mapping_frames=60, mapping_grid_m=3.0, odometry_drift=0.0,
+    cfg.navigation = nav_config(cfg.navigation, mapping_frames=60, mapping_grid_m=3.0, odometry_drift=0.0,
                                          actuation_noise_xy=0.0, actuation_noise_yaw_deg=0.0)
     out = tmp_path_factory.mktemp("bags")
     record_mapping_run("laboratory", cfg, 0, out / "mapping")

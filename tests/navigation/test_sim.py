@@ -3,20 +3,20 @@ the Kinect-like camera at the f=128 size and goal images."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from rnr.config import NavigationConfig, SyntheticConfig
+from rnr.config import SyntheticConfig
 from rnr.data.synthetic import make_scene
 from rnr.localization.pose import camera_tilt, planar_pose, wrap_angle
 from rnr.navigation.actions import Action
 from rnr.navigation.sim import SimRobot, footprint_collides, footprint_collides_sampled
+from tests.conftest import nav_config
 
-CFG = NavigationConfig()
-EXACT = dataclasses.replace(CFG, actuation_noise_xy=0.0, actuation_noise_yaw_deg=0.0, odometry_drift=0.0)
+CFG = nav_config()
+EXACT = nav_config(CFG, actuation_noise_xy=0.0, actuation_noise_yaw_deg=0.0, odometry_drift=0.0)
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +29,7 @@ def test_footprint_exact_equals_sampled_reference(lab):
     x0, y0, x1, y1 = lab.layout.bounds
     n = 100
     poses = np.column_stack([rng.uniform(x0, x1, n), rng.uniform(y0, y1, n), rng.uniform(-np.pi, np.pi, n)])
-    L, W = CFG.robot_length, CFG.robot_width
+    L, W = CFG.robot.robot_length, CFG.robot.robot_width
     exact = footprint_collides(lab.layout, poses, L, W)
     # away from grazing contact (the reference samples every 2 cm), both must agree
     sure = exact == footprint_collides(lab.layout, poses, L - 0.05, W - 0.05)
@@ -54,11 +54,11 @@ def test_actions_move_exactly_without_noise(lab):
     assert np.allclose(robot.step(Action.STOP).odometry_delta, 0) and np.allclose(robot.pose, before)
     assert np.allclose(robot.odometry_pose, robot.pose)
     T = robot.T_wc
-    assert np.allclose(planar_pose(T), robot.pose) and math.isclose(camera_tilt(T).height, CFG.camera_height)
+    assert np.allclose(planar_pose(T), robot.pose) and math.isclose(camera_tilt(T).height, CFG.robot.camera_height)
 
 
 def test_actuation_noise_and_odometry_drift(lab):
-    cfg = dataclasses.replace(CFG, odometry_drift=0.05)
+    cfg = nav_config(CFG, odometry_drift=0.05)
     robot = SimRobot(lab, cfg, 1)
     m = lab.landmarks[0]
     robot.reset(m.pose)
@@ -69,8 +69,8 @@ def test_actuation_noise_and_odometry_drift(lab):
         turns.append(float(wrap_angle(robot.pose[2] - before)))
         reported.append(r.odometry_delta[2])
     turns, reported = np.array(turns), np.array(reported)
-    assert abs(np.degrees(turns).std() - CFG.actuation_noise_yaw_deg) < 0.3
-    assert abs(np.degrees(turns).mean() - CFG.turn_deg) < 0.3
+    assert abs(np.degrees(turns).std() - CFG.sim.actuation_noise_yaw_deg) < 0.3
+    assert abs(np.degrees(turns).mean() - CFG.robot.turn_deg) < 0.3
     assert abs((reported / turns - 1).std() - 0.05) < 0.01
     again = SimRobot(lab, cfg, 1)
     again.reset(m.pose)
@@ -101,36 +101,37 @@ def test_camera_at_the_f128_size_and_goal_images(lab):
     rgb, depth = robot.observe()
     assert rgb.shape == (113, 152, 3) and rgb.dtype == np.uint8 and depth.dtype == np.float32
     valid = depth[depth > 0]
-    assert valid.size > 0.5 * depth.size and valid.min() >= CFG.depth_min_m and valid.max() <= CFG.depth_max_m
+    assert valid.size > 0.5 * depth.size and valid.min() >= CFG.sim.depth_min_m and valid.max() <= CFG.sim.depth_max_m
     goal_rgb, goal_depth = robot.goal_image(m.name)
     assert np.array_equal(goal_rgb, rgb)  # the same view; depth noise of its own
     other = SimRobot(lab, CFG, 0)
     assert np.array_equal(other.goal_image(m)[1], goal_depth)
     assert not np.array_equal(SimRobot(lab, CFG, 1).goal_image(m)[1], goal_depth)
-    full = SimRobot(lab, CFG, 0, focal=CFG.kinect_fx, crop=0)
+    full = SimRobot(lab, CFG, 0, focal=CFG.sim.kinect_fx, crop=0)
     assert full.size == (640, 480)
 
 
 def test_the_robot_drives_under_a_table_top_but_not_through_its_own_height(lab):
     """A table top whose underside is above ``robot_height`` does not collide; a taller robot hits it."""
-    tops = [o for o in lab.layout.obstacles if o.kind == "box" and o.lo[2] >= CFG.robot_height]
+    tops = [o for o in lab.layout.obstacles if o.kind == "box" and o.lo[2] >= CFG.robot.robot_height]
     assert tops, "the laboratory has table tops above the robot"
     top = tops[0]
     pose = np.array([*top.centre, 0.0])
-    assert footprint_collides(lab.layout, pose, CFG.robot_length, CFG.robot_width)  # any height counts there
-    low = lab.layout.below(CFG.robot_height)
-    assert len(low.obstacles) < len(lab.layout.obstacles) and all(o.lo[2] < CFG.robot_height for o in low.obstacles)
+    assert footprint_collides(lab.layout, pose, CFG.robot.robot_length, CFG.robot.robot_width)  # any height counts
+    low = lab.layout.below(CFG.robot.robot_height)
+    assert len(low.obstacles) < len(lab.layout.obstacles)
+    assert all(o.lo[2] < CFG.robot.robot_height for o in low.obstacles)
     robot = SimRobot(lab, CFG, 0)
     # under the top (when no lower obstacle stands there): free for the 0.6 m robot, blocked for a 0.8 m one
-    if not footprint_collides(low, pose, CFG.robot_length, CFG.robot_width):
+    if not footprint_collides(low, pose, CFG.robot.robot_length, CFG.robot.robot_width):
         assert not robot.collides(pose)
-        tall = SimRobot(lab, dataclasses.replace(CFG, robot_height=top.lo[2] + 0.05), 0)
+        tall = SimRobot(lab, nav_config(CFG, robot_height=top.lo[2] + 0.05), 0)
         assert tall.collides(pose)
     # the exact test still equals the sampled reference on the layout the robot meets
     rng = np.random.default_rng(1)
     x0, y0, x1, y1 = lab.layout.bounds
     poses = np.column_stack([rng.uniform(x0, x1, 60), rng.uniform(y0, y1, 60), rng.uniform(-np.pi, np.pi, 60)])
-    L, W = CFG.robot_length, CFG.robot_width
+    L, W = CFG.robot.robot_length, CFG.robot.robot_width
     exact = footprint_collides(low, poses, L, W)
     sure = (exact == footprint_collides(low, poses, L - 0.05, W - 0.05)) & \
         (exact == footprint_collides(low, poses, L + 0.05, W + 0.05))

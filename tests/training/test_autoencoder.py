@@ -227,7 +227,7 @@ def test_a_step_with_colour_retention_adds_its_weight_times_the_colour_left_unex
 def _short_run_tail(scene, tmp_path, key: str, value: float, diagnostic: str) -> float:
     """Mean ``diagnostic`` over the last 5 of 30 RNR-Map++ training steps with ``train_autoencoder.<key>`` = value."""
     cfg = from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "steps": 30, "lr": 3e-3,
-                                                    "checkpoint_every": 30, key: value}})
+                                                    "checkpoint_every": 30, "diagnostics": True, key: value}})
     name = f"{key}_{value}"
     result = train_autoencoder(cfg, Variant(True, True), [scene], tmp_path / f"{name}.pt", tmp_path / f"{name}.ckpt")
     return float(np.mean([h[diagnostic] for h in result["history"][-5:]]))
@@ -237,6 +237,21 @@ def test_colour_retention_keeps_more_colour_in_the_latents(tiny_scene, tmp_path)
     free, kept = (_short_run_tail(tiny_scene, tmp_path, "colour_retention", w, "colour_r2") for w in (0.0, 1.0))
     print(f"colour R², last 5 steps: free {free:.3f}, with colour_retention {kept:.3f}")
     assert kept > free + 0.05 and kept > 0.5
+
+
+def test_the_latent_diagnostics_cost_nothing_when_off_and_leave_the_model_unchanged(tiny_scene, tmp_path):
+    """``train_autoencoder.diagnostics`` only measures: the same run with and without it ends in the same weights,
+    and without it the history has no height or colour R²."""
+    runs = {}
+    for on in (False, True):
+        cfg = from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "steps": 4, "diagnostics": on}})
+        out = train_autoencoder(cfg, Variant(True, True), [tiny_scene], tmp_path / f"{on}.pt", tmp_path / f"{on}.ckpt")
+        runs[on] = (out, torch.load(tmp_path / f"{on}.pt", weights_only=True)["state"])
+    (off, off_state), (on, on_state) = runs[False], runs[True]
+    assert all(torch.equal(off_state[k], on_state[k]) for k in off_state)
+    assert [h["loss"] for h in off["history"]] == [h["loss"] for h in on["history"]]
+    assert "colour_r2" in on["history"][-1] and "height_r2_cell" in on
+    assert not {"colour_r2", "height_r2", "height_r2_cell", "colour_r2_cell"} & (set(off["history"][-1]) | set(off))
 
 
 def test_logit_l2_holds_the_head_nearer_uniform(tiny_scene, tmp_path):
