@@ -3,7 +3,8 @@
 stages:
   prepare_data:
     desc: Generate the embedded synthetic scenes or select the ScanNet subset; manifest of kept/dropped frames
-    cmd: python -m stages.prepare_data
+    cmd: >-
+      python -m stages.prepare_data --out data/prepared --metrics reports/stages/prepare_data.json
     deps:
       - rnr/data/splits
       - rnr/__init__.py
@@ -34,7 +35,9 @@ stages:
           cache: false
   resize:
     desc: Every kept frame at fx = fy = 128, colour registered to depth, z-up world with the floor at z = 0
-    cmd: python -m stages.resize
+    cmd: >-
+      python -m stages.resize --manifest data/prepared/manifest.json --out data/resized
+      --metrics reports/stages/resize.json
     deps:
       - data/prepared
       - rnr/__init__.py
@@ -64,7 +67,10 @@ stages:
     matrix:
       weight: [true, false]
       pe: [true, false]
-    cmd: python -m stages.train_autoencoder ${item.weight} ${item.pe}
+    cmd: >-
+      python -m stages.train_autoencoder ${item.weight} ${item.pe} --resized data/resized
+      --model models/autoencoder/${item.weight}_${item.pe}.pt --checkpoint checkpoints/autoencoder/${item.weight}_${item.pe}.ckpt
+      --metrics reports/stages/train_autoencoder_${item.weight}_${item.pe}.json --figure reports/figures/loss_${item.weight}_${item.pe}.png
     deps:
       - data/resized
       - rnr/__init__.py
@@ -107,7 +113,9 @@ stages:
     matrix:
       weight: [true, false]
       pe: [true, false]
-    cmd: python -m stages.build_maps ${item.weight} ${item.pe}
+    cmd: >-
+      python -m stages.build_maps ${item.weight} ${item.pe} --resized data/resized
+      --model models/autoencoder/${item.weight}_${item.pe}.pt --out data/maps/${item.weight}_${item.pe} --metrics reports/stages/build_maps_${item.weight}_${item.pe}.json
     deps:
       - data/resized
       - models/autoencoder/${item.weight}_${item.pe}.pt
@@ -146,7 +154,10 @@ stages:
     matrix:
       weight: [true, false]
       pe: [true, false]
-    cmd: python -m stages.eval_recon ${item.weight} ${item.pe}
+    cmd: >-
+      python -m stages.eval_recon ${item.weight} ${item.pe} --resized data/resized
+      --model models/autoencoder/${item.weight}_${item.pe}.pt --maps data/maps/${item.weight}_${item.pe} --metrics reports/stages/eval_recon_${item.weight}_${item.pe}.json
+      --samples data/recon_samples/${item.weight}_${item.pe}.npz
     deps:
       - data/resized
       - data/maps/${item.weight}_${item.pe}
@@ -183,7 +194,10 @@ stages:
           cache: false
   recon_report:
     desc: Table I (reports/tables/recon.md, .tex), recon metrics, reconstruction and weight-map figures
-    cmd: python -m stages.recon_report
+    cmd: >-
+      python -m stages.recon_report --stage-reports reports/stages --samples data/recon_samples
+      --model models/autoencoder/true_true.pt --resized data/resized --tables reports/tables
+      --figures reports/figures --metrics reports/recon.json
     deps:
       - reports/stages/eval_recon_true_true.json
       - reports/stages/eval_recon_true_false.json
@@ -243,7 +257,11 @@ stages:
         autoencoder: ${weight}_${pe}
     do:
       desc: Correlation localizer (F_k, F_q, F_E) on a frozen encoder; rnr_map = false_false + plain rotation, proposed = weight/pe + weighted rotation (eq. 8)
-      cmd: python -m stages.train_localizer ${key}
+      cmd: >-
+        python -m stages.train_localizer ${key} --resized data/resized
+        --autoencoder models/autoencoder/${item.autoencoder}.pt --model models/localizer/${key}.pt
+        --checkpoint checkpoints/localizer/${key}.ckpt --metrics reports/stages/train_localizer_${key}.json
+        --figure reports/figures/loss_localizer_${key}.png
       deps:
         - data/resized
         - models/autoencoder/${item.autoencoder}.pt
@@ -297,7 +315,10 @@ stages:
             cache: false
   eval_localization:
     desc: Table II on the test scenes - RNR-Map and RNR-Map++ with and without the particle filter, Loc-NeRF; kidnapping; times side by side
-    cmd: python -m stages.eval_localization
+    cmd: >-
+      python -m stages.eval_localization --resized data/resized --maps data/maps --autoencoders models/autoencoder
+      --localizers models/localizer --out reports/localization.json --tracks data/localization/tracks.npz
+      --figures reports/figures
     deps:
       - data/resized
       - data/maps/false_false
@@ -354,7 +375,7 @@ stages:
           cache: false
   record_jackal:
     desc: Simulated Jackal mapping drives of the Laboratory and the Corridor (and a drive the other way) as ROS 2 bags (MCAP)
-    cmd: python -m stages.record_jackal
+    cmd: python -m stages.record_jackal --out data/bags --metrics reports/stages/record_jackal.json
     deps:
       - rnr/__init__.py
       - rnr/determinism.py
@@ -388,7 +409,9 @@ stages:
           cache: false
   replay_jackal:
     desc: From the mapping bags - RNR-Map++ / RNR-Map and the occupancy map; replay of the recorded drives through the localizer
-    cmd: python -m stages.replay_jackal
+    cmd: >-
+      python -m stages.replay_jackal --bags data/bags --autoencoders models/autoencoder --localizers models/localizer
+      --out data/jackal --figure reports/figures/replay_jackal.png --metrics reports/replay.json
     deps:
       - data/bags
       - models/autoencoder/false_false.pt
@@ -452,7 +475,9 @@ stages:
           cache: false
   navigate:
     desc: Table III - image-goal episodes between every ordered landmark pair, RNR-Nav, RNR-Nav + goal check (beyond the paper) and RNR-Map w/ Optim.; each episode as a bag
-    cmd: python -m stages.navigate
+    cmd: >-
+      python -m stages.navigate --maps data/jackal --autoencoders models/autoencoder --localizers models/localizer
+      --episodes data/episodes --figures reports/figures --metrics reports/navigation.json
     deps:
       - data/jackal
       - models/autoencoder/false_false.pt
@@ -517,7 +542,9 @@ stages:
           cache: false
   bench:
     desc: Per-component run times, the localizers' speed ratios (same run, same frame) and scaling curves
-    cmd: python -m stages.bench
+    cmd: >-
+      python -m stages.bench --out reports/bench.json --table reports/tables/bench_components.md
+      --fig-components reports/figures/bench_components.png --fig-scaling reports/figures/bench_scaling.png
     deps:
       - rnr/__init__.py
       - rnr/determinism.py

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Callable, Sequence
+from pathlib import Path
 from typing import Any
 
 from rnr.config import ConfigError, load_params
@@ -26,6 +27,13 @@ def flag(text: str) -> bool:
 VARIANT_ARGUMENTS = (("weight", {"type": flag, "help": "weighted map (eq. 6): true | false"}),
                      ("pe", {"type": flag, "help": "positional encoding (eq. 5): true | false"}))
 """The positional arguments of a Weight x PE matrix stage (``python -m stages.build_maps true false``)."""
+
+
+def paths(*names: str) -> tuple[tuple[str, dict[str, Any]], ...]:
+    """Required path options ``--<name>`` (``-`` for ``_``), one per input or output of the stage: dvc.yaml's
+    ``cmd`` names them, so the script repeats none of dvc.yaml's paths (``main`` gets them as ``<name>``)."""
+    return tuple((f"--{n.replace('_', '-')}", {"type": Path, "required": True, "metavar": "PATH", "dest": n})
+                 for n in names)
 
 
 def stage_parser(name: str, doc: str | None, arguments: Sequence[tuple[str, dict[str, Any]]] = ()

@@ -14,24 +14,21 @@ from rnr.bench.figures import plot_components, plot_scaling
 from rnr.bench.suite import markdown_table, run_bench
 from rnr.config import Config
 from rnr.io.atomic import atomic_write_json, atomic_write_text
-from stages._common import run_stage
+from stages._common import paths, run_stage
 
-OUT = Path("reports/bench.json")
-TABLE = Path("reports/tables/bench_components.md")
-FIG_COMPONENTS = Path("reports/figures/bench_components.png")
-FIG_SCALING = Path("reports/figures/bench_scaling.png")
+ARGUMENTS = paths("out", "table", "fig_components", "fig_scaling")
 
 
-def main(cfg: Config) -> str:
+def main(cfg: Config, out: Path, table: Path, fig_components: Path, fig_scaling: Path) -> str:
     if cfg.bench.threads:
         torch.set_num_threads(cfg.bench.threads)
     report = run_bench(cfg, log=lambda msg: print(f"bench: {msg}", flush=True))
     env = report["environment"]
     where = f"{env['cpu_model']}, {env['threads']} thread(s), {env['device']}"
-    atomic_write_json(OUT, report)
-    atomic_write_text(TABLE, markdown_table(report))
-    plot_components(report["components"], FIG_COMPONENTS, f"Component run times ({where})")
-    plot_scaling(report["scaling"], FIG_SCALING, f"Scaling ({where})")
+    atomic_write_json(out, report)
+    atomic_write_text(table, markdown_table(report))
+    plot_components(report["components"], fig_components, f"Component run times ({where})")
+    plot_scaling(report["scaling"], fig_scaling, f"Scaling ({where})")
     b = report["bench"]
     gsn = (f" (GSN-sized renderer: x{b['loc_nerf_gsn_ratio']:.1f}, x{b['optim_gsn_ratio']:.1f})"
            if b.get("loc_nerf_gsn_ratio") is not None else "")
@@ -41,4 +38,4 @@ def main(cfg: Config) -> str:
 
 
 if __name__ == "__main__":
-    run_stage("bench", main, __doc__)
+    run_stage("bench", main, __doc__, ARGUMENTS)

@@ -8,22 +8,22 @@ from pathlib import Path
 
 from rnr.config import Config
 from rnr.io.atomic import atomic_write_json
+from rnr.localization.net import load_localization_nets
 from rnr.model import load_variants
 from rnr.navigation.navigation_suite import run_table3, table3_summary
-from stages._common import run_stage
+from stages._common import paths, run_stage
 
-MAPS = Path("data/jackal")
-EPISODES = Path("data/episodes")
-FIGURES = Path("reports/figures")
-METRICS = Path("reports/navigation.json")
+ARGUMENTS = paths("maps", "autoencoders", "localizers", "episodes", "figures", "metrics")
 
 
-def main(cfg: Config) -> str:
+def main(cfg: Config, maps: Path, autoencoders: Path, localizers: Path, episodes: Path, figures: Path,
+         metrics: Path) -> str:
     t0 = time.perf_counter()
-    out = run_table3(cfg, load_variants(cfg), MAPS, EPISODES, FIGURES)
-    atomic_write_json(METRICS, out | {"seconds": round(time.perf_counter() - t0, 1)})
+    nets = load_localization_nets(localizers, cfg.localizer)
+    out = run_table3(cfg, load_variants(cfg, models_dir=autoencoders), nets, maps, episodes, figures)
+    atomic_write_json(metrics, out | {"seconds": round(time.perf_counter() - t0, 1)})
     return table3_summary(out["navigation"])
 
 
 if __name__ == "__main__":
-    run_stage("navigate", main, __doc__)
+    run_stage("navigate", main, __doc__, ARGUMENTS)

@@ -5,15 +5,14 @@ from pathlib import Path
 from rnr.config import Config
 from rnr.data.prepare import prepare_data
 from rnr.io.atomic import atomic_write_json
-from stages._common import run_stage
+from stages._common import paths, run_stage
 
-OUT = Path("data/prepared")
-METRICS = Path("reports/stages/prepare_data.json")
+ARGUMENTS = paths("out", "metrics")
 
 
-def main(cfg: Config) -> str:
-    summary = prepare_data(cfg, OUT)["summary"]
-    atomic_write_json(METRICS, summary)
+def main(cfg: Config, out: Path, metrics: Path) -> str:
+    summary = prepare_data(cfg, out)["summary"]
+    atomic_write_json(metrics, summary)
     parts = [f"{s}: {summary[s]['scenes']} scenes, {summary[s]['frames_kept']} frames kept, "
              f"{sum(summary[s]['frames_dropped'].values())} dropped" for s in ("train", "test")]
     if "synthetic_frames_per_s" in summary:
@@ -22,4 +21,4 @@ def main(cfg: Config) -> str:
 
 
 if __name__ == "__main__":
-    run_stage("prepare_data", main, __doc__)
+    run_stage("prepare_data", main, __doc__, ARGUMENTS)

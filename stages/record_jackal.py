@@ -8,24 +8,23 @@ from pathlib import Path
 from rnr.config import Config
 from rnr.io.atomic import atomic_write_json
 from rnr.navigation.record import record_mapping_run
-from stages._common import run_stage
+from stages._common import paths, run_stage
 
 KINDS = ("laboratory", "corridor")
-OUT = Path("data/bags")
-METRICS = Path("reports/stages/record_jackal.json")
+ARGUMENTS = paths("out", "metrics")
 
 
-def main(cfg: Config) -> str:
+def main(cfg: Config, out: Path, metrics: Path) -> str:
     runs = []
     for kind in KINDS:
-        runs.append(record_mapping_run(kind, cfg, cfg.data_seed, OUT / f"{kind}_mapping"))
-        runs.append(record_mapping_run(kind, cfg, cfg.data_seed, OUT / f"{kind}_drive", reverse=True,
+        runs.append(record_mapping_run(kind, cfg, cfg.data_seed, out / f"{kind}_mapping"))
+        runs.append(record_mapping_run(kind, cfg, cfg.data_seed, out / f"{kind}_drive", reverse=True,
                                        frames=cfg.navigation.sim.mapping_frames, robot_seed=cfg.data_seed + 1000)
                     | {"kind": f"{kind} drive"})
-    atomic_write_json(METRICS, {"runs": runs})
+    atomic_write_json(metrics, {"runs": runs})
     return "; ".join(f"{r['kind']}: {r['frames']} frames, {r['travel_m']} m, {r['bag_bytes'] / 1e6:.1f} MB bag "
                      f"in {r['seconds']} s" for r in runs)
 
 
 if __name__ == "__main__":
-    run_stage("record_jackal", main, __doc__)
+    run_stage("record_jackal", main, __doc__, ARGUMENTS)

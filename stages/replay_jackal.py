@@ -11,24 +11,23 @@ from pathlib import Path
 
 from rnr.config import Config, to_dict
 from rnr.io.atomic import atomic_write_json
+from rnr.localization.net import load_localization_nets
 from rnr.model import load_variants
 from rnr.navigation.replay import replay_environments, replay_summary
-from stages._common import run_stage
+from stages._common import paths, run_stage
 
-BAGS = Path("data/bags")
-LOCALIZER = Path("models/localizer/proposed.pt")
-OUT = Path("data/jackal")
-FIGURE = Path("reports/figures/replay_jackal.png")
-METRICS = Path("reports/replay.json")
+ARGUMENTS = paths("bags", "autoencoders", "localizers", "out", "figure", "metrics")
 
 
-def main(cfg: Config) -> str:
+def main(cfg: Config, bags: Path, autoencoders: Path, localizers: Path, out: Path, figure: Path,
+         metrics: Path) -> str:
     t0 = time.perf_counter()
-    out = replay_environments(cfg, load_variants(cfg), BAGS, LOCALIZER, OUT, FIGURE)
-    atomic_write_json(METRICS, {"replay": out, "inference": to_dict(cfg.inference),
+    nets = load_localization_nets(localizers, cfg.localizer, ("proposed",))
+    replay = replay_environments(cfg, load_variants(cfg, models_dir=autoencoders), nets, bags, out, figure)
+    atomic_write_json(metrics, {"replay": replay, "inference": to_dict(cfg.inference),
                                 "seconds": round(time.perf_counter() - t0, 1)})
-    return replay_summary(out)
+    return replay_summary(replay)
 
 
 if __name__ == "__main__":
-    run_stage("replay_jackal", main, __doc__)
+    run_stage("replay_jackal", main, __doc__, ARGUMENTS)

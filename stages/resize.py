@@ -6,22 +6,20 @@ from pathlib import Path
 from rnr.config import Config
 from rnr.data.resize import resize_all
 from rnr.io.atomic import atomic_write_json
-from stages._common import run_stage
+from stages._common import paths, run_stage
 
-MANIFEST = Path("data/prepared/manifest.json")
-OUT = Path("data/resized")
-METRICS = Path("reports/stages/resize.json")
+ARGUMENTS = paths("manifest", "out", "metrics")
 
 
-def main(cfg: Config) -> str:
-    index = resize_all(cfg, json.loads(MANIFEST.read_text()), OUT)
+def main(cfg: Config, manifest: Path, out: Path, metrics: Path) -> str:
+    index = resize_all(cfg, json.loads(manifest.read_text()), out)
     sizes = sorted({tuple(s["size"]) for split in index["splits"].values() for s in split["scenes"]})
-    metrics = dict(index["summary"], image_sizes=[list(s) for s in sizes])
-    atomic_write_json(METRICS, metrics)
+    summary = dict(index["summary"], image_sizes=[list(s) for s in sizes])
+    atomic_write_json(metrics, summary)
     size_text = ", ".join(f"{w}x{h}" for w, h in sizes)
-    return (f"{metrics['scenes']} scenes, {metrics['frames']} frames at f={cfg.resize.focal:g} "
-            f"({size_text}) in {metrics['seconds']} s")
+    return (f"{summary['scenes']} scenes, {summary['frames']} frames at f={cfg.resize.focal:g} "
+            f"({size_text}) in {summary['seconds']} s")
 
 
 if __name__ == "__main__":
-    run_stage("resize", main, __doc__)
+    run_stage("resize", main, __doc__, ARGUMENTS)

@@ -14,27 +14,24 @@ from rnr.model import Variant
 from rnr.reporting.figures import plot_loss_curve
 from rnr.training.autoencoder import train_autoencoder
 from rnr.training.distributed import distributed
-from stages._common import VARIANT_ARGUMENTS, run_stage
+from stages._common import VARIANT_ARGUMENTS, paths, run_stage
 
-RESIZED = Path("data/resized")
+ARGUMENTS = (*VARIANT_ARGUMENTS, *paths("resized", "model", "checkpoint", "metrics", "figure"))
 SATURATED_WARNING = 0.5  # share of logits at the bound over the last tenth of training that the summary flags
 
 
-def main(cfg: Config, weight: bool, pe: bool) -> str:
+def main(cfg: Config, weight: bool, pe: bool, resized: Path, model: Path, checkpoint: Path, metrics: Path,
+         figure: Path) -> str:
     variant = Variant(weight=weight, pe=pe)
-    model_path = Path(f"models/autoencoder/{variant.tag}.pt")
-    checkpoint_path = Path(f"checkpoints/autoencoder/{variant.tag}.ckpt")
-    metrics_path = Path(f"reports/stages/train_autoencoder_{variant.tag}.json")
-    figure_path = Path(f"reports/figures/loss_{variant.tag}.png")
     with distributed(cfg.device) as ctx:
-        scenes = load_split(RESIZED, "train", cfg.runtime.scene_cache)
-        summary = train_autoencoder(cfg, variant, scenes, model_path, checkpoint_path, ctx=ctx)
+        scenes = load_split(resized, "train", cfg.runtime.scene_cache)
+        summary = train_autoencoder(cfg, variant, scenes, model, checkpoint, ctx=ctx)
     if not ctx.is_main:
         return f"rank {ctx.rank} of {ctx.world_size} done"
     history = summary.pop("history")
-    plot_loss_curve(history, figure_path, title=f"Autoencoder training: {variant.label} (weight={variant.weight}, "
+    plot_loss_curve(history, figure, title=f"Autoencoder training: {variant.label} (weight={variant.weight}, "
                                            f"pe={variant.pe})")
-    atomic_write_json(metrics_path, summary)
+    atomic_write_json(metrics, summary)
     return (f"{variant.label} ({variant.tag}): {summary['steps']} steps in {summary['seconds']} s "
             f"({summary['seconds_per_step']} s/step) on {ctx.world_size} x {ctx.device.type}, "
             f"final loss {summary['final_loss']}, batch PSNR {summary['final_psnr']} dB{weight_head_text(summary)}"
@@ -53,4 +50,4 @@ def weight_head_text(summary: dict) -> str:
 
 
 if __name__ == "__main__":
-    run_stage("train_autoencoder", main, __doc__, VARIANT_ARGUMENTS)
+    run_stage("train_autoencoder", main, __doc__, ARGUMENTS)

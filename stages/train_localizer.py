@@ -13,26 +13,24 @@ from rnr.io.atomic import atomic_write_json
 from rnr.reporting.training_figures import plot_localizer_curves
 from rnr.training.distributed import distributed
 from rnr.training.localizer import METHODS, load_encoder, train_localizer
-from stages._common import run_stage
+from stages._common import paths, run_stage
 
-RESIZED = Path("data/resized")
-ARGUMENTS = (("method", {"choices": METHODS, "help": "rnr_map (false_false, plain rotation) or proposed"}),)
+ARGUMENTS = (("method", {"choices": METHODS, "help": "rnr_map (false_false, plain rotation) or proposed"}),
+             *paths("resized", "autoencoder", "model", "checkpoint", "metrics", "figure"))
 
 
-def main(cfg: Config, method: str) -> str:
-    model_path = Path(f"models/localizer/{method}.pt")
-    checkpoint_path = Path(f"checkpoints/localizer/{method}.ckpt")
-    metrics_path = Path(f"reports/stages/train_localizer_{method}.json")
-    figure_path = Path(f"reports/figures/loss_localizer_{method}.png")
+def main(cfg: Config, method: str, resized: Path, autoencoder: Path, model: Path, checkpoint: Path, metrics: Path,
+         figure: Path) -> str:
     with distributed(cfg.device) as ctx:
-        scenes = load_split(RESIZED, "train", cfg.runtime.scene_cache)
-        summary = train_localizer(cfg, method, scenes, load_encoder(cfg, method), model_path, checkpoint_path, ctx=ctx)
+        scenes = load_split(resized, "train", cfg.runtime.scene_cache)
+        summary = train_localizer(cfg, method, scenes, load_encoder(cfg, method, autoencoder), model, checkpoint,
+                                  ctx=ctx)
     if not ctx.is_main:
         return f"rank {ctx.rank} of {ctx.world_size} done"
     history = summary.pop("history")
-    plot_localizer_curves(history, figure_path, title=f"Localizer training: {method} (autoencoder "
+    plot_localizer_curves(history, figure, title=f"Localizer training: {method} (autoencoder "
                                                       f"{summary['variant']}, {summary['rotation']} rotation)")
-    atomic_write_json(metrics_path, summary)
+    atomic_write_json(metrics, summary)
     return (f"{method} ({summary['variant']}, {summary['rotation']}): {summary['steps']} steps, "
             f"{summary['seconds_per_step']} s/step, loss {summary['first_loss']} -> {summary['final_loss']}, "
             f"held-out top-1 within 1 m {summary.get('heldout_top1_1m')}")

@@ -17,7 +17,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import partial
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -42,7 +41,7 @@ from rnr.evaluation.localization import (
 from rnr.localization.api import Estimate
 from rnr.localization.heatmap import Heatmap
 from rnr.localization.localizer import CorrelationLocalizer
-from rnr.localization.net import LocalizationNet, load_localization_net
+from rnr.localization.net import LocalizationNet
 from rnr.localization.pose import camera_tilt, planar_pose
 from rnr.mapping.fusion import GlobalMap
 from rnr.model import RNRMapModel
@@ -173,9 +172,3 @@ def assemble(cfg: Config, results: list[SceneResult]) -> dict[str, Any]:
 def pooled_errors(results: list[SceneResult], method: str) -> list[float]:
     """Distance errors of ``method`` over every scene's frames (for the CDF figure)."""
     return [r.e_dist for res in results for r in res.records[method]]
-
-
-def load_nets(cfg: Config, localizer_dir: Path) -> dict[str, LocalizationNet]:
-    """The two trained localization nets, ``rnr_map`` and ``proposed``, read once."""
-    return {key: load_localization_net(localizer_dir / f"{key}.pt", cfg.localizer)[0]
-            for key in ("rnr_map", "proposed")}

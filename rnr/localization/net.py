@@ -227,3 +227,7 @@ def load_localization_net(path: Path, lc: LocalizerConfig) -> tuple[Localization
     return net, {k: blob[k] for k in ("method", "variant", "rotation", "latent_dim")}
 
 
+def load_localization_nets(localizer_dir: Path, lc: LocalizerConfig, keys: tuple[str, ...] = ("rnr_map", "proposed")
+                           ) -> dict[str, LocalizationNet]:
+    """The trained nets ``<localizer_dir>/<key>.pt`` of ``keys``, read once (a stage hands them to every method)."""
+    return {key: load_localization_net(Path(localizer_dir) / f"{key}.pt", lc)[0] for key in keys}

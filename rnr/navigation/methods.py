@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -29,7 +28,7 @@ from rnr.config import Config, NavigationConfig
 from rnr.localization.api import Localizer
 from rnr.localization.heatmap import Heatmap
 from rnr.localization.localizer import CorrelationLocalizer
-from rnr.localization.net import load_localization_net
+from rnr.localization.net import LocalizationNet
 from rnr.localization.pose import CameraTilt, wrap_angle
 from rnr.mapping import GlobalMap
 from rnr.model import RNRMapModel
@@ -46,7 +45,6 @@ from rnr.navigation.occupancy import OccupancyMap
 
 NAV_METHODS = ("rnr_nav", "rnr_nav_check", "rnr_map_optim")
 LABELS = {"rnr_nav": "RNR-Nav", "rnr_nav_check": "RNR-Nav + goal check", "rnr_map_optim": "RNR-Map w/ Optim."}
-NETS = Path("models/localizer")
 """Where ``train_localizer`` writes the nets (``<key>.pt``)."""
 
 
@@ -146,15 +144,17 @@ class CheckedGoal:
         return self.last.xya, confidence
 
 
-def build_method(method: str, cfg: Config, models: dict[str, RNRMapModel], maps: dict[str, GlobalMap],
-                 K: np.ndarray, tilt: CameraTilt, seed: int, occupancy: OccupancyMap | None = None,
+def build_method(method: str, cfg: Config, models: dict[str, RNRMapModel], nets: dict[str, LocalizationNet],
+                 maps: dict[str, GlobalMap], K: np.ndarray, tilt: CameraTilt, seed: int,
+                 occupancy: OccupancyMap | None = None,
                  keyframes: KeyframeAppearance | None = None) -> tuple[Localizer, Callable]:
-    """(localizer, locate_goal) of ``method`` on one environment; ``models`` / ``maps`` keyed ``rnr_map`` /
-    ``proposed``, the localizer nets at ``models/localizer/<key>.pt``; ``occupancy`` is needed by
+    """(localizer, locate_goal) of ``method`` on one environment; ``models`` / ``nets`` (the trained localizers,
+    :func:`~rnr.localization.net.load_localization_nets`) / ``maps`` keyed ``rnr_map`` / ``proposed`` (each
+    method uses its own); ``occupancy`` is needed by
     ``rnr_nav_check``, and ``keyframes`` too when ``navigation.goal_check.goal_photo`` is on."""
     lc = cfg.localizer
     if method in ("rnr_nav", "rnr_nav_check"):
-        net, _ = load_localization_net(NETS / "proposed.pt", lc)  # one read serves the tracker and the goal
+        net = nets["proposed"]  # the tracker and the goal locator share it
         if method == "rnr_nav_check" and occupancy is None:
             raise ValueError("rnr_nav_check needs the environment's occupancy map")
         if method == "rnr_nav_check" and cfg.navigation.goal_check.goal_photo and keyframes is None:
@@ -171,7 +171,7 @@ def build_method(method: str, cfg: Config, models: dict[str, RNRMapModel], maps:
         return track, CheckedGoal(goal, occupancy, K, cfg.navigation,
                                   keyframes if cfg.navigation.goal_check.goal_photo else None)
     if method == "rnr_map_optim":
-        net, _ = load_localization_net(NETS / "rnr_map.pt", lc)
+        net = nets["rnr_map"]
         corr = CorrelationLocalizer(models["rnr_map"].encoder, net, maps["rnr_map"], K, lc, None, tilt=tilt)
         optim = OptimTracking(cfg.optim, RenderMap.from_global_map(models["rnr_map"].renderer, maps["rnr_map"]), K,
                               tilt, seed=seed, max_depth_m=cfg.model.map.max_depth_m)

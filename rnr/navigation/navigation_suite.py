@@ -20,6 +20,7 @@ from rnr.config import Config, to_dict
 from rnr.data.store import load_scene
 from rnr.data.synthetic import make_scene
 from rnr.io.atomic import atomic_write_json
+from rnr.localization.net import LocalizationNet
 from rnr.localization.pose import CameraTilt
 from rnr.mapping.fusion import load_map
 from rnr.model import RNRMapModel, proposed_and_original
@@ -35,8 +36,8 @@ KINDS = ("laboratory", "corridor")
 """The two simulated environments of Table III."""
 
 
-def run_table3(cfg: Config, models: dict[str, RNRMapModel], maps_dir: Path, episodes_dir: Path,
-               figures_dir: Path) -> dict[str, Any]:
+def run_table3(cfg: Config, models: dict[str, RNRMapModel], nets: dict[str, LocalizationNet], maps_dir: Path,
+               episodes_dir: Path, figures_dir: Path) -> dict[str, Any]:
     """Table III: every ordered landmark pair of each environment (``KINDS``) as start and goal image, for each
     method of ``NAV_METHODS``, on the maps and occupancy maps ``replay_jackal`` wrote under ``maps_dir``.  Each
     episode goes to ``episodes_dir/<method>/<env>/<start>__<goal>/`` (its bag and ``episode.json``), the two
@@ -62,7 +63,7 @@ def run_table3(cfg: Config, models: dict[str, RNRMapModel], maps_dir: Path, epis
                 # the map's world is the simulator's shifted by the floor estimate of the mapping bag
                 tilt = CameraTilt(robot.tilt.height + floor, robot.tilt.pitch, robot.tilt.roll)
                 robot.tilt = tilt
-                localizer, locate_goal = build_method(method, cfg, models, maps, robot.K, tilt, seed, occ,
+                localizer, locate_goal = build_method(method, cfg, models, nets, maps, robot.K, tilt, seed, occ,
                                                       keyframes)
                 navigator = Navigator(localizer, occ, cfg.navigation, locate_goal)
                 recorder = EpisodeRecorder()

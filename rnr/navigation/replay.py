@@ -24,7 +24,7 @@ from rnr.evaluation.recon import build_scene_map
 from rnr.io.bags import read_jackal_bag
 from rnr.localization.api import Estimate, Localizer
 from rnr.localization.localizer import CorrelationLocalizer
-from rnr.localization.net import load_localization_net
+from rnr.localization.net import LocalizationNet
 from rnr.localization.pose import CameraTilt, body_delta, camera_tilt
 from rnr.mapping import GlobalMap
 from rnr.mapping.fusion import save_map
@@ -177,12 +177,12 @@ KINDS = ("laboratory", "corridor")
 """The simulated environments whose bags ``record_jackal`` writes."""
 
 
-def replay_environments(cfg: Config, models: dict[str, RNRMapModel], bags_dir: Path, localizer_path: Path,
-                        out_dir: Path, figure_path: Path) -> dict[str, Any]:
+def replay_environments(cfg: Config, models: dict[str, RNRMapModel], nets: dict[str, LocalizationNet],
+                        bags_dir: Path, out_dir: Path, figure_path: Path) -> dict[str, Any]:
     """The ``replay_jackal`` stage: for each environment of ``KINDS``, RNR-Map++ / RNR-Map and the occupancy map
     from ``bags_dir/<env>_mapping/bag`` (written to ``out_dir/<env>/``: ``mapping.npz``, ``map_<method>.pt``,
     ``occupancy.npz``), then the drive ``bags_dir/<env>_drive/bag`` replayed with its wheel odometry through the
-    online localizer (RNR-Map++ with the particle filter, the net at ``localizer_path``), through the correlation
+    online localizer (RNR-Map++ with the particle filter and ``nets['proposed']``), through the correlation
     localizer alone and through RNR-Nav's own localization.  Returns ``reports/replay.json``'s ``replay`` section;
     the trajectories figure goes to ``figure_path``."""
     out, panels = {}, []
@@ -199,7 +199,7 @@ def replay_environments(cfg: Config, models: dict[str, RNRMapModel], bags_dir: P
         agreement = occupancy_agreement(occ, truth, tuple(env["occupancy"]["origin"]), env["occupancy"]["resolution"])
         drive, odometry = scene_from_bag(bags_dir / f"{kind}_drive" / "bag", cfg, f"{kind}_drive",
                                          T_align=scene.T_align)
-        net = load_localization_net(localizer_path, cfg.localizer)[0]
+        net = nets["proposed"]
         frames, deltas = np.arange(len(drive)), odometry_deltas(odometry)
         tracker = CorrelationLocalizer(models["proposed"].encoder, net, maps["proposed"], drive.K, cfg.localizer,
                                        cfg.particle_filter, seed=cfg.data_seed)
@@ -208,7 +208,7 @@ def replay_environments(cfg: Config, models: dict[str, RNRMapModel], bags_dir: P
         # the correlation localizer alone on the same frames: how much of the track is the filter's doing
         single = CorrelationLocalizer(models["proposed"].encoder, net, maps["proposed"], drive.K, cfg.localizer)
         single_summary = summarise(run_sequence(single, drive, frames, deltas), cfg.eval_localization.success_m)
-        nav_records, checks = replay_as_rnr_nav(cfg, models, maps, scene, occ, drive, frames, deltas)
+        nav_records, checks = replay_as_rnr_nav(cfg, models, nets, maps, scene, occ, drive, frames, deltas)
         out[kind] = {"mapping_frames": len(scene), "drive_frames": len(drive), "floor": scene.info.get("gravity"),
                      "freg_ms": {k: s["freg_ms_median"] for k, s in stats.items()},
                      "observed_cells": {k: s["observed_cells"] for k, s in stats.items()},
@@ -231,15 +231,15 @@ def replay_summary(out: dict[str, Any]) -> str:
                      f"obstacle recall {v['occupancy']['obstacle_recall']:.2f}" for k, v in out.items())
 
 
-def replay_as_rnr_nav(cfg: Config, models: dict, maps: dict, mapping, occ, drive, frames: np.ndarray,
+def replay_as_rnr_nav(cfg: Config, models: dict, nets: dict, maps: dict, mapping, occ, drive, frames: np.ndarray,
                       deltas: np.ndarray) -> tuple[list, list[dict]]:
     """The drive through RNR-Nav's localization (``rnr_nav_check``): the start check
-    (``navigation.goal_check.start_check``,
-    retried every ``navigation.goal_check.start_check_every`` frames until found) and the filter with the depth's
-    occupancy likelihood (``navigation.goal_check.track_scan``).  Returns the frame records and the start-check
-    events."""
-    keyframes = KeyframeAppearance.from_scene(mapping, cfg.navigation) if cfg.navigation.goal_check.goal_photo else None
-    track, locate = build_method("rnr_nav_check", cfg, models, maps, drive.K, camera_tilt(drive.poses[0]),
+    (``navigation.goal_check.start_check``, retried every ``navigation.goal_check.start_check_every`` frames until
+    found) and the filter with the depth's occupancy likelihood (``navigation.goal_check.track_scan``).  Returns the
+    frame records and the start-check events."""
+    keyframes = (KeyframeAppearance.from_scene(mapping, cfg.navigation) if cfg.navigation.goal_check.goal_photo
+                 else None)
+    track, locate = build_method("rnr_nav_check", cfg, models, nets, maps, drive.K, camera_tilt(drive.poses[0]),
                                  cfg.data_seed, occ, keyframes)
     min_confidence = getattr(locate, "min_confidence", cfg.navigation.planner.goal_min_confidence)
     return replay_drive(track, drive, frames, deltas, locate if cfg.navigation.goal_check.start_check else None,

@@ -83,10 +83,6 @@ def method_variant(cfg: Config, method: str) -> tuple[Variant, str]:
     raise ValueError(f"unknown localizer method {method!r}; expected one of {METHODS}")
 
 
-def autoencoder_path(cfg: Config, method: str, models_dir: Path = Path("models/autoencoder")) -> Path:
-    return models_dir / f"{method_variant(cfg, method)[0].tag}.pt"
-
-
 # ---------------------------------------------------------------------------------------------- data
 
 
@@ -472,9 +468,9 @@ def train_localizer(cfg: Config, method: str, scenes: Sequence[SceneFrames], enc
     return summary
 
 
-def load_encoder(cfg: Config, method: str, models_dir: Path = Path("models/autoencoder")) -> MapEncoder:
-    """The frozen encoder of a method's autoencoder variant."""
+def load_encoder(cfg: Config, method: str, path: Path) -> MapEncoder:
+    """The frozen encoder of a method's autoencoder variant, from its model file ``path``."""
     variant, _ = method_variant(cfg, method)
-    encoder = load_model(autoencoder_path(cfg, method, models_dir), cfg.model, variant).encoder
+    encoder = load_model(path, cfg.model, variant).encoder
     return encoder.eval().requires_grad_(False)
 

@@ -3,6 +3,7 @@ report, table and figures; the scaling fits on synthetic data."""
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -215,12 +216,15 @@ def test_bench_stage_writes_what_the_report_stage_reads(cfg, tmp_path, monkeypat
     from stages import bench as stage
 
     monkeypatch.chdir(tmp_path)
-    summary = stage.main(cfg)
+    out, table, components, scaling = (Path(p) for p in ("reports/bench.json", "reports/tables/bench_components.md",
+                                                        "reports/figures/bench_components.png",
+                                                        "reports/figures/bench_scaling.png"))
+    summary = stage.main(cfg, out, table, components, scaling)
     assert "F_reg" in summary
-    for path in (stage.OUT, stage.TABLE, stage.FIG_COMPONENTS, stage.FIG_SCALING):
+    for path in (out, table, components, scaling):
         assert (tmp_path / path).stat().st_size > 0
-    data = json.loads((tmp_path / stage.OUT).read_text())
-    metrics, device = bench_metrics(data, stage.OUT)
+    data = json.loads((tmp_path / out).read_text())
+    metrics, device = bench_metrics(data, out)
     assert device == "cpu"
     assert metrics["loc_nerf_ratio"] == pytest.approx(metrics["loc_nerf_ms"] / metrics["localization_pf_ms"], rel=1e-3)
     for name in ("f_reg", "localization_pf_step", "loc_nerf_step", "optim_step", "render_image", "pf_update_50"):

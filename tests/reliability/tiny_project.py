@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import shlex
 import socket
 import subprocess
 import sys
@@ -17,6 +18,7 @@ from rnr.data.resize import map_frame_indices
 from rnr.data.store import SceneFrames, save_scene
 from rnr.data.synthetic import intrinsics_matrix, make_scene, make_trajectory
 from tests.conftest import REPO
+from tests.dvc_stages import expand
 
 TINY_PARAMS = {
     "data_seed": 0,  # as in the shipped params.yaml: ruamel reads a 0 as its own ScalarInt (a resume once broke on it)
@@ -70,12 +72,25 @@ def stage_env() -> dict[str, str]:
                 PYTHONHASHSEED="0")
 
 
+def dvc_arguments(stage: str, *args: str) -> list[str]:
+    """The arguments dvc.yaml's ``cmd`` gives ``stages.<stage>`` in the expansion whose leading arguments are
+    ``args`` (``train_autoencoder true false`` -> those and its ``--resized ... --figure ...`` paths)."""
+    for entry in expand(REPO / "dvc.yaml"):
+        for cmd in entry.cmds:
+            words = shlex.split(cmd)
+            if words[1:3] == ["-m", f"stages.{stage}"] and words[3:3 + len(args)] == list(args):
+                return words[3:]
+    raise KeyError(f"dvc.yaml runs no stages.{stage} with arguments {' '.join(args)}")
+
+
 def stage_cmd(stage: str, *args: str, nproc: int = 1) -> list[str]:
-    """``python -m stages.<stage> args`` or the same under torchrun with ``nproc`` CPU processes."""
+    """The stage as dvc.yaml runs it (``python -m stages.<stage> args --paths ...``), or the same under torchrun
+    with ``nproc`` CPU processes."""
+    argv = dvc_arguments(stage, *args)
     if nproc == 1:
-        return [sys.executable, "-m", f"stages.{stage}", *args]
+        return [sys.executable, "-m", f"stages.{stage}", *argv]
     return [sys.executable, "-m", "torch.distributed.run", f"--nproc_per_node={nproc}", "--nnodes=1",
-            f"--master_port={free_port()}", "-m", f"stages.{stage}", *args]
+            f"--master_port={free_port()}", "-m", f"stages.{stage}", *argv]
 
 
 def run_stage(project: Path, stage: str, *args: str, nproc: int = 1,

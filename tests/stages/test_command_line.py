@@ -38,7 +38,8 @@ def test_help_prints_the_usage_and_writes_nothing(stage, tmp_path):
     (["stages.build_maps", "true"], "the following arguments are required: pe"),
     (["stages.eval_recon", "true", "maybe"], "expected true or false, got 'maybe'"),
     (["stages.train_localizer", "loc_nerf"], "invalid choice: 'loc_nerf'"),
-    (["stages.prepare_data", "extra"], "unrecognized arguments: extra"),
+    (["stages.prepare_data", "--out", "o", "--metrics", "m.json", "extra"], "unrecognized arguments: extra"),
+    (["stages.prepare_data"], "the following arguments are required: --out, --metrics"),
 ])
 def test_a_wrong_argument_is_a_usage_error_before_anything_runs(args, message, tmp_path):
     result = run(args, tmp_path)
