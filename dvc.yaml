@@ -1,11 +1,31 @@
 # The pipeline (see README.md and ../shared/DESIGN.md). Stage scripts are thin: stages/<name>.py
 # reads params.yaml strictly and calls one rnr function. Params are tracked by value, code by file.
 stages:
+  check_params:
+    desc: Validate params.yaml (unknown keys, types, ranges) before any stage runs or DVC removes an output
+    cmd: python -m stages.check_params --params params.yaml --out reports/stages/check_params.json
+    deps:
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
+      - rnr/config
+      - rnr/io/__init__.py
+      - rnr/io/atomic.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/check_params.py
+    params:
+      - params.yaml:
+    outs:
+      - reports/stages/check_params.json:
+          cache: false
+          persist: true  # a failed re-run keeps the last good one (atomic overwrite)
   prepare_data:
     desc: Generate the embedded synthetic scenes or select the ScanNet subset; manifest of kept/dropped frames
     cmd: >-
       python -m stages.prepare_data --out data/prepared --metrics reports/stages/prepare_data.json
     deps:
+      - reports/stages/check_params.json
       - rnr/data/splits
       - rnr/__init__.py
       - rnr/determinism.py
@@ -33,12 +53,14 @@ stages:
       - data/prepared
       - reports/stages/prepare_data.json:
           cache: false
+          persist: true  # a failed re-run keeps the last good one (atomic overwrite)
   resize:
     desc: Every kept frame at fx = fy = 128, colour registered to depth, z-up world with the floor at z = 0
     cmd: >-
       python -m stages.resize --manifest data/prepared/manifest.json --out data/resized
       --metrics reports/stages/resize.json
     deps:
+      - reports/stages/check_params.json
       - data/prepared
       - rnr/__init__.py
       - rnr/determinism.py
@@ -62,6 +84,7 @@ stages:
       - data/resized
       - reports/stages/resize.json:
           cache: false
+          persist: true  # a failed re-run keeps the last good one (atomic overwrite)
   train_autoencoder:
     desc: Train encoder + renderer of one Weight x PE variant as an autoencoder (resumes from its checkpoint)
     matrix:
@@ -72,6 +95,7 @@ stages:
       --model models/autoencoder/${item.weight}_${item.pe}.pt --checkpoint checkpoints/autoencoder/${item.weight}_${item.pe}.ckpt
       --metrics reports/stages/train_autoencoder_${item.weight}_${item.pe}.json --figure reports/figures/loss_${item.weight}_${item.pe}.png
     deps:
+      - reports/stages/check_params.json
       - data/resized
       - rnr/__init__.py
       - rnr/determinism.py
@@ -105,6 +129,7 @@ stages:
           persist: true
       - reports/stages/train_autoencoder_${item.weight}_${item.pe}.json:
           cache: false
+          persist: true  # a failed re-run keeps the last good one (atomic overwrite)
     plots:
       - reports/figures/loss_${item.weight}_${item.pe}.png:
           cache: false
@@ -117,6 +142,7 @@ stages:
       python -m stages.build_maps ${item.weight} ${item.pe} --resized data/resized
       --model models/autoencoder/${item.weight}_${item.pe}.pt --out data/maps/${item.weight}_${item.pe} --metrics reports/stages/build_maps_${item.weight}_${item.pe}.json
     deps:
+      - reports/stages/check_params.json
       - data/resized
       - models/autoencoder/${item.weight}_${item.pe}.pt
       - rnr/__init__.py
@@ -149,6 +175,7 @@ stages:
       - data/maps/${item.weight}_${item.pe}
       - reports/stages/build_maps_${item.weight}_${item.pe}.json:
           cache: false
+          persist: true  # a failed re-run keeps the last good one (atomic overwrite)
   eval_recon:
     desc: Render the Seen and Full test frames from the maps; PSNR, SSIM (scikit-image), LPIPS when available
     matrix:
@@ -159,6 +186,7 @@ stages:
       --model models/autoencoder/${item.weight}_${item.pe}.pt --maps data/maps/${item.weight}_${item.pe} --metrics reports/stages/eval_recon_${item.weight}_${item.pe}.json
       --samples data/recon_samples/${item.weight}_${item.pe}.npz
     deps:
+      - reports/stages/check_params.json
       - data/resized
       - data/maps/${item.weight}_${item.pe}
       - models/autoencoder/${item.weight}_${item.pe}.pt
@@ -192,6 +220,7 @@ stages:
       - data/recon_samples/${item.weight}_${item.pe}.npz
       - reports/stages/eval_recon_${item.weight}_${item.pe}.json:
           cache: false
+          persist: true  # a failed re-run keeps the last good one (atomic overwrite)
   recon_report:
     desc: Table I (reports/tables/recon.md, .tex), recon metrics, reconstruction and weight-map figures
     cmd: >-
@@ -199,6 +228,7 @@ stages:
       --model models/autoencoder/true_true.pt --resized data/resized --tables reports/tables
       --figures reports/figures --metrics reports/recon.json
     deps:
+      - reports/stages/check_params.json
       - reports/stages/eval_recon_true_true.json
       - reports/stages/eval_recon_true_false.json
       - reports/stages/eval_recon_false_true.json
@@ -244,6 +274,7 @@ stages:
           cache: false
       - reports/recon.json:
           cache: false
+          persist: true  # a failed re-run keeps the last good one (atomic overwrite)
     plots:
       - reports/figures/recon_samples.png:
           cache: false
@@ -263,6 +294,7 @@ stages:
         --checkpoint checkpoints/localizer/${key}.ckpt --metrics reports/stages/train_localizer_${key}.json
         --figure reports/figures/loss_localizer_${key}.png
       deps:
+        - reports/stages/check_params.json
         - data/resized
         - models/autoencoder/${item.autoencoder}.pt
         - rnr/__init__.py
@@ -310,6 +342,7 @@ stages:
             persist: true
         - reports/stages/train_localizer_${key}.json:
             cache: false
+            persist: true  # a failed re-run keeps the last good one (atomic overwrite)
       plots:
         - reports/figures/loss_localizer_${key}.png:
             cache: false
@@ -320,6 +353,7 @@ stages:
       --localizers models/localizer --out reports/localization.json --tracks data/localization/tracks.npz
       --figures reports/figures
     deps:
+      - reports/stages/check_params.json
       - data/resized
       - data/maps/false_false
       - data/maps/${weight}_${pe}
@@ -366,6 +400,7 @@ stages:
       - data/localization
       - reports/localization.json:
           cache: false
+          persist: true  # a failed re-run keeps the last good one (atomic overwrite)
     plots:
       - reports/figures/loc_error_cdf.png:
           cache: false
@@ -377,6 +412,7 @@ stages:
     desc: Simulated Jackal mapping drives of the Laboratory and the Corridor (and a drive the other way) as ROS 2 bags (MCAP)
     cmd: python -m stages.record_jackal --out data/bags --metrics reports/stages/record_jackal.json
     deps:
+      - reports/stages/check_params.json
       - rnr/__init__.py
       - rnr/determinism.py
       - rnr/errors.py
@@ -407,12 +443,14 @@ stages:
       - data/bags
       - reports/stages/record_jackal.json:
           cache: false
+          persist: true  # a failed re-run keeps the last good one (atomic overwrite)
   replay_jackal:
     desc: From the mapping bags - RNR-Map++ / RNR-Map and the occupancy map; replay of the recorded drives through the localizer
     cmd: >-
       python -m stages.replay_jackal --bags data/bags --autoencoders models/autoencoder --localizers models/localizer
       --out data/jackal --figure reports/figures/replay_jackal.png --metrics reports/replay.json
     deps:
+      - reports/stages/check_params.json
       - data/bags
       - models/autoencoder/false_false.pt
       - models/autoencoder/${weight}_${pe}.pt
@@ -470,6 +508,7 @@ stages:
       - data/jackal
       - reports/replay.json:
           cache: false
+          persist: true  # a failed re-run keeps the last good one (atomic overwrite)
     plots:
       - reports/figures/replay_jackal.png:
           cache: false
@@ -479,6 +518,7 @@ stages:
       python -m stages.navigate --maps data/jackal --autoencoders models/autoencoder --localizers models/localizer
       --episodes data/episodes --figures reports/figures --metrics reports/navigation.json
     deps:
+      - reports/stages/check_params.json
       - data/jackal
       - models/autoencoder/false_false.pt
       - models/autoencoder/${weight}_${pe}.pt
@@ -535,6 +575,7 @@ stages:
       - data/episodes
       - reports/navigation.json:
           cache: false
+          persist: true  # a failed re-run keeps the last good one (atomic overwrite)
     plots:
       - reports/figures/navigation_trajectories.png:
           cache: false
@@ -546,6 +587,7 @@ stages:
       python -m stages.bench --out reports/bench.json --table reports/tables/bench_components.md
       --fig-components reports/figures/bench_components.png --fig-scaling reports/figures/bench_scaling.png
     deps:
+      - reports/stages/check_params.json
       - rnr/__init__.py
       - rnr/determinism.py
       - rnr/device.py
@@ -602,6 +644,7 @@ stages:
           cache: false
       - reports/bench.json:
           cache: false
+          persist: true  # a failed re-run keeps the last good one (atomic overwrite)
     plots:
       - reports/figures/bench_components.png:
           cache: false
@@ -611,6 +654,7 @@ stages:
     desc: reports/metrics.json, Tables II-III and timings (md + tex), reports/README.md with Tables I-III beside the paper
     cmd: python -m stages.report
     deps:
+      - reports/stages/check_params.json
       - reports/recon.json
       - reports/localization.json
       - reports/navigation.json
@@ -665,6 +709,8 @@ stages:
           cache: false
       - reports/details.json:
           cache: false
+          persist: true  # a failed re-run keeps the last good one (atomic overwrite)
     metrics:
       - reports/metrics.json:
           cache: false
+          persist: true  # a failed re-run keeps the last good one (atomic overwrite)

@@ -43,6 +43,12 @@ def test_every_field_has_a_doc():
         ({"navigation": {"robot": {"robot_height": 0.9}}},
          "obstacle_max_height (0.6) is below navigation.robot.robot_height"),
         ({"runtime": {"scene_cache": -1}}, "runtime.scene_cache: -1 is out of range"),
+        ({"train_autoencoder": {"lr": 1e9}}, "train_autoencoder.lr: 1000000000.0 is out of range (must be <= 1)"),
+        ({"train_localizer": {"lr": 2.0}}, "train_localizer.lr: 2.0 is out of range"),
+        ({"train_seed": 10**20}, "train_seed: 100000000000000000000 is out of range"),
+        ({"data_seed": 1e20}, "data_seed: expected an integer, got float"),
+        ({"train_autoencoder": None}, "train_autoencoder: the section is empty (null)"),
+        ({"navigation": {"planner": None}}, "navigation.planner: the section is empty (null)"),
     ],
 )
 def test_bad_params_name_the_key(data, message):

@@ -23,7 +23,7 @@ from tests.conftest import REPO
 pytestmark = pytest.mark.pipeline
 
 SKIP = {".venv", ".git", ".pytest_cache", ".ruff_cache", ".hypothesis", "__pycache__"}
-SKIP_TOP = {"data", "models", "checkpoints", "runs"}  # pipeline outputs and seed-study lanes of the working copy
+SKIP_TOP = {"data", "models", "checkpoints", "runs", "studies"}  # outputs; studies: pipelines of their own
 
 
 def copy_project(dest: Path) -> Path:
@@ -104,8 +104,8 @@ def test_a_pulled_workspace_without_checkpoints_retrains_nothing(smoke_project):
     assert status.returncode == 0 and json.loads(status.stdout or "{}") == {}, status.stdout
 
 
-DOWNSTREAM_OF_PROPOSED = {"train_localizer@proposed", "eval_localization", "replay_jackal", "navigate", "bench",
-                          "report"}
+DOWNSTREAM_OF_PROPOSED = {"check_params", "train_localizer@proposed", "eval_localization", "replay_jackal",
+                          "navigate", "bench", "report"}
 """What `dvc exp run -S weight=false` re-runs: the stages that use the proposed model (bench times its configuration;
 report reads all of params.yaml).  Table I's stages and the rnr_map localizer stay cached."""
 
@@ -130,6 +130,29 @@ def test_switching_the_proposed_model_stales_only_its_downstream_stages(smoke_pr
     assert json.loads(dvc(project, "status", "--json").stdout or "{}") == {}
 
 
+def test_a_bad_param_stops_the_pipeline_before_any_output_is_removed(smoke_project):
+    """``weight: maybe`` (what ``dvc exp run -S weight=maybe`` writes) fails in check_params, naming the key,
+    before DVC removes the outputs of a stage that would fail on it (before 2026-12-23 it failed inside
+    train_localizer@proposed after DVC had deleted ``models/localizer/proposed.pt``)."""
+    project, _ = smoke_project
+    params = project / "params.yaml"
+    original = params.read_text()
+    kept = {p: p.read_bytes() for p in (project / "models/localizer/proposed.pt", project / "reports/replay.json")}
+    try:
+        edited, count = re.subn(r"^weight: true\b", "weight: maybe", original, flags=re.M)
+        assert count == 1
+        params.write_text(edited)
+        run = dvc(project, "repro")
+        assert run.returncode != 0
+        assert "check_params: error" in run.stderr and "weight: expected true or false" in run.stderr, run.stderr
+        assert "Running stage 'train_localizer" not in run.stdout, run.stdout
+        assert {p: p.read_bytes() for p in kept} == kept
+    finally:
+        params.write_text(original)
+    assert dvc(project, "repro").returncode == 0
+    assert json.loads(dvc(project, "status", "--json").stdout or "{}") == {}
+
+
 def test_an_evaluation_only_key_leaves_every_training_stage_cached(smoke_project):
     """Params by lifecycle: the RR radius (``eval_localization.success_m``) re-runs the stages that evaluate with
     it and the report, never a training stage (before 2026-12-23 it sat in ``localization`` with the localizers'
@@ -145,7 +168,7 @@ def test_an_evaluation_only_key_leaves_every_training_stage_cached(smoke_project
         status = dvc(project, "status", "--json")
         assert status.returncode == 0, status.stderr
         stale = set(json.loads(status.stdout or "{}"))
-        assert stale == {"eval_localization", "replay_jackal", "report"}, status.stdout
+        assert stale == {"check_params", "eval_localization", "replay_jackal", "report"}, status.stdout
     finally:
         params.write_text(original)
     assert json.loads(dvc(project, "status", "--json").stdout or "{}") == {}

@@ -105,7 +105,10 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
         if dataclasses.is_dataclass(tp):
             # a partial section merges onto that section's own defaults
             base = dataclasses.asdict(getattr(defaults, name))
-            kwargs[name] = _build(tp, deep_merge(base, data[name] or {}, key), key)
+            if data[name] is None:
+                raise ConfigError(f"{key}: the section is empty (null); give its keys, or leave the section out "
+                                  f"for all its defaults")
+            kwargs[name] = _build(tp, deep_merge(base, data[name], key), key)
             continue
         value = _convert(data[name], tp, key)
         _check_range(value, f.metadata, key)

@@ -66,6 +66,6 @@ class OptimConfig:
     """RNR-Map's optimisation-based tracking (baseline, Tables II-III)."""
 
     iterations: int = param(10, "Adam iterations per frame", ge=1)
-    lr: float = param(0.02, "Adam learning rate on (x, y, alpha)", gt=0)
+    lr: float = param(0.02, "Adam learning rate on (x, y, alpha)", gt=0, le=10)
     rays: int = param(200, "random rays rendered per iteration", ge=1)
     depth_weight: float = param(0.1, "L1 colour + depth_weight * L1 depth", ge=0)

@@ -12,7 +12,7 @@ class TrainAutoencoderConfig:
     """Autoencoder training of encoder + renderer on clips of the training scenes."""
 
     steps: int = param(600, "optimisation steps per Weight x PE variant", ge=1)
-    lr: float = param(1e-3, "Adam learning rate (the peak of the schedule)", gt=0)
+    lr: float = param(1e-3, "Adam learning rate (the peak of the schedule)", gt=0, le=1)
     warmup_steps: int = param(0, "linear learning-rate warm-up over the first steps (0 = none)", ge=0)
     lr_final_ratio: float = param(1.0, "the learning rate decays by a half cosine to this fraction of lr at the last "
                                        "step (1 = constant, the default; docs/studies/table1-training-length.md)",
@@ -44,7 +44,7 @@ class TrainLocalizerConfig:
     """Training of the correlation localizers on a frozen encoder (the ``train_localizer`` stage)."""
 
     steps: int = param(3000, "training steps of each localizer (1500 until 2026-12-21: docs/studies/localizer-training.md)", ge=1)
-    lr: float = param(1e-3, "Adam learning rate (the peak of the schedule)", gt=0)
+    lr: float = param(1e-3, "Adam learning rate (the peak of the schedule)", gt=0, le=1)
     warmup_steps: int = param(50, "linear learning-rate warm-up over the first steps (at most a quarter of them)", ge=0)
     lr_final_ratio: float = param(0.05, "the learning rate decays by a half cosine to this fraction of lr at the last step (1 = constant)", ge=0, le=1)
     grad_clip: float = param(1.0, "clip the gradient's global norm to this (0 = no clipping)", ge=0)
