@@ -21,7 +21,7 @@ from rnr.config import Config, ConfigError, ModelConfig, differing_keys, section
 from rnr.data.store import SceneFrames
 from rnr.errors import DataError
 from rnr.inference.fast_encoder import with_inference_precision
-from rnr.io.atomic import atomic_write_bytes
+from rnr.io.atomic import atomic_write_bytes, check_integrity, with_integrity
 from rnr.mapping import LocalMaps, MapEncoder, MapGrid, register_frames, weighted_map
 from rnr.rendering import MapRenderer
 
@@ -88,20 +88,28 @@ def frames_to_tensors(scene: SceneFrames, idx: np.ndarray) -> tuple[torch.Tensor
 
 
 def save_model(path: Path, model: RNRMapModel, variant: Variant, cfg: ModelConfig) -> None:
-    """Final weights plus the configuration they need (loads with ``weights_only=True``)."""
+    """Final weights plus the configuration they need (loads with ``weights_only=True``) and a content hash
+    of both (``integrity``, :func:`rnr.io.atomic.with_integrity`: deterministic, the same weights give the
+    same file)."""
     buf = io.BytesIO()
-    torch.save({"state": model.state_dict(), "variant": variant.tag, "model": to_dict(cfg)}, buf)
+    blob = {"state": model.state_dict(), "variant": variant.tag, "model": to_dict(cfg)}
+    torch.save(with_integrity(blob, unhashed=("model",)), buf)  # the configuration: load_model compares it
     atomic_write_bytes(path, buf.getvalue())
 
 
 def load_model(path: Path, cfg: ModelConfig, variant: Variant) -> RNRMapModel:
-    """A trained model; refuses weights made for another variant or model configuration."""
+    """A trained model; refuses a damaged file (its content hash not matching, a NaN or inf weight; a file
+    written before models carried a hash is checked for finiteness only) and weights made for another
+    variant or model configuration."""
     try:
         blob = torch.load(path, map_location="cpu", weights_only=True)
     except FileNotFoundError:
         raise DataError(f"{path}: no such model (run train_autoencoder)") from None
     except Exception as err:
         raise DataError(f"{path}: not a readable model ({err})") from None
+    check_integrity(path, blob, unhashed=("model",))  # no hash (an older file, in users' DVC caches): finiteness only
+    if not isinstance(blob.get("state"), dict):
+        raise DataError(f"{path}: not a model of this project (no weights)")
     if blob.get("variant") != variant.tag:
         raise DataError(f"{path}: weights of variant {blob.get('variant')}, expected {variant.tag}")
     try:  # a model saved before a key existed was made with that key's default

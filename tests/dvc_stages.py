@@ -31,6 +31,8 @@ class Stage:
     """The stage's working directory, absolute."""
     outs: list[str] = field(default_factory=list)
     """Its ``outs``, ``metrics`` and ``plots`` paths."""
+    params_files: list[str] = field(default_factory=list)
+    """The params files its ``params`` read (``params.yaml`` for plain keys)."""
 
 
 def render(value: object) -> str:
@@ -123,7 +125,10 @@ def expand(dvc_file: Path) -> Iterator[Stage]:
             wdir = Path(os.path.normpath(folder / str(stage.get("wdir", "."))))
             outs = [interpolate(o if isinstance(o, str) else next(iter(o)), {**base, **extra})
                     for key in ("outs", "metrics", "plots") for o in stage.get(key, []) or []]
-            yield Stage(name, group, [cmds] if isinstance(cmds, str) else list(cmds), deps, wdir, outs)
+            params = stage.get("params", []) or []
+            params_files = sorted({f for p in params if isinstance(p, dict) for f in p}
+                                  | ({"params.yaml"} if any(isinstance(p, str) for p in params) else set()))
+            yield Stage(name, group, [cmds] if isinstance(cmds, str) else list(cmds), deps, wdir, outs, params_files)
 
 
 def python_entries(cmd: str) -> Iterator[tuple[str, str]]:

@@ -92,12 +92,12 @@ def test_stage_deps_cover_the_imported_code(dvc_file):
 
 def test_every_path_a_stage_is_given_is_a_dep_or_an_out_of_it():
     """Stages get their paths from ``cmd`` (``--out data/prepared``): each path argument must be one of the
-    stage's deps or outs, or a folder holding some of them, so what the script reads and writes is what DVC
-    tracks for it."""
+    stage's deps, outs or params files, or a folder holding some of them, so what the script reads and writes
+    is what DVC tracks for it."""
     wrong = []
     for dvc_file in DVC_FILES:
         for stage in expand(dvc_file):
-            tracked = [Path(os.path.normpath(stage.wdir / p)) for p in [*stage.deps, *stage.outs]]
+            tracked = [Path(os.path.normpath(stage.wdir / p)) for p in [*stage.deps, *stage.outs, *stage.params_files]]
             for cmd in stage.cmds:
                 words = shlex.split(cmd)
                 for option, value in zip(words, words[1:], strict=False):

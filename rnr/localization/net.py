@@ -34,7 +34,7 @@ from torch import Tensor, nn
 
 from rnr.config import LocalizerConfig
 from rnr.errors import DataError
-from rnr.io.atomic import atomic_write_bytes
+from rnr.io.atomic import atomic_write_bytes, check_integrity, with_integrity
 from rnr.localization.correlation import correlate_direct, correlate_fft, fft_size, key_spectrum, normalise_scores
 from rnr.localization.rotation import ROTATIONS, rotate_queries
 from rnr.localization.unet import UNet
@@ -198,16 +198,19 @@ ARCHITECTURE = ("window", "rotations", "feature_dim", "unet_width", "unet_levels
 
 
 def save_localizer(path: Path, net: LocalizationNet, method: str, variant: Variant, lc: LocalizerConfig) -> None:
-    """Final weights and what they need (loads with ``weights_only=True``), written atomically."""
+    """Final weights and what they need (loads with ``weights_only=True``) with a content hash of both
+    (``integrity``, :func:`rnr.io.atomic.with_integrity`: deterministic), written atomically."""
     buf = io.BytesIO()
     state = {k: v.detach().cpu() for k, v in net.state_dict().items()}
-    torch.save({"state": state, "method": method, "variant": variant.tag, "rotation": net.rotation,
-                "latent_dim": net.latent_dim, "architecture": {k: getattr(lc, k) for k in ARCHITECTURE}}, buf)
+    torch.save(with_integrity({"state": state, "method": method, "variant": variant.tag, "rotation": net.rotation,
+                               "latent_dim": net.latent_dim,
+                               "architecture": {k: getattr(lc, k) for k in ARCHITECTURE}}), buf)
     atomic_write_bytes(path, buf.getvalue())
 
 
 def load_localization_net(path: Path, lc: LocalizerConfig) -> tuple[LocalizationNet, dict[str, Any]]:
-    """A trained net and its file's header (method, variant, rotation); refuses another architecture."""
+    """A trained net and its file's header (method, variant, rotation); refuses a damaged file (its content
+    hash not matching, a NaN or inf weight) and another architecture."""
     try:
         blob = torch.load(path, map_location="cpu", weights_only=True)
     except FileNotFoundError:
@@ -216,6 +219,7 @@ def load_localization_net(path: Path, lc: LocalizerConfig) -> tuple[Localization
         raise DataError(f"{path}: not a readable localizer ({err})") from None
     if not isinstance(blob, dict) or "state" not in blob or "architecture" not in blob:
         raise DataError(f"{path}: not a localizer of this project")
+    check_integrity(path, blob)  # no hash (a file written before localizers carried one): finiteness only
     ours = {k: getattr(lc, k) for k in ARCHITECTURE}
     diffs = [f"localization.{k}: saved {blob['architecture'].get(k)!r}, configured {v!r}" for k, v in ours.items()
              if blob["architecture"].get(k) != v]

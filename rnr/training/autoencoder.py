@@ -36,7 +36,6 @@ from rnr.config import (
     to_dict,
 )
 from rnr.data.store import SceneFrames
-from rnr.errors import DataError
 from rnr.mapping import (
     MapGrid,
     grid_for_scene,
@@ -47,7 +46,7 @@ from rnr.mapping import (
 from rnr.mapping.colour_probe import colour_r2, colour_share
 from rnr.model import RNRMapModel, Variant, frames_to_tensors, save_model
 from rnr.rendering import camera_rays
-from rnr.training.checkpoint import load_checkpoint, restore, save_checkpoint, step_rng
+from rnr.training.checkpoint import checkpoint_lock, restore, resumable_checkpoint, save_checkpoint, step_rng
 from rnr.training.distributed import DistContext, all_reduce_sum, barrier, shard_clips
 from rnr.training.schedule import warmup_cosine
 
@@ -329,7 +328,18 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
     ``ctx`` (:func:`rnr.training.distributed.distributed`): this process's rank and device; the
     default is one process on the CPU.  With several processes the model is wrapped in
     DistributedDataParallel, every process returns the same summary, and only rank 0 writes files.
+
+    The run holds the checkpoint's lock file (:func:`rnr.training.checkpoint.checkpoint_lock`, on rank 0):
+    a second run on the same checkpoint refuses to start.  A damaged checkpoint is refused, not resumed
+    (:func:`rnr.training.checkpoint.resumable_checkpoint`); one of another configuration starts afresh.
     """
+    with checkpoint_lock(checkpoint_path, enabled=ctx is None or ctx.is_main):
+        return _train_autoencoder(cfg, variant, scenes, model_path, checkpoint_path, stop_after, ctx)
+
+
+def _train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrames], model_path: Path,
+                       checkpoint_path: Path, stop_after: int | None, ctx: DistContext | None) -> dict[str, Any]:
+    """:func:`train_autoencoder`'s run, under its checkpoint lock."""
     from torch.nn.parallel import DistributedDataParallel
 
     ctx = ctx or DistContext()
@@ -342,15 +352,12 @@ def train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFrame
     history: list[dict[str, float]] = []
     start = 0
     say = print if ctx.is_main else (lambda *_: None)
-    if checkpoint_path.exists():
-        try:
-            blob = load_checkpoint(checkpoint_path, ck_cfg, CHECKPOINT_SECTIONS)
-        except DataError as err:
-            say(f"train_autoencoder[{variant.tag}]: starting afresh: {err}")
-        else:
-            restore(blob, modules, optimizer)
-            start, history = blob["step"], blob["history"]
-            say(f"train_autoencoder[{variant.tag}]: resuming from step {start} ({checkpoint_path})")
+    blob = resumable_checkpoint(checkpoint_path, ck_cfg, CHECKPOINT_SECTIONS, f"train_autoencoder[{variant.tag}]",
+                                say)
+    if blob is not None:
+        restore(blob, modules, optimizer)
+        start, history = blob["step"], blob["history"]
+        say(f"train_autoencoder[{variant.tag}]: resuming from step {start} ({checkpoint_path})")
     # no logits without weight: no logit penalty
     pieces = ClipPieces(model, tcfg.logit_l2, tcfg.height_decorrelation, tcfg.colour_retention, tcfg.diagnostics)
     forward: nn.Module = pieces

@@ -67,7 +67,7 @@ from rnr.localization.pose import camera_tilt, planar_pose
 from rnr.localization.query import query_map
 from rnr.mapping import GlobalMap, MapEncoder, grid_for_scene, register_frames
 from rnr.model import Variant, frames_to_tensors, load_model
-from rnr.training.checkpoint import load_checkpoint, restore, save_checkpoint, step_rng
+from rnr.training.checkpoint import checkpoint_lock, restore, resumable_checkpoint, save_checkpoint, step_rng
 from rnr.training.distributed import DistContext, all_reduce_sum, barrier, shard_range
 from rnr.training.schedule import warmup_cosine
 
@@ -377,7 +377,18 @@ def train_localizer(cfg: Config, method: str, scenes: Sequence[SceneFrames], enc
     ``cfg.device`` (``auto``: a GPU when present); the saved weights are the same either way up to float
     tolerance, and load on any device.  ``ctx`` (:func:`rnr.training.distributed.distributed`): this process's
     rank and device under torchrun; every process returns the same summary and only rank 0 writes files.
+
+    The run holds the checkpoint's lock file (:func:`rnr.training.checkpoint.checkpoint_lock`, on rank 0):
+    a second run on the same checkpoint refuses to start.  A damaged checkpoint is refused, not resumed
+    (:func:`rnr.training.checkpoint.resumable_checkpoint`); one of another configuration starts afresh.
     """
+    with checkpoint_lock(checkpoint_path, enabled=ctx is None or ctx.is_main):
+        return _train_localizer(cfg, method, scenes, encoder, model_path, checkpoint_path, stop_after, ctx)
+
+
+def _train_localizer(cfg: Config, method: str, scenes: Sequence[SceneFrames], encoder: MapEncoder, model_path: Path,
+                     checkpoint_path: Path, stop_after: int | None, ctx: DistContext | None) -> dict[str, Any]:
+    """:func:`train_localizer`'s run, under its checkpoint lock."""
     lc, tl = cfg.localizer, cfg.train_localizer
     device = ctx.device if ctx is not None else resolve_device(cfg.device)
     ctx = ctx or DistContext(device=device)
@@ -402,15 +413,11 @@ def train_localizer(cfg: Config, method: str, scenes: Sequence[SceneFrames], enc
     ck_cfg = checkpoint_config(cfg, method)
     history: list[dict[str, float]] = []
     start = 0
-    if checkpoint_path.exists():
-        try:
-            blob = load_checkpoint(checkpoint_path, ck_cfg, CHECKPOINT_SECTIONS)
-        except DataError as err:
-            say(f"train_localizer[{method}]: starting afresh: {err}")
-        else:
-            restore(blob, modules, optimizer)  # load_state_dict copies the CPU-read state onto the net's device
-            start, history = blob["step"], blob["history"]
-            say(f"train_localizer[{method}]: resuming from step {start} ({checkpoint_path})")
+    blob = resumable_checkpoint(checkpoint_path, ck_cfg, CHECKPOINT_SECTIONS, f"train_localizer[{method}]", say)
+    if blob is not None:
+        restore(blob, modules, optimizer)  # load_state_dict copies the CPU-read state onto the net's device
+        start, history = blob["step"], blob["history"]
+        say(f"train_localizer[{method}]: resuming from step {start} ({checkpoint_path})")
     end = tl.steps if stop_after is None else min(tl.steps, start + stop_after)
     warmup = min(tl.warmup_steps, tl.steps // 4)
     t0 = time.perf_counter()
