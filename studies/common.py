@@ -1,28 +1,31 @@
 """What the studies' stages share.
 
 A study stage runs from the repository root (``wdir: ../..`` in ``studies/<name>/dvc.yaml``) under
-:func:`stages._common.run_stage`, so it reads the main ``params.yaml`` strictly, as the main stages do.  It
+:func:`run_study_stage`, so it reads the main ``params.yaml`` strictly, as the main stages do.  It
 changes only its study's axis, in memory (:func:`with_changes`: ``train_seed``, ``train_autoencoder.steps``),
 takes the axis' values from its own ``studies/<name>/params.yaml`` (:func:`study_params`, or the command line
-that DVC's ``matrix`` fills in) and calls the library functions the main stages call.  Table I's evaluation
+that DVC's ``matrix`` fills in) and calls the library functions the main stages call.  Its inputs and outputs
+are path options in its ``cmd`` (:func:`paths`), as in the main pipeline.  Table I's evaluation
 of a trained model is :mod:`studies.evaluate` (kept apart so that a change to it does not re-run trainings).
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import yaml
 
-from rnr.config import Config, ConfigError, from_dict, to_dict
+from rnr.config import Config, ConfigError, from_dict, load_params, to_dict
+from rnr.errors import DataError
 from rnr.model import Variant
 
-RESIZED = Path("data/resized")
-"""The main pipeline's ``resize`` output, the data every study reads (a dep of its stages)."""
+PARAMS = Path("params.yaml")
+"""The main pipeline's params, which every study stage reads (and declares in its ``params``)."""
 STUDIES = Path("studies")
 TAGS = tuple(Variant(weight, pe).tag for weight in (False, True) for pe in (False, True))
 """``false_false``, ``false_true``, ``true_false``, ``true_true``."""
@@ -37,17 +40,45 @@ def variant_from_tag(tag: str) -> Variant:
     return variant
 
 
-def stage_args(module: str, argv: list[str], kinds: dict[str, Callable[[str], Any]]) -> list[Any]:
-    """The command-line arguments of the stage script ``module`` (as its ``dvc.yaml`` fills them in), one per
-    entry of ``kinds`` (name -> converter, e.g. ``int`` or :func:`variant_from_tag`); a wrong count or value
-    exits with a usage line."""
-    usage = f"usage: python -m {module} " + " ".join(f"<{name}>" for name in kinds)
-    if len(argv) != len(kinds):
-        sys.exit(usage)
+def variant_arg(text: str) -> Variant:
+    """:func:`variant_from_tag` for a command-line argument (argparse reports the error)."""
     try:
-        return [convert(text) for convert, text in zip(kinds.values(), argv, strict=True)]
-    except ValueError as err:
-        sys.exit(f"{usage}: {err}")
+        return variant_from_tag(text)
+    except ConfigError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def run_study_stage(module: str, body: Callable[..., str], doc: str | None = None,
+                    arguments: Sequence[tuple[str, dict[str, Any]]] = (), argv: Sequence[str] | None = None) -> None:
+    """Parse the stage script's command line (``python -m <module> ...``; ``--help`` runs nothing), read the main
+    ``params.yaml`` strictly, run ``body(params, **arguments)`` and print its one-line summary, or the error
+    (bad params or data) that stopped it, and exit 2."""
+    parser = argparse.ArgumentParser(prog=f"python -m {module}", description=doc,
+                                     epilog="A study's DVC stage: run it with `dvc repro` on its dvc.yaml (from the "
+                                            "repository root, see studies/README.md).",
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    for name, kwargs in arguments:
+        parser.add_argument(name, **kwargs)
+    args = parser.parse_args(argv)
+    label = module.removeprefix("studies.")
+    try:
+        summary = body(load_params(PARAMS), **vars(args))
+    except (ConfigError, DataError) as err:
+        print(f"{label}: error: {err}", file=sys.stderr)
+        sys.exit(2)
+    print(f"{label}: {summary}")
+
+
+def paths(*names: str) -> tuple[tuple[str, dict[str, Any]], ...]:
+    """Required path options ``--<name>`` (``-`` for ``_``), one per input or output of the stage: the study's
+    ``dvc.yaml`` names them in ``cmd``, as the main pipeline's does, so a script repeats none of its paths."""
+    return tuple((f"--{n.replace('_', '-')}", {"type": Path, "required": True, "metavar": "PATH", "dest": n})
+                 for n in names)
+
+
+SEED_AND_VARIANT = (("train_seed", {"type": int, "help": "the training's train_seed"}),
+                    ("variant", {"type": variant_arg, "help": f"one of {', '.join(TAGS)}"}))
+"""The positional arguments of a stage over (seed, variant)."""
 
 
 def with_changes(cfg: Config, changes: dict[str, Any]) -> Config:
@@ -69,17 +100,25 @@ def _replace(node: Any, parts: list[str], value: Any, key: str) -> Any:
     return dataclasses.replace(node, **{parts[0]: _replace(getattr(node, parts[0]), parts[1:], value, key)})
 
 
+def study_file(name: str) -> dict[str, Any]:
+    """``studies/<name>/params.yaml``, the study's own settings (a ConfigError if it is not a mapping)."""
+    path = STUDIES / name / "params.yaml"
+    data = yaml.safe_load(path.read_text()) or {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping, got {type(data).__name__}")
+    return data
+
+
 def study_params(name: str, keys: dict[str, type]) -> dict[str, Any]:
     """The study's own axes from ``studies/<name>/params.yaml``: each of ``keys`` a non-empty list of distinct
     values of its type (a ConfigError otherwise)."""
-    path = STUDIES / name / "params.yaml"
-    data = yaml.safe_load(path.read_text()) or {}
+    data = study_file(name)
     out = {}
     for key, kind in keys.items():
         values = data.get(key)
         if (not isinstance(values, list) or not values or len(set(values)) != len(values)
                 or not all(isinstance(v, kind) and not isinstance(v, bool) for v in values)):
-            raise ConfigError(f"{path}: {key} must be a non-empty list of distinct {kind.__name__} values, "
-                             f"got {values!r}")
+            raise ConfigError(f"{STUDIES / name / 'params.yaml'}: {key} must be a non-empty list of distinct "
+                              f"{kind.__name__} values, got {values!r}")
         out[key] = values
     return out

@@ -13,18 +13,18 @@ from rnr.data.store import load_split
 from rnr.evaluation.recon import LpipsMetric, build_scene_map, evaluate_scene
 from rnr.inference.fast_encoder import with_inference_precision
 from rnr.model import Variant, load_model
-from studies.common import RESIZED
 
 
-def evaluate_model(cfg: Config, variant: Variant, model_path: Path) -> dict[str, Any]:
+def evaluate_model(cfg: Config, variant: Variant, model_path: Path, resized: Path) -> dict[str, Any]:
     """Table I's figures of one trained model, as the main ``build_maps`` and ``eval_recon`` stages compute them
     (the maps built at ``inference`` precision, rendered by the model as trained; the maps are not kept): Seen
-    and Full means over the test scenes, the median F_reg time, and every scene's figures."""
+    and Full means over the test scenes of ``resized`` (the ``resize`` stage's output), the median F_reg time, and
+    every scene's figures."""
     mapper = with_inference_precision(load_model(model_path, cfg.model, variant), cfg.inference)
     model = load_model(model_path, cfg.model, variant)
     lpips_metric = LpipsMetric(cfg.eval_recon.lpips)
     per_scene = {}
-    for scene in load_split(RESIZED, "test"):
+    for scene in load_split(resized, "test"):
         gmap, stats = build_scene_map(mapper, scene, cfg)
         per_scene[scene.name] = {**evaluate_scene(model, gmap, scene, cfg, lpips_metric), "map": stats}
     result: dict[str, Any] = {"variant": variant.tag, "lpips_available": lpips_metric.available,

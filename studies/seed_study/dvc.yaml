@@ -8,19 +8,20 @@ stages:
       seed: ${train_seeds}
       variant: ${variants}
     wdir: ../..
-    cmd: python -m studies.seed_study.train ${item.seed} ${item.variant}
+    cmd: >-
+      python -m studies.seed_study.train ${item.seed} ${item.variant} --resized data/resized
+      --model studies/seed_study/models/seed${item.seed}/${item.variant}.pt
+      --checkpoint studies/seed_study/checkpoints/seed${item.seed}/${item.variant}.ckpt
+      --metrics studies/seed_study/results/seed${item.seed}/train_${item.variant}.json
     deps:
       - data/resized
       - studies/__init__.py
       - studies/common.py
       - studies/seed_study/__init__.py
       - studies/seed_study/train.py
-      - stages/__init__.py
-      - stages/_common.py
       - rnr/__init__.py
       - rnr/determinism.py
       - rnr/errors.py
-      - rnr/device.py
       - rnr/config
       - rnr/io
       - rnr/model.py
@@ -31,6 +32,7 @@ stages:
       - rnr/training/checkpoint.py
       - rnr/training/distributed.py
       - rnr/training/schedule.py
+      - rnr/inference
       - rnr/mapping
       - rnr/rendering
     params:
@@ -50,7 +52,10 @@ stages:
       seed: ${train_seeds}
       variant: ${variants}
     wdir: ../..
-    cmd: python -m studies.seed_study.eval_recon ${item.seed} ${item.variant}
+    cmd: >-
+      python -m studies.seed_study.eval_recon ${item.seed} ${item.variant} --resized data/resized
+      --model studies/seed_study/models/seed${item.seed}/${item.variant}.pt
+      --metrics studies/seed_study/results/seed${item.seed}/eval_recon_${item.variant}.json
     deps:
       - data/resized
       - studies/seed_study/models/seed${item.seed}/${item.variant}.pt
@@ -59,12 +64,9 @@ stages:
       - studies/evaluate.py
       - studies/seed_study/__init__.py
       - studies/seed_study/eval_recon.py
-      - stages/__init__.py
-      - stages/_common.py
       - rnr/__init__.py
       - rnr/determinism.py
       - rnr/errors.py
-      - rnr/device.py
       - rnr/config
       - rnr/io
       - rnr/model.py
@@ -86,7 +88,9 @@ stages:
   aggregate:
     desc: Each variant's figures over the seeds; Full and Seen PSNR minus RNR-Map's, seed by seed, with a 95 % t interval
     wdir: ../..
-    cmd: python -m studies.seed_study.aggregate
+    cmd: >-
+      python -m studies.seed_study.aggregate --results studies/seed_study/results
+      --summary studies/seed_study/summary.json --table studies/seed_study/recon_seeds.md
     deps:
       - studies/seed_study/results
       - studies/__init__.py
@@ -94,14 +98,15 @@ stages:
       - studies/seed_study/__init__.py
       - studies/seed_study/aggregate.py
       - studies/seed_study/stats.py
-      - stages/__init__.py
-      - stages/_common.py
       - rnr/__init__.py
       - rnr/determinism.py
       - rnr/errors.py
       - rnr/config
       - rnr/io
       - rnr/model.py
+      - rnr/data/__init__.py
+      - rnr/data/store.py
+      - rnr/inference
       - rnr/mapping
       - rnr/rendering
       - rnr/reporting/__init__.py
@@ -114,8 +119,8 @@ stages:
           - train_seeds
           - variants
     metrics:
-      - studies/seed_study/results/summary.json:
+      - studies/seed_study/summary.json:
           cache: false
     outs:
-      - studies/seed_study/results/recon_seeds.md:
+      - studies/seed_study/recon_seeds.md:
           cache: false

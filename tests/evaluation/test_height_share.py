@@ -1,15 +1,14 @@
 """scene_height_share and scene_colour_r2: what an encoder's latents hold over a scene's map frames
-(rnr.evaluation.height_share, rnr.evaluation.colour_probe)."""
+(scripts/height_share.py)."""
 
 import pytest
 import torch
 
 from rnr.config import from_dict
-from rnr.evaluation.colour_probe import scene_colour_r2
-from rnr.evaluation.height_share import scene_height_share
-from rnr.evaluation.pe_ablation import pe_channel_mask
 from rnr.mapping.encoder import MapEncoder
 from rnr.model import RNRMapModel, Variant
+from scripts.height_share import scene_colour_r2, scene_height_share
+from scripts.pe_ablation import pe_channel_mask
 from tests.conftest import tiny_room
 
 CFG = from_dict({"model": {"map": {"size": 48}, "encoder": {"width": 8, "latent_dim": 8, "pe_bands": 2},

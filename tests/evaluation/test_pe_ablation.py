@@ -1,14 +1,15 @@
-"""The PE-channel ablation: which channels each mask keeps, the masked encoder, and its evaluation."""
+"""The PE-channel ablation (scripts/pe_ablation.py): which channels each mask keeps, the masked encoder, and its
+evaluation."""
 
 import pytest
 import torch
 
 from rnr.config import EncoderConfig, from_dict
-from rnr.evaluation.pe_ablation import MASKS, evaluate_masks, masked_position, pe_channel_mask
 from rnr.evaluation.recon import build_scene_map
 from rnr.mapping.encoder import MapEncoder
 from rnr.mapping.positional import gamma_channels_first
 from rnr.model import RNRMapModel, Variant
+from scripts.pe_ablation import MASKS, evaluate_masks, masked_position, pe_channel_mask
 from tests.reliability.tiny_project import TINY_PARAMS, tiny_frames
 
 
