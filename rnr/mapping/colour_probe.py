@@ -56,6 +56,6 @@ def colour_share(latents: Tensor, rgb: Tensor, mask: Tensor, cells: Tensor | Non
 def colour_r2(latents: Tensor, rgb: Tensor, mask: Tensor, cells: Tensor | None = None,
               rtol: float = 1e-10) -> float:
     """:func:`colour_share` (ordinary least squares) as a float: the training history's ``colour_r2`` and
-    ``colour_r2_cell`` and the probe of :mod:`rnr.evaluation.colour_probe`."""
+    ``colour_r2_cell`` and the probe of ``scripts/height_share.py``."""
     with torch.no_grad():
         return float(colour_share(latents, rgb, mask, cells, rtol))
