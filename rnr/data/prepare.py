@@ -3,7 +3,10 @@
 Synthetic scenes are generated into ``<out>/<split>/<scene>/`` in ScanNet's export layout; ScanNet
 scenes stay where they are (``data.<split>.root``).  Either way every scene is then read through
 the same ScanNet reader, and each frame is checked: a non-finite or non-rigid pose, or a depth
-image without a single valid pixel, drops the frame, with the reason counted in the manifest.
+image without a single valid pixel, drops the frame, with the reason counted in the manifest.  A
+missing or corrupt file, and a pose far off the rest of the trajectory, stop with an error naming the
+file and frame, or, with ``data.skip_bad_frames``, drop the frame (``unreadable``, ``outlier_pose``).
+A scene whose colour and depth cameras barely overlap (a wrong intrinsic) is an error naming the file.
 
 The manifest (``<out>/manifest.json``)::
 
@@ -29,7 +32,7 @@ import numpy as np
 from tqdm import tqdm
 
 from rnr.config import Config, SplitConfig, SyntheticConfig
-from rnr.data.scannet import SceneReader, list_scenes, open_scene
+from rnr.data.scannet import SceneReader, check_registration, list_scenes, open_scene
 from rnr.data.synthetic import generate_scene
 from rnr.errors import DataError
 from rnr.geometry import is_valid_pose
@@ -37,7 +40,10 @@ from rnr.io.atomic import atomic_write_json
 
 SPLITS = ("train", "test")
 SPLIT_LISTS = Path(__file__).parent / "splits"
-DROP_REASONS = ("invalid_pose", "empty_depth", "unreadable")
+DROP_REASONS = ("invalid_pose", "empty_depth", "unreadable", "outlier_pose")
+OUTLIER_FACTOR, OUTLIER_MARGIN_M = 5.0, 5.0
+"""A camera farther from the trajectory's median position than ``OUTLIER_FACTOR`` times the median
+camera's distance plus ``OUTLIER_MARGIN_M`` metres has an outlier pose (a room-sized trajectory: ~7 m)."""
 
 
 def read_split_list(name: str) -> list[str]:
@@ -136,21 +142,39 @@ def _intrinsics_dict(reader: SceneReader) -> dict[str, Any]:
     }
 
 
+def outlier_poses(centres: dict[int, np.ndarray]) -> tuple[list[int], np.ndarray, float]:
+    """Frames whose camera centre (``centres``: id -> [3]) lies too far from the trajectory's median
+    position (see :data:`OUTLIER_FACTOR`), their distances, and the median distance (fewer than 3
+    frames: none)."""
+    if len(centres) < 3:
+        return [], np.zeros(0), 0.0
+    ids = sorted(centres)
+    points = np.array([centres[i] for i in ids])
+    distance = np.linalg.norm(points - np.median(points, axis=0), axis=1)
+    typical = float(np.median(distance))
+    far = distance > OUTLIER_FACTOR * typical + OUTLIER_MARGIN_M
+    return [i for i, f in zip(ids, far, strict=True) if f], distance[far], typical
+
+
 def check_frames(reader: SceneReader, max_frames: int, skip_bad: bool) -> tuple[list[int], dict[str, list[int]]]:
     """Kept frame ids and dropped ids by reason.
 
     Frames are first strided down to ``max_frames`` (0 = all).  A corrupt or missing file is an
     error unless ``skip_bad``, when it is counted under ``unreadable``.  Only with ``skip_bad`` is
     the colour image decoded here too (it costs a JPEG decode per frame); otherwise a corrupt colour
-    image stops the resize stage with an error naming the file and frame.
+    image stops the resize stage with an error naming the file and frame.  A valid pose far from the
+    rest (:func:`outlier_poses`) is an error naming its file, or with ``skip_bad`` counted under
+    ``outlier_pose``.
     """
     ids = list(reader.frame_ids)
     if max_frames and len(ids) > max_frames:
         ids = [ids[i] for i in np.linspace(0, len(ids) - 1, max_frames).round().astype(int)]
     kept: list[int] = []
     dropped: dict[str, list[int]] = {r: [] for r in DROP_REASONS}
+    centres: dict[int, np.ndarray] = {}
     for i in tqdm(ids, desc=f"check {reader.name}", unit="frame", leave=False):
         try:
+            reader.check_files(i)
             pose = reader.read_pose(i)
             depth = reader.read_depth(i)
             if skip_bad:
@@ -166,11 +190,22 @@ def check_frames(reader: SceneReader, max_frames: int, skip_bad: bool) -> tuple[
             dropped["empty_depth"].append(i)
         else:
             kept.append(i)
+            centres[i] = pose[:3, 3]
+    far, distance, typical = outlier_poses(centres)
+    if far and not skip_bad:
+        shown = "; ".join(f"{reader.frame_file(i, 'pose')} (frame {i}): {d:.1f} m"
+                          for i, d in zip(far[:5], distance[:5], strict=True))
+        raise DataError(f"scene {reader.name}: {len(far)} frame(s) with an outlier pose, the camera far from the "
+                        f"trajectory's median position (half the frames lie within {typical:.2f} m of it): {shown}"
+                        f"{'; ...' if len(far) > 5 else ''} (fix them, or set data.skip_bad_frames: true to drop them)")
+    dropped["outlier_pose"] = far
+    kept = [i for i in kept if i not in set(far)]
     return kept, dropped
 
 
 def scene_entry(reader: SceneReader, root: Path, max_frames: int, skip_bad: bool) -> dict[str, Any]:
     """The manifest entry of one scene read from ``root``."""
+    check_registration(reader)
     kept, dropped = check_frames(reader, max_frames, skip_bad)
     if not kept:
         raise DataError(f"scene {reader.name} ({reader.path}): no valid frame "

@@ -31,7 +31,7 @@ from tqdm import tqdm
 
 from rnr.config import Config, ResizeConfig
 from rnr.data.gravity import alignment_transform, estimate_floor, estimate_up
-from rnr.data.scannet import SceneReader, open_scene
+from rnr.data.scannet import SceneReader, check_registration, open_scene
 from rnr.data.scannet_layout import SceneIntrinsics
 from rnr.data.store import SceneFrames, save_scene
 from rnr.errors import DataError
@@ -46,13 +46,24 @@ class ResizedCamera:
     size: tuple[int, int]
 
 
+MAX_RESIZED_PIXELS = 1 << 24
+"""Largest resized image (W * H): a guard against a depth focal length near 0."""
+
+
 def resized_camera(K_depth: np.ndarray, depth_size: tuple[int, int], focal: float, crop: int) -> ResizedCamera:
     """The camera with fx = fy = ``focal`` covering the depth camera's view less ``crop`` pixels a side."""
-    sx, sy = focal / K_depth[0, 0], focal / K_depth[1, 1]
+    fx, fy = float(K_depth[0, 0]), float(K_depth[1, 1])
+    if not (np.isfinite(fx) and np.isfinite(fy) and fx > 0 and fy > 0 and np.all(np.isfinite(K_depth[:2, 2]))):
+        raise DataError(f"resize: depth intrinsics fx {fx:g}, fy {fy:g}, cx {K_depth[0, 2]:g}, cy {K_depth[1, 2]:g} "
+                        f"are not a camera (focal lengths must be finite and positive)")
+    sx, sy = focal / fx, focal / fy
     width = int(np.floor(depth_size[0] * sx)) - 2 * crop
     height = int(np.floor(depth_size[1] * sy)) - 2 * crop
     if width < 8 or height < 8:
         raise DataError(f"resize: focal {focal} with crop {crop} leaves a {width}x{height} image")
+    if width * height > MAX_RESIZED_PIXELS:
+        raise DataError(f"resize: focal {focal} for a {depth_size[0]}x{depth_size[1]} depth camera of fx {fx:g}, "
+                        f"fy {fy:g} makes a {width}x{height} image (a wrong depth focal length?)")
     K = np.array([[focal, 0.0, (K_depth[0, 2] + 0.5) * sx - 0.5 - crop],
                   [0.0, focal, (K_depth[1, 2] + 0.5) * sy - 0.5 - crop],
                   [0.0, 0.0, 1.0]])
@@ -140,6 +151,7 @@ def resize_scene(entry: dict[str, Any], up: str, cfg: ResizeConfig, out_path: Pa
     """Resize one manifest scene and write ``out_path``; returns its index entry."""
     t0 = time.perf_counter()
     reader = open_scene(Path(entry["root"]), entry["name"])
+    check_registration(reader)
     resampler = FrameResampler(reader.intrinsics, cfg)
     ids = entry["frames"]
     w, h = resampler.cam.size

@@ -47,6 +47,31 @@ class SceneIntrinsics:
         """4x4 transform of depth-camera points into the colour camera."""
         return np.linalg.inv(self.extrinsic_color) @ self.extrinsic_depth
 
+    def view_overlap(self, distance_m: float = 2.0, step: int = 4) -> tuple[float, float]:
+        """(share of the depth image the colour camera sees, share of the colour image the depth camera
+        sees), for a wall ``distance_m`` in front of the cameras (pixels sampled every ``step``).
+        Registered cameras share most of their views (ScanNet's, the fixtures': about 1.0, 1.0); a
+        wrong focal length or principal point shrinks one share or the other."""
+        T = self.T_color_depth
+        return (_share_seen(self.K_depth, self.depth_size, T, self.K_color, self.color_size, distance_m, step),
+                _share_seen(self.K_color, self.color_size, np.linalg.inv(T), self.K_depth, self.depth_size,
+                            distance_m, step))
+
+
+def _share_seen(K_a: np.ndarray, size_a: tuple[int, int], T_ba: np.ndarray, K_b: np.ndarray,
+                size_b: tuple[int, int], distance_m: float, step: int) -> float:
+    """Share of camera a's pixels whose point ``distance_m`` away lands inside camera b's image."""
+    K_a, K_b = np.asarray(K_a, np.float64), np.asarray(K_b, np.float64)
+    u, v = np.meshgrid(np.arange(0, size_a[0], step, dtype=np.float64), np.arange(0, size_a[1], step, dtype=np.float64))
+    points = np.stack([(u - K_a[0, 2]) / K_a[0, 0], (v - K_a[1, 2]) / K_a[1, 1], np.ones_like(u)], -1) * distance_m
+    points = points.reshape(-1, 3) @ np.asarray(T_ba)[:3, :3].T + np.asarray(T_ba)[:3, 3]
+    z = points[:, 2]
+    ahead = z > 1e-6
+    zs = np.where(ahead, z, 1.0)
+    ub, vb = K_b[0, 0] * points[:, 0] / zs + K_b[0, 2], K_b[1, 1] * points[:, 1] / zs + K_b[1, 2]
+    inside = ahead & (ub >= -0.5) & (ub <= size_b[0] - 0.5) & (vb >= -0.5) & (vb <= size_b[1] - 0.5)
+    return float(np.mean(inside))
+
 
 def format_matrix(m: np.ndarray) -> str:
     """A 4x4 matrix as ScanNet writes it: 4 lines of 4 '%f' numbers."""

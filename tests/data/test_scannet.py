@@ -341,15 +341,24 @@ def test_fuzz_sens_reader(small_sens, fuzz_dir, mutations, cut):
 
 # ----------------------------------------------------------------------------- corrupt exports
 
-def test_export_missing_pose_or_depth(tmp_path):
+def test_export_missing_pose_depth_or_colour(tmp_path):
+    """A frame with one of its three files missing stays a frame, and checking or reading it names the
+    missing file (so that ``data.skip_bad_frames`` can count it); a frame without colour does not vanish."""
     scene = _copy_export(tmp_path / "s")
     (scene / "pose" / "2.txt").unlink()
-    with pytest.raises(DataError, match=r"pose/2\.txt: missing"):
-        ExportReader(scene)
-    shutil.copy(EXPORT / "pose" / "2.txt", scene / "pose" / "2.txt")
     (scene / "depth" / "3.png").unlink()
-    with pytest.raises(DataError, match=r"depth/3\.png: missing"):
-        ExportReader(scene)
+    (scene / "color" / "1.jpg").unlink()
+    reader = ExportReader(scene)
+    assert reader.frame_ids == [0, 1, 2, 3]
+    reader.check_files(0)
+    cases = ((2, reader.read_pose, r"pose/2\.txt: missing \(frame 2 has color/2\.jpg and depth/2\.png\)"),
+             (3, reader.read_depth, r"depth/3\.png: missing \(frame 3 has color/3\.jpg and pose/3\.txt\)"),
+             (1, reader.read_color, r"color/1\.jpg: missing \(frame 1 has depth/1\.png and pose/1\.txt\)"))
+    for i, read, message in cases:
+        for call in (reader.check_files, read):
+            with pytest.raises(DataError, match=message):
+                call(i)
+    assert reader.read_pose(1).shape == (4, 4) and reader.read_color(2).shape == (968, 1296, 3)
 
 
 def test_export_bad_pose_files(tmp_path):
@@ -406,6 +415,13 @@ def test_export_intrinsics(tmp_path):
     (scene / "intrinsic" / "intrinsic_depth.txt").unlink()
     with pytest.raises(DataError, match=r"intrinsic_depth\.txt: cannot read"):
         ExportReader(scene)
-    (scene / "color" / "0.jpg").write_bytes(b"garbage")
-    with pytest.raises(DataError):
+    shutil.copy(EXPORT / "intrinsic" / "intrinsic_depth.txt", scene / "intrinsic" / "intrinsic_depth.txt")
+    (scene / "color" / "0.jpg").write_bytes(b"garbage")  # the other frames' headers give the size
+    reader = ExportReader(scene)
+    assert reader.intrinsics.color_size == (1296, 968)
+    with pytest.raises(DataError, match=r"color/0\.jpg \(frame 0\): not a JPEG image"):
+        reader.read_color(0)
+    for i in range(1, 4):
+        (scene / "color" / f"{i}.jpg").write_bytes(b"garbage")
+    with pytest.raises(DataError, match=r"color: no colour image with a readable header"):
         ExportReader(scene)
