@@ -165,3 +165,8 @@ def module_file(module: str, wdir: Path) -> Path | None:
 def repo_relative(path: Path) -> str:
     path = Path(os.path.normpath(path))
     return str(path.relative_to(REPO)) if path.is_relative_to(REPO) else str(path)
+
+
+def covered(file: str, deps: list[Path]) -> bool:
+    path = REPO / file
+    return any(path == dep or path.is_relative_to(dep) for dep in deps)

@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from tests.dvc_stages import Stage, expand, module_file, python_entries, repo_relative
+from tests.dvc_stages import Stage, covered, expand, module_file, python_entries, repo_relative
 from tests.import_closure import REPO, project_index
 
 DVC_FILES = [REPO / "dvc.yaml", *sorted(REPO.glob("studies/*/dvc.yaml"))]
@@ -51,11 +51,6 @@ def stage_closure(stage: Stage) -> tuple[dict[str, str], list[str]]:
                 why = f"imported at {via.where}" if via else f"the package of {script}"
                 files.setdefault(INDEX.path_of(module), why)
     return files, problems
-
-
-def covered(file: str, deps: list[Path]) -> bool:
-    path = REPO / file
-    return any(path == dep or path.is_relative_to(dep) for dep in deps)
 
 
 def uncovered(stage: Stage) -> list[str]:

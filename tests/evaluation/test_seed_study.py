@@ -23,9 +23,9 @@ from rnr.model import Variant
 from studies.common import SEED_AND_VARIANT, run_study_stage, study_params, variant_from_tag, with_changes
 from studies.seed_study.stats import markdown, mean_std, paired, read_results, result_paths, summarise, t_interval
 from tests.conftest import REPO
+from tests.dvc_stages import covered, expand, python_entries
 from tests.import_closure import ModuleIndex
 from tests.reliability.tiny_project import make_project, tiny_frames
-from tests.test_dvc_deps import covered, expand, python_entries
 
 STUDY_FILES = sorted(REPO.glob("studies/*/dvc.yaml"))
 
