@@ -133,7 +133,7 @@ DETAILS_FILE = "details.json"  # under the report folder: every checked number t
 
 LOCALIZERS = ("rnr_map", "proposed")  # train_localizer's foreach keys
 PIPELINE_STAGES = (
-    "prepare_data", "resize", *(f"train_autoencoder_{t}" for t in VARIANT_ORDER),
+    "check_params", "prepare_data", "resize", *(f"train_autoencoder_{t}" for t in VARIANT_ORDER),
     *(f"build_maps_{t}" for t in VARIANT_ORDER), *(f"eval_recon_{t}" for t in VARIANT_ORDER), "recon_report",
     *(f"train_localizer_{k}" for k in LOCALIZERS), "eval_localization", "record_jackal", "replay_jackal",
     "navigate", "bench", "report",

@@ -573,7 +573,8 @@ def test_stage_times_list_every_stage_that_reports_one_and_name_those_that_do_no
     assert "| `record_jackal` | 4.5 |" in times and "sum of its drives' recording times" in times
     total = 320.5 + 397.4 + 60.0 + 262.7 + 4.5 + 126.0 + 1410.5 + 220.6
     assert f"| **sum** | **{total:.1f}** |" in times
-    assert ("Stages that report no time: `resize`, `train_autoencoder_false_false`, `train_autoencoder_true_false`, "
+    assert ("Stages that report no time: `check_params`, `resize`, `train_autoencoder_false_false`, "
+            "`train_autoencoder_true_false`, "
             "`train_autoencoder_false_true`, `build_maps_*`, `eval_recon_*`, `recon_report`, "
             "`train_localizer_rnr_map` (and this report stage).") in times
     assert report.metrics["stages"]["navigate"] == {"seconds": 1410.5}
