@@ -14,6 +14,7 @@ from rnr.mapping.registration import grid_for_scene
 from rnr.model import Variant, frames_to_tensors, load_model
 from rnr.reporting.recon_table import (
     VARIANT_ORDER,
+    baseline_markdown,
     map_contribution_markdown,
     plot_recon_samples,
     plot_weight_maps,
@@ -58,6 +59,9 @@ def main(cfg: Config, stage_reports: Path, samples: Path, model: Path, resized: 
     table = recon_metrics(results)
     reason = "" if results["true_true"]["lpips_available"] else results["true_true"]["lpips_reason"]
     contribution = "\n### How much the renders owe to the map\n\n" + map_contribution_markdown(table)
+    baseline = baseline_markdown(table, cfg.eval_recon.full_stride)
+    if baseline:
+        contribution += "\n### Against each frame's mean colour, and the sensor's depth\n\n" + baseline
     atomic_write_text(tables / "recon.md", table_markdown(table, reason) + contribution)
     atomic_write_text(tables / "recon.tex", table_latex(table))
     atomic_write_json(metrics, table)

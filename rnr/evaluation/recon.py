@@ -56,6 +56,25 @@ def render_frame(model: RNRMapModel, gmap: GlobalMap, scene: SceneFrames, i: int
     return (rgb.clamp(0, 1) * 255.0 + 0.5).to(torch.uint8).numpy(), depth.numpy()
 
 
+def mean_colour_image(target: np.ndarray) -> np.ndarray:
+    """The trivial baseline of Table I: uint8 [H, W, 3] ``target`` painted with its own mean colour (an
+    oracle: it knows the frame's average). A render that does not beat it carries no more of the scene than
+    one colour per frame."""
+    mean = target.reshape(-1, 3).astype(np.float64).mean(0)
+    return np.broadcast_to(np.round(mean).astype(np.uint8), target.shape).copy()
+
+
+def depth_errors(pred_m: np.ndarray, sensor_mm: np.ndarray) -> dict[str, float]:
+    """Rendered z-depth ``pred_m`` [H, W] (metres) against the sensor's ``sensor_mm`` [H, W] (uint16 mm, 0 =
+    invalid) over the valid pixels: mean absolute error (m) and mean absolute relative error; NaN without any."""
+    valid = sensor_mm > 0
+    if not valid.any():
+        return {"depth_abs_m": float("nan"), "depth_abs_rel": float("nan")}
+    truth = sensor_mm[valid].astype(np.float64) / 1000.0
+    err = np.abs(pred_m[valid].astype(np.float64) - truth)
+    return {"depth_abs_m": float(err.mean()), "depth_abs_rel": float((err / truth).mean())}
+
+
 def image_metrics(pred: np.ndarray, target: np.ndarray) -> dict[str, float]:
     """PSNR [dB] and SSIM of uint8 [H, W, 3] images (scikit-image, data range 255)."""
     return {"psnr": float(peak_signal_noise_ratio(target, pred, data_range=255)),
@@ -106,7 +125,10 @@ def evaluation_sets(scene: SceneFrames, full_stride: int, max_seen: int) -> dict
 
 def evaluate_scene(model: RNRMapModel, gmap: GlobalMap, scene: SceneFrames, cfg: Config,
                    lpips_metric: LpipsMetric) -> dict[str, Any]:
-    """Per-set mean PSNR / SSIM (/ LPIPS) of one scene, with the per-frame values."""
+    """Per-set means of one scene: PSNR / SSIM (/ LPIPS) of the renders, the same of each frame painted with its
+    own mean colour (``oracle_psnr``, ``oracle_ssim``; :func:`mean_colour_image`), ``psnr_over_oracle`` (dB, the
+    renders' minus the oracle's on the same frames) and the rendered depth's error against the sensor's
+    (:func:`depth_errors`, frames without valid depth left out of those two)."""
     out: dict[str, Any] = {}
     cache: dict[int, dict[str, float]] = {}
     for name, indices in evaluation_sets(scene, cfg.eval_recon.full_stride, cfg.eval_recon.max_seen).items():
@@ -114,16 +136,26 @@ def evaluate_scene(model: RNRMapModel, gmap: GlobalMap, scene: SceneFrames, cfg:
         for i in indices:
             i = int(i)
             if i not in cache:
-                pred, _ = render_frame(model, gmap, scene, i)
+                pred, depth = render_frame(model, gmap, scene, i)
                 row = image_metrics(pred, scene.rgb[i])
                 if lpips_metric.available:
                     row["lpips"] = lpips_metric(pred, scene.rgb[i])
+                oracle = image_metrics(mean_colour_image(scene.rgb[i]), scene.rgb[i])
+                row |= {"oracle_psnr": oracle["psnr"], "oracle_ssim": oracle["ssim"]}
+                row |= depth_errors(depth, scene.depth[i])
                 cache[i] = row
             rows.append(cache[i])
-        out[name] = {k: float(np.mean([r[k] for r in rows])) for k in rows[0]}
+        out[name] = {k: _mean_of_valid([r[k] for r in rows]) for k in rows[0]}
+        out[name]["psnr_over_oracle"] = out[name]["psnr"] - out[name]["oracle_psnr"]
         out[name]["frames"] = len(rows)
     out["full"]["map_gain_db"] = out["full"]["psnr"] - blank_map_psnr(model, gmap, scene, cfg)
     return out
+
+
+def _mean_of_valid(values: list[float]) -> float:
+    """Mean over the values that are not NaN (a frame without valid depth has NaN depth errors); NaN when all are."""
+    valid = [v for v in values if not np.isnan(v)]
+    return float(np.mean(valid)) if valid else float("nan")
 
 
 def blank_map_psnr(model: RNRMapModel, gmap: GlobalMap, scene: SceneFrames, cfg: Config) -> float:

@@ -14,10 +14,11 @@ from typing import Any
 from rnr.reporting.bench_table import PAPER_BENCH
 from rnr.reporting.localization_table import PAPER_TABLE_II
 from rnr.reporting.navigation_table import PAPER_TABLE_III
-from rnr.reporting.recon_table import PAPER_TABLE_I, VARIANT_LABELS
+from rnr.reporting.recon_table import PAPER_TABLE_I, VARIANT_LABELS, VARIANT_ORDER
 
 REALTIME_HZ = 10.0  # "real time" here: at least 10 localizations per second (the paper: 29.6 Hz)
 SEEN_FULL_DB = 0.5  # Seen and Full PSNR "consistent" (the paper: 0.007 dB apart)
+ORACLE_MARGIN_DB = 5.0  # renders must beat each frame painted with its own mean colour by this much (Full PSNR)
 RELATIVE_SHARE = 0.5
 """A relative claim (one of our numbers against another: a gain, a reduction, a difference, a speed-up) is met
 only when our effect has the paper's sign and at least this share of its size."""
@@ -167,7 +168,7 @@ def targets(metrics: dict[str, Any], proposed: str = "true_true") -> list[Target
             parts = [(label, _diff(_psnr(r, a), _psnr(r, b)), _paper_psnr(a) - _paper_psnr(b))
                      for label, (a, b) in zip(labels, pairs, strict=True)]
             out.append(_relative(key, claim, parts, _db))
-        scores = {t: _psnr(r, t) for t in r if isinstance(r[t], dict) and "full" in r[t]}
+        scores = {t: _psnr(r, t) for t in VARIANT_ORDER if isinstance(r.get(t), dict) and "full" in r[t]}
         best = max((t for t in scores if scores[t] is not None), key=lambda t: scores[t], default=None)
         out.append(Target("Weight + PE renders best (Full PSNR)", VARIANT_LABELS["true_true"],
                           VARIANT_LABELS.get(best, "n/a"), None if best is None else best == "true_true", "best"))
@@ -179,6 +180,11 @@ def targets(metrics: dict[str, Any], proposed: str = "true_true") -> list[Target
                           _f(gap, 3, " dB"), None if within is None else within <= 0, "seen_full"))
         out.append(Target("The proposed model reaches the paper's Full PSNR", f"{_paper_psnr(proposed):.2f} dB",
                           _f(full, 2, " dB"), _reaches(full, _paper_psnr(proposed), 2), "full_psnr"))
+        if "oracle" in r:
+            over = r[proposed]["full"].get("psnr_over_oracle")
+            out.append(Target(f"Renders beat each frame's mean colour by {ORACLE_MARGIN_DB:g} dB (Full PSNR, proposed "
+                              "model)", "— (not in the paper: this project's bar for a map that carries the scene)",
+                              _db(over), None if over is None else over >= ORACLE_MARGIN_DB, "over_oracle"))
     if "localization" in metrics:
         loc, p = metrics["localization"], PAPER_TABLE_II
         parts = [(label, None if (x := _reduction(loc[a]["e_dist"], loc[a + "_pf"]["e_dist"])) is None else -x,

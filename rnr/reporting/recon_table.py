@@ -27,18 +27,63 @@ PAPER_TABLE_I = {
 }
 
 
+BASELINE_METRICS = ("psnr_over_oracle", "depth_abs_m", "depth_abs_rel")
+"""Per variant and set, against the trivial baseline and the sensor (:func:`rnr.evaluation.recon.evaluate_scene`)."""
+
+
+def _rounded(value: float | None) -> float | None:
+    return None if value is None or math.isnan(value) else round(value, 4)
+
+
 def recon_metrics(results: dict[str, dict[str, Any]]) -> dict[str, Any]:
-    """``{"recon": {tag: {seen|full: {psnr, ssim, lpips}}}}``; LPIPS is None where it was not computed."""
+    """``{"recon": {tag: {seen|full: {psnr, ssim, lpips, psnr_over_oracle, depth_abs_m, depth_abs_rel}},
+    "oracle": {seen|full: {psnr, ssim, frames}}}}``: LPIPS is None where it was not computed; ``oracle`` is each
+    frame painted with its own mean colour, on the same frames as every variant (results from before the oracle
+    existed have no ``oracle`` and no baseline keys)."""
     out: dict[str, Any] = {}
     for tag in VARIANT_ORDER:
         r = results[tag]
         out[tag] = {s: {m: (round(r[s][m], 4) if m in r[s] else None) for m in METRICS} for s in ("seen", "full")}
+        for s in ("seen", "full"):
+            out[tag][s].update({m: _rounded(r[s][m]) for m in BASELINE_METRICS if m in r[s]})
         out[tag]["full"]["map_gain_db"] = round(r["full"]["map_gain_db"], 4)
         out[tag]["observed_cells_median"] = r.get("observed_cells_median")
         for key in ("logit_std", "logit_saturated"):
             if r.get(key) is not None:
                 out[tag][key] = round(r[key], 4)
+    first = results[VARIANT_ORDER[0]]
+    if all("oracle_psnr" in first[s] for s in ("seen", "full")):
+        out["oracle"] = {s: {"psnr": round(first[s]["oracle_psnr"], 4), "ssim": round(first[s]["oracle_ssim"], 4),
+                             "frames": first[s]["frames"]} for s in ("seen", "full")}
     return {"recon": out}
+
+
+def baseline_markdown(metrics: dict[str, Any], full_stride: int | None = None) -> str:
+    """Table I against a trivial baseline and the sensor: each variant's PSNR minus that of each frame painted
+    with its own mean colour (same frames), and its rendered depth's error against the sensor depth ('' when the
+    metrics predate these measures)."""
+    r = metrics["recon"]
+    if "oracle" not in r:
+        return ""
+    rows = ["| variant | Seen PSNR − oracle [dB] | Full PSNR − oracle [dB] | Seen depth error [m] | "
+            "Full depth error [m] | Full depth error (relative) |", "|---|--:|--:|--:|--:|--:|"]
+    for tag in VARIANT_ORDER:
+        v = r[tag]
+        rows.append(f"| {VARIANT_LABELS[tag]} | {_signed(v['seen'].get('psnr_over_oracle'))} | "
+                    f"{_signed(v['full'].get('psnr_over_oracle'))} | {_fmt(v['seen'].get('depth_abs_m'), 3)} | "
+                    f"{_fmt(v['full'].get('depth_abs_m'), 3)} | {_fmt(v['full'].get('depth_abs_rel'), 3)} |")
+    o = r["oracle"]
+    stride = f"every {full_stride}th frame of each test scene" if full_stride and full_stride > 1 else "every frame"
+    note = (f"Oracle: each frame painted with its own mean colour (it knows the frame's average), on exactly the "
+            f"frames of each row: Seen PSNR {o['seen']['psnr']:.2f} dB / SSIM {o['seen']['ssim']:.3f} over "
+            f"{o['seen']['frames']} frames, Full PSNR {o['full']['psnr']:.2f} dB / SSIM {o['full']['ssim']:.3f} over "
+            f"{o['full']['frames']} frames ({stride}; the paper's Full set is every frame). Depth error: mean "
+            f"absolute difference of the rendered z-depth to the sensor's over its valid pixels.")
+    return "\n".join(rows) + "\n\n" + note + "\n"
+
+
+def _signed(value: float | None, digits: int = 2) -> str:
+    return "n/a" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:+.{digits}f}"
 
 
 def map_contribution_markdown(metrics: dict[str, Any]) -> str:

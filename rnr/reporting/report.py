@@ -114,7 +114,13 @@ from rnr.reporting.navigation_table import ENVIRONMENTS as NAV_ENVIRONMENTS
 from rnr.reporting.navigation_table import navigation_latex, navigation_markdown, navigation_metrics
 from rnr.reporting.reading import reading, targets, targets_markdown
 from rnr.reporting.recon_table import METRICS as RECON_METRICS
-from rnr.reporting.recon_table import VARIANT_LABELS, VARIANT_ORDER, map_contribution_markdown, table_markdown
+from rnr.reporting.recon_table import (
+    VARIANT_LABELS,
+    VARIANT_ORDER,
+    baseline_markdown,
+    map_contribution_markdown,
+    table_markdown,
+)
 from rnr.reporting.replay_table import replay_markdown, replay_metrics
 
 # input name -> (path relative to the repository root, the stage that writes it)
@@ -242,13 +248,20 @@ def stage_seconds(stage_metrics: dict[str, Any]) -> dict[str, dict[str, float]]:
     return out
 
 
+RECON_HEADLINE = ("psnr", "ssim", "psnr_over_oracle", "depth_abs_m")
+"""Table I's numbers in ``metrics.json``, per variant (Full set): the last two where the oracle was measured."""
+
+
 def headline_metrics(metrics: dict[str, Any]) -> dict[str, Any]:
     """What ``metrics.json`` holds: the headline block and the tables' headline numbers (tens of values), under
     the same keys as in ``details.json``. Table I's Full PSNR / SSIM per variant; Table II's e_dist, e_ori, RR and
     ms per method; Table III's success per method and environment and its localization ms; the bench's F_reg and
     localizer times and speed ratios; each replayed track's RR."""
     out: dict[str, Any] = {"headline": dict(metrics["headline"])}
-    out["recon"] = {t: {"full": {k: metrics["recon"][t]["full"][k] for k in ("psnr", "ssim")}} for t in VARIANT_ORDER}
+    out["recon"] = {t: {"full": {k: metrics["recon"][t]["full"][k] for k in RECON_HEADLINE
+                                 if k in metrics["recon"][t]["full"]}} for t in VARIANT_ORDER}
+    if "oracle" in metrics["recon"]:
+        out["recon"]["oracle"] = {"full": {k: metrics["recon"]["oracle"]["full"][k] for k in ("psnr", "ssim")}}
     loc = metrics["localization"]
     out["localization"] = {m: {k: loc[m][k] for k in LOC_KEYS} for m in shown_methods(loc)}
     out["navigation"] = {m: {**{e: {"success": row[e]["success"]} for e in (*NAV_ENVIRONMENTS, "total")},
@@ -408,6 +421,8 @@ def render_readme(report: Report, info: RunInfo) -> str:
         table_markdown({"recon": m["recon"]}, info.lpips_reason),
         "How much the renders owe to the map:\n", map_contribution_markdown({"recon": m["recon"]})
         if all("map_gain_db" in m["recon"][t]["full"] for t in VARIANT_ORDER) else "",
+        *(("Against each frame's mean colour (the oracle) and the sensor's depth:\n",
+           baseline_markdown({"recon": m["recon"]})) if "oracle" in m["recon"] else ()),
         "## Table II: localization\n", localization_markdown(m["localization"], report.loc_notes),
         *(("How the failed frames are wrong:\n", failure_headings_markdown(m["localization_failures"]))
           if "localization_failures" in m else ()),

@@ -4,6 +4,7 @@ import pytest
 from rnr.reporting.recon_table import (
     PAPER_TABLE_I,
     VARIANT_ORDER,
+    baseline_markdown,
     map_contribution_markdown,
     plot_weight_maps,
     recon_metrics,
@@ -76,3 +77,19 @@ def test_weight_maps_are_drawn_relative_to_uniform_over_the_weighed_pixels(tmp_p
     assert rel[0, 1] == pytest.approx(np.log10(0.5 * 9)) and rel[2, 3] == pytest.approx(np.log10(0.5 / 8 * 9))
     plot_weight_maps(np.zeros((2, 3, 4, 3), np.uint8), np.stack([beta, mask]), tmp_path / "w.png")
     assert (tmp_path / "w.png").stat().st_size > 0
+
+
+def test_the_oracle_and_depth_columns_come_from_the_results_and_say_which_frames():
+    results = fake_results(with_lpips=False)
+    for k, tag in enumerate(VARIANT_ORDER):
+        for s in ("seen", "full"):
+            results[tag][s] |= {"oracle_psnr": 17.5, "oracle_ssim": 0.55, "psnr_over_oracle": 0.5 + k,
+                                "depth_abs_m": 0.2 - 0.01 * k, "depth_abs_rel": 0.1, "frames": 120}
+    m = recon_metrics(results)
+    assert m["recon"]["oracle"] == {s: {"psnr": 17.5, "ssim": 0.55, "frames": 120} for s in ("seen", "full")}
+    proposed = m["recon"]["true_true"]["full"]
+    assert proposed["psnr_over_oracle"] == 3.5 and proposed["depth_abs_m"] == 0.17
+    md = baseline_markdown(m, full_stride=10)
+    assert "| RNR-Map++ (weight + PE) | +3.50 | +3.50 | 0.170 | 0.170 | 0.100 |" in md
+    assert "Full PSNR 17.50 dB / SSIM 0.550 over 120 frames (every 10th frame of each test scene" in md
+    assert baseline_markdown(recon_metrics(fake_results(with_lpips=False))) == ""  # results from before the oracle
