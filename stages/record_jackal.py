@@ -6,17 +6,17 @@ ground truth (data/bags/<kind>_mapping/environment.json), and the drive the othe
 from pathlib import Path
 
 from rnr.config import Config
+from rnr.data.synthetic import NAV_KINDS
 from rnr.io.atomic import atomic_write_json
 from rnr.navigation.record import record_mapping_run
 from stages._common import paths, run_stage
 
-KINDS = ("laboratory", "corridor")
 ARGUMENTS = paths("out", "metrics")
 
 
 def main(cfg: Config, out: Path, metrics: Path) -> str:
     runs = []
-    for kind in KINDS:
+    for kind in NAV_KINDS:
         runs.append(record_mapping_run(kind, cfg, cfg.data_seed, out / f"{kind}_mapping"))
         runs.append(record_mapping_run(kind, cfg, cfg.data_seed, out / f"{kind}_drive", reverse=True,
                                        frames=cfg.navigation.sim.mapping_frames, robot_seed=cfg.data_seed + 1000)

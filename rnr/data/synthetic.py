@@ -33,6 +33,8 @@ from rnr.data.textures import Materials, sample_material
 from rnr.io.atomic import atomic_write_json
 
 KINDS = ("random", "laboratory", "corridor")  # laboratory, corridor: the RNR-Nav environments (IV-C)
+NAV_KINDS = ("laboratory", "corridor")
+"""The two environments of Table III (recorded, replayed and navigated in this order)."""
 INFLATE_M = 0.35  # the camera path keeps this far from walls and obstacle footprints
 _GRID_M = 0.05  # resolution of the path-planning grid
 _STREAMS = {"layout": 0, "trajectory": 1, "noise": 2, "invalid": 3, "environment": 4}

@@ -18,7 +18,7 @@ from tqdm import tqdm
 
 from rnr.config import Config, to_dict
 from rnr.data.store import load_scene
-from rnr.data.synthetic import make_scene
+from rnr.data.synthetic import NAV_KINDS, make_scene
 from rnr.io.atomic import atomic_write_json
 from rnr.localization.net import LocalizationNet
 from rnr.localization.pose import CameraTilt
@@ -32,13 +32,10 @@ from rnr.navigation.navigator import Navigator
 from rnr.navigation.occupancy import OccupancyMap
 from rnr.navigation.sim import SimRobot
 
-KINDS = ("laboratory", "corridor")
-"""The two simulated environments of Table III."""
-
 
 def run_table3(cfg: Config, models: dict[str, RNRMapModel], nets: dict[str, LocalizationNet], maps_dir: Path,
                episodes_dir: Path, figures_dir: Path) -> dict[str, Any]:
-    """Table III: every ordered landmark pair of each environment (``KINDS``) as start and goal image, for each
+    """Table III: every ordered landmark pair of each environment (``NAV_KINDS``) as start and goal image, for each
     method of ``NAV_METHODS``, on the maps and occupancy maps ``replay_jackal`` wrote under ``maps_dir``.  Each
     episode goes to ``episodes_dir/<method>/<env>/<start>__<goal>/`` (its bag and ``episode.json``), the two
     figures to ``figures_dir``.  Returns ``reports/navigation.json``'s content: the table, the inference
@@ -46,7 +43,7 @@ def run_table3(cfg: Config, models: dict[str, RNRMapModel], nets: dict[str, Loca
     variants = proposed_and_original(cfg)
     results = {m: [] for m in NAV_METHODS}
     occupancies = {}
-    for kind in KINDS:
+    for kind in NAV_KINDS:
         scene = make_scene(cfg.synthetic, cfg.data_seed, kind)
         occ = OccupancyMap.load(maps_dir / kind / "occupancy.npz")
         occupancies[kind] = occ
@@ -75,12 +72,12 @@ def run_table3(cfg: Config, models: dict[str, RNRMapModel], nets: dict[str, Loca
     table = {}
     for method, res in results.items():
         row = {}
-        for kind in KINDS:
+        for kind in NAV_KINDS:
             mine = [r for r in res if r.env == kind]
             row[kind] = {"k": sum(r.success for r in mine), "n": len(mine)}
         row["total"] = {"k": row["laboratory"]["k"] + row["corridor"]["k"],
                         "n": row["laboratory"]["n"] + row["corridor"]["n"]}
-        for key in (*KINDS, "total"):
+        for key in (*NAV_KINDS, "total"):
             row[key]["success"] = row[key]["k"] / row[key]["n"] if row[key]["n"] else float("nan")
         ms = [m for r in res for m in r.loc_ms]
         row["loc_ms"] = float(np.median(ms)) if ms else None  # None: no episode got as far as localizing
@@ -91,7 +88,7 @@ def run_table3(cfg: Config, models: dict[str, RNRMapModel], nets: dict[str, Loca
     episodes = [{k: v for k, v in r.summary().items() if k not in ("truth", "estimates", "actions", "events")}
                 for res in results.values() for r in res]
     plot_episodes(results, occupancies, cfg, figures_dir / "navigation_trajectories.png")
-    plot_goal_views(results, {k: make_scene(cfg.synthetic, cfg.data_seed, k) for k in KINDS}, cfg,
+    plot_goal_views(results, {k: make_scene(cfg.synthetic, cfg.data_seed, k) for k in NAV_KINDS}, cfg,
                     figures_dir / "navigation_goal_views.png", method="rnr_nav_check")
     return {"navigation": table, "inference": to_dict(cfg.inference), "outcomes": failures, "episodes": episodes}
 

@@ -18,6 +18,7 @@ import numpy as np
 
 from rnr.config import Config
 from rnr.data.store import SceneFrames, save_scene
+from rnr.data.synthetic import NAV_KINDS
 from rnr.errors import DataError
 from rnr.evaluation.localization import FrameRecord, run_sequence, summarise
 from rnr.evaluation.recon import build_scene_map
@@ -173,20 +174,18 @@ def replay_drive(localizer: Localizer, scene: SceneFrames, frames: np.ndarray, d
     return records, [dict(e, frame=int(frames[e["frame"]])) for e in checked.events]
 
 
-KINDS = ("laboratory", "corridor")
-"""The simulated environments whose bags ``record_jackal`` writes."""
 
 
 def replay_environments(cfg: Config, models: dict[str, RNRMapModel], nets: dict[str, LocalizationNet],
                         bags_dir: Path, out_dir: Path, figure_path: Path) -> dict[str, Any]:
-    """The ``replay_jackal`` stage: for each environment of ``KINDS``, RNR-Map++ / RNR-Map and the occupancy map
+    """The ``replay_jackal`` stage: for each environment of ``NAV_KINDS``, RNR-Map++ / RNR-Map and the occupancy map
     from ``bags_dir/<env>_mapping/bag`` (written to ``out_dir/<env>/``: ``mapping.npz``, ``map_<method>.pt``,
     ``occupancy.npz``), then the drive ``bags_dir/<env>_drive/bag`` replayed with its wheel odometry through the
     online localizer (RNR-Map++ with the particle filter and ``nets['proposed']``), through the correlation
     localizer alone and through RNR-Nav's own localization.  Returns ``reports/replay.json``'s ``replay`` section;
     the trajectories figure goes to ``figure_path``."""
     out, panels = {}, []
-    for kind in KINDS:
+    for kind in NAV_KINDS:
         scene, _ = scene_from_bag(bags_dir / f"{kind}_mapping" / "bag", cfg, kind)
         save_scene(out_dir / kind / "mapping.npz", scene)
         maps, stats = build_maps(scene, models, cfg)
