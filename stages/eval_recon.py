@@ -37,6 +37,7 @@ def main(cfg: Config, weight: bool, pe: bool, resized: Path, model: Path, maps: 
         keys = per_scene[next(iter(per_scene))][name].keys()
         result[name] = {key: float(np.mean([s[name][key] for s in per_scene.values()])) for key in keys}
         result[name]["frames"] = int(sum(s[name]["frames"] for s in per_scene.values()))
+    result["full"]["stride"] = cfg.eval_recon.full_stride
     result["scenes"] = per_scene
     atomic_write_json(metrics, result)
     with atomic_open(samples) as fh:

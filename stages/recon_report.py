@@ -59,7 +59,7 @@ def main(cfg: Config, stage_reports: Path, samples: Path, model: Path, resized: 
     table = recon_metrics(results)
     reason = "" if results["true_true"]["lpips_available"] else results["true_true"]["lpips_reason"]
     contribution = "\n### How much the renders owe to the map\n\n" + map_contribution_markdown(table)
-    baseline = baseline_markdown(table, cfg.eval_recon.full_stride)
+    baseline = baseline_markdown(table)
     if baseline:
         contribution += "\n### Against each frame's mean colour, and the sensor's depth\n\n" + baseline
     atomic_write_text(tables / "recon.md", table_markdown(table, reason) + contribution)

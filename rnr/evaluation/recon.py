@@ -148,6 +148,7 @@ def evaluate_scene(model: RNRMapModel, gmap: GlobalMap, scene: SceneFrames, cfg:
         out[name] = {k: _mean_of_valid([r[k] for r in rows]) for k in rows[0]}
         out[name]["psnr_over_oracle"] = out[name]["psnr"] - out[name]["oracle_psnr"]
         out[name]["frames"] = len(rows)
+    out["full"]["stride"] = cfg.eval_recon.full_stride
     out["full"]["map_gain_db"] = out["full"]["psnr"] - blank_map_psnr(model, gmap, scene, cfg)
     return out
 

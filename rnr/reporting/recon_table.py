@@ -55,10 +55,12 @@ def recon_metrics(results: dict[str, dict[str, Any]]) -> dict[str, Any]:
     if all("oracle_psnr" in first[s] for s in ("seen", "full")):
         out["oracle"] = {s: {"psnr": round(first[s]["oracle_psnr"], 4), "ssim": round(first[s]["oracle_ssim"], 4),
                              "frames": first[s]["frames"]} for s in ("seen", "full")}
+        if "stride" in first["full"]:
+            out["oracle"]["full"]["stride"] = int(first["full"]["stride"])  # eval_recon averages it over scenes
     return {"recon": out}
 
 
-def baseline_markdown(metrics: dict[str, Any], full_stride: int | None = None) -> str:
+def baseline_markdown(metrics: dict[str, Any]) -> str:
     """Table I against a trivial baseline and the sensor: each variant's PSNR minus that of each frame painted
     with its own mean colour (same frames), and its rendered depth's error against the sensor depth ('' when the
     metrics predate these measures)."""
@@ -73,7 +75,9 @@ def baseline_markdown(metrics: dict[str, Any], full_stride: int | None = None) -
                     f"{_signed(v['full'].get('psnr_over_oracle'))} | {_fmt(v['seen'].get('depth_abs_m'), 3)} | "
                     f"{_fmt(v['full'].get('depth_abs_m'), 3)} | {_fmt(v['full'].get('depth_abs_rel'), 3)} |")
     o = r["oracle"]
-    stride = f"every {full_stride}th frame of each test scene" if full_stride and full_stride > 1 else "every frame"
+    full_stride = o["full"].get("stride")
+    stride = (f"every {full_stride}th frame of each test scene" if full_stride and full_stride > 1
+              else "every frame" if full_stride == 1 else "the eval_recon.full_stride-th frames")
     note = (f"Oracle: each frame painted with its own mean colour (it knows the frame's average), on exactly the "
             f"frames of each row: Seen PSNR {o['seen']['psnr']:.2f} dB / SSIM {o['seen']['ssim']:.3f} over "
             f"{o['seen']['frames']} frames, Full PSNR {o['full']['psnr']:.2f} dB / SSIM {o['full']['ssim']:.3f} over "

@@ -63,4 +63,4 @@ def test_evaluate_scene_sets_each_render_beside_the_oracle_on_the_same_frames():
         assert s["depth_abs_m"] > 0 and 0 < s["depth_abs_rel"] and 0 < s["oracle_ssim"] <= 1
     full = evaluation_sets(scene, cfg.eval_recon.full_stride, cfg.eval_recon.max_seen)["full"]
     oracle = np.mean([image_metrics(mean_colour_image(scene.rgb[i]), scene.rgb[i])["psnr"] for i in full])
-    assert out["full"]["oracle_psnr"] == pytest.approx(oracle)
+    assert out["full"]["oracle_psnr"] == pytest.approx(oracle) and out["full"]["stride"] == cfg.eval_recon.full_stride

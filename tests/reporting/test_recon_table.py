@@ -85,11 +85,13 @@ def test_the_oracle_and_depth_columns_come_from_the_results_and_say_which_frames
         for s in ("seen", "full"):
             results[tag][s] |= {"oracle_psnr": 17.5, "oracle_ssim": 0.55, "psnr_over_oracle": 0.5 + k,
                                 "depth_abs_m": 0.2 - 0.01 * k, "depth_abs_rel": 0.1, "frames": 120}
+        results[tag]["full"]["stride"] = 10
     m = recon_metrics(results)
-    assert m["recon"]["oracle"] == {s: {"psnr": 17.5, "ssim": 0.55, "frames": 120} for s in ("seen", "full")}
+    assert m["recon"]["oracle"] == {"seen": {"psnr": 17.5, "ssim": 0.55, "frames": 120},
+                                    "full": {"psnr": 17.5, "ssim": 0.55, "frames": 120, "stride": 10}}
     proposed = m["recon"]["true_true"]["full"]
     assert proposed["psnr_over_oracle"] == 3.5 and proposed["depth_abs_m"] == 0.17
-    md = baseline_markdown(m, full_stride=10)
+    md = baseline_markdown(m)
     assert "| RNR-Map++ (weight + PE) | +3.50 | +3.50 | 0.170 | 0.170 | 0.100 |" in md
     assert "Full PSNR 17.50 dB / SSIM 0.550 over 120 frames (every 10th frame of each test scene" in md
     assert baseline_markdown(recon_metrics(fake_results(with_lpips=False))) == ""  # results from before the oracle
