@@ -107,6 +107,7 @@ stages:
       - rnr/inference
       - rnr/io/__init__.py
       - rnr/io/atomic.py
+      - rnr/io/tensor_files.py
       - rnr/mapping
       - rnr/rendering
       - rnr/reporting/__init__.py
@@ -157,6 +158,7 @@ stages:
       - rnr/inference
       - rnr/io/__init__.py
       - rnr/io/atomic.py
+      - rnr/io/tensor_files.py
       - rnr/mapping/__init__.py
       - rnr/mapping/encoder.py
       - rnr/mapping/fusion.py
@@ -202,6 +204,7 @@ stages:
       - rnr/inference
       - rnr/io/__init__.py
       - rnr/io/atomic.py
+      - rnr/io/tensor_files.py
       - rnr/mapping/__init__.py
       - rnr/mapping/encoder.py
       - rnr/mapping/fusion.py
@@ -251,6 +254,7 @@ stages:
       - rnr/inference
       - rnr/io/__init__.py
       - rnr/io/atomic.py
+      - rnr/io/tensor_files.py
       - rnr/mapping/__init__.py
       - rnr/mapping/encoder.py
       - rnr/mapping/fusion.py
@@ -308,6 +312,7 @@ stages:
         - rnr/inference
         - rnr/io/__init__.py
         - rnr/io/atomic.py
+        - rnr/io/tensor_files.py
         - rnr/localization/__init__.py
         - rnr/localization/correlation.py
         - rnr/localization/heatmap.py
@@ -380,6 +385,7 @@ stages:
       - rnr/inference
       - rnr/io/__init__.py
       - rnr/io/atomic.py
+      - rnr/io/tensor_files.py
       - rnr/localization
       - rnr/mapping/__init__.py
       - rnr/mapping/encoder.py
@@ -428,7 +434,9 @@ stages:
       - rnr/data/synthetic.py
       - rnr/data/synthetic_geometry.py
       - rnr/data/textures.py
-      - rnr/io
+      - rnr/io/__init__.py
+      - rnr/io/atomic.py
+      - rnr/io/bags.py
       - rnr/localization/__init__.py
       - rnr/localization/pose.py
       - rnr/navigation/__init__.py
@@ -614,6 +622,7 @@ stages:
       - rnr/inference
       - rnr/io/__init__.py
       - rnr/io/atomic.py
+      - rnr/io/tensor_files.py
       - rnr/localization
       - rnr/mapping/__init__.py
       - rnr/mapping/encoder.py

@@ -21,7 +21,8 @@ from rnr.config import Config, ConfigError, ModelConfig, differing_keys, section
 from rnr.data.store import SceneFrames
 from rnr.errors import DataError
 from rnr.inference.fast_encoder import with_inference_precision
-from rnr.io.atomic import atomic_write_bytes, check_integrity, with_integrity
+from rnr.io.atomic import atomic_write_bytes
+from rnr.io.tensor_files import check_integrity, read_tensor_file, with_integrity
 from rnr.mapping import LocalMaps, MapEncoder, MapGrid, register_frames, weighted_map
 from rnr.rendering import MapRenderer
 
@@ -101,12 +102,7 @@ def load_model(path: Path, cfg: ModelConfig, variant: Variant) -> RNRMapModel:
     """A trained model; refuses a damaged file (its content hash not matching, a NaN or inf weight; a file
     written before models carried a hash is checked for finiteness only) and weights made for another
     variant or model configuration."""
-    try:
-        blob = torch.load(path, map_location="cpu", weights_only=True)
-    except FileNotFoundError:
-        raise DataError(f"{path}: no such model (run train_autoencoder)") from None
-    except Exception as err:
-        raise DataError(f"{path}: not a readable model ({err})") from None
+    blob = read_tensor_file(path, "model", "train_autoencoder")
     check_integrity(path, blob, unhashed=("model",))  # no hash (an older file, in users' DVC caches): finiteness only
     if not isinstance(blob.get("state"), dict):
         raise DataError(f"{path}: not a model of this project (no weights)")

@@ -56,8 +56,8 @@ def main() -> int:
     script = None
     while i < len(lines):
         line = lines[i]
-        m = re.match(r"\s*cmd: python -m (stages\.\w+)", line)
-        if m:
+        m = re.match(r"\s*(?:cmd: )?(?:>-\s*)?python -m (stages\.\w+)", line)  # one-line or folded cmd
+        if m and (line.lstrip().startswith("cmd:") or lines[i - 1].rstrip().endswith("cmd: >-")):
             script = m.group(1)
         dm = re.match(r"(\s*)deps:\s*$", line)
         if dm and script:

@@ -34,7 +34,8 @@ from torch import Tensor, nn
 
 from rnr.config import LocalizerConfig
 from rnr.errors import DataError
-from rnr.io.atomic import atomic_write_bytes, check_integrity, with_integrity
+from rnr.io.atomic import atomic_write_bytes
+from rnr.io.tensor_files import check_integrity, read_tensor_file, with_integrity
 from rnr.localization.correlation import correlate_direct, correlate_fft, fft_size, key_spectrum, normalise_scores
 from rnr.localization.rotation import ROTATIONS, rotate_queries
 from rnr.localization.unet import UNet
@@ -211,12 +212,7 @@ def save_localizer(path: Path, net: LocalizationNet, method: str, variant: Varia
 def load_localization_net(path: Path, lc: LocalizerConfig) -> tuple[LocalizationNet, dict[str, Any]]:
     """A trained net and its file's header (method, variant, rotation); refuses a damaged file (its content
     hash not matching, a NaN or inf weight) and another architecture."""
-    try:
-        blob = torch.load(path, map_location="cpu", weights_only=True)
-    except FileNotFoundError:
-        raise DataError(f"{path}: no such localizer (run train_localizer)") from None
-    except Exception as err:
-        raise DataError(f"{path}: not a readable localizer ({err})") from None
+    blob = read_tensor_file(path, "localizer", "train_localizer")
     if not isinstance(blob, dict) or "state" not in blob or "architecture" not in blob:
         raise DataError(f"{path}: not a localizer of this project")
     check_integrity(path, blob)  # no hash (a file written before localizers carried one): finiteness only

@@ -19,6 +19,7 @@ from torch import Tensor
 from rnr.config import MapConfig
 from rnr.errors import DataError
 from rnr.io.atomic import atomic_write_bytes
+from rnr.io.tensor_files import read_tensor_file
 from rnr.mapping.registration import MapGrid
 
 FORMAT_VERSION = 1
@@ -134,12 +135,7 @@ def load_map(path: Path | str, cfg: MapConfig, latent_dim: int, *, weight: bool,
     A missing, unreadable or foreign file is a DataError naming it; a map of another configuration
     a :class:`MapConfigError` naming the file and every differing key."""
     path = Path(path)
-    try:
-        data = torch.load(path, map_location="cpu", weights_only=True)
-    except FileNotFoundError:
-        raise DataError(f"{path}: no such map (run build_maps)") from None
-    except Exception as err:  # unpickling errors come in many types
-        raise DataError(f"{path}: not a readable map ({err})") from None
+    data = read_tensor_file(path, "map", "build_maps")
     missing = [k for k in ("format_version", "origin_xy", "S", "N") if not isinstance(data, dict) or k not in data]
     if missing:
         raise DataError(f"{path}: not a map of this project (no {', '.join(missing)})")

@@ -29,7 +29,8 @@ import torch
 
 from rnr.config import ConfigError, differing_keys, section_from_dict, to_dict
 from rnr.errors import DataError
-from rnr.io.atomic import atomic_write_bytes, check_integrity, with_integrity
+from rnr.io.atomic import atomic_write_bytes
+from rnr.io.tensor_files import check_integrity, with_integrity
 
 try:
     import fcntl
