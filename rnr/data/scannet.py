@@ -187,6 +187,42 @@ def _best_split(hit: np.ndarray) -> tuple[int, int, int, int]:
     return int(total[b, c, ch]), int(b), int(c), int(ch)
 
 
+_UNDONE_SHARE = 0.5
+"""A seam must keep at least half its level one MCU row further on (both ways) in this share of its columns;
+otherwise it is a band or an object's edge, not a shift (:func:`_undone`)."""
+
+
+def _undone(rgb: np.ndarray, ys: np.ndarray, mcu: tuple[int, int], b: int, c: int, ch: int,
+            counted: np.ndarray, level: float) -> bool:
+    """Whether the seam of :func:`_best_split` (boundary ``b``, column ``c``, channel ``ch``) is content rather
+    than a DC shift.
+
+    A shift moves every later block by the same constant, so the step persists: the MCU row after the
+    next one is still off from the MCU row before the seam by about ``level``.  A thin band along the
+    boundary (seen on a rendered synthetic frame whose dark skirting board crosses an MCU row at a
+    slight tilt) or an object's edge steps back or fades.  With the MCU rows A, B before the seam's
+    boundary y and C, D after it, a shift keeps D - B and C - A at about ``level``, while a band that
+    fills B loses C - A, and one that fills C loses D - B.  Per counted column (``counted`` [columns], in
+    :func:`_dc_seam`'s order: columns from ``c`` on at boundary ``b``, then those before ``c`` at ``b + 1``)
+    the medians over its pixel columns of both; true when fewer than :data:`_UNDONE_SHARE` of the counted
+    columns keep at least half ``level`` in both."""
+    mw, mh = mcu
+    h, w = rgb.shape[:2]
+    columns = w // mw
+    cols = np.concatenate([np.arange(c, columns), np.arange(c)])[counted]
+    bounds = np.concatenate([np.full(columns - c, b), np.full(c, b + 1)])[counted]
+    kept = []
+    for col, bd in zip(cols, bounds, strict=True):
+        y = int(ys[bd])
+        if y - 2 * mh < 0 or y + 2 * mh > h:
+            continue
+        block = rgb[y - 2 * mh:y + 2 * mh, col * mw:(col + 1) * mw].astype(np.float32) @ _TO_YCRCB[ch]
+        a, b_, c_, d = (block[k * mh:(k + 1) * mh].mean(axis=0) for k in range(4))  # MCU rows A B | C D
+        steps = (np.median(d - b_), np.median(c_ - a))  # over one more row after, and one more before
+        kept.append(all(np.sign(level) * st >= 0.5 * abs(level) for st in steps))
+    return bool(kept) and float(np.mean(kept)) < _UNDONE_SHARE
+
+
 def _dc_seam(rgb: np.ndarray, mcu: tuple[int, int]) -> str | None:
     """Describes the seam a silently resynchronised JPEG shows, or None.
 
@@ -221,6 +257,8 @@ def _dc_seam(rgb: np.ndarray, mcu: tuple[int, int]) -> str | None:
         if total >= _SEAM_SHARE * columns:
             seam = np.concatenate([jump[b, c:, ch], jump[b + 1, :c, ch]])
             level = float(np.median(seam[sign * seam >= _SEAM_LEVELS]))
+            if _undone(rgb, ys, mcu, b, c, ch, sign * seam >= _SEAM_LEVELS, level):
+                continue  # a thin band (a skirting board, a shelf edge) lying along the boundary: not a shift
             return (f"from the MCU at y = {ys[b]}, x = {c * mw} on, its {('Y', 'Cr', 'Cb')[ch]} channel is off by "
                     f"about {level:+.0f} levels: the seam along {total / columns:.0%} of the width that a damaged "
                     f"entropy-coded segment leaves")

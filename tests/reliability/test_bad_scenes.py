@@ -313,3 +313,19 @@ def test_the_real_fixtures_load_as_before_with_every_check_on(root, name, frames
     for entry in entries:
         assert len(entry["frames"]) == frames and entry["dropped"] == dropped
     assert entries[0] == entries[1]
+
+
+def test_a_thin_band_along_an_mcu_row_is_not_a_seam():
+    """A dark band (a skirting board) that crosses an MCU row boundary with a one-row step, as on a rendered
+    synthetic frame (synth_train_023, frame 30, 2026-12-23), steps on two boundaries like a shifted DC value
+    does, but steps back after it: a clean frame, not a corrupt one."""
+    rng = np.random.default_rng(0)
+    img = np.full((480, 640, 3), (110, 95, 105), np.uint8)
+    img = np.clip(img.astype(int) + rng.normal(0, 6, (480, 640, 1)).astype(int), 0, 255).astype(np.uint8)
+    for x in range(640):
+        top = 336 if x < 208 else 320
+        img[top:top + 14, x] = (40, 30, 25)
+    ok, buf = cv2.imencode(".jpg", img[..., ::-1], [cv2.IMWRITE_JPEG_QUALITY, 90])
+    assert ok
+    decoded = decode_jpeg_rgb(buf.tobytes(), (640, 480), "band")
+    assert decoded.shape == (480, 640, 3)
