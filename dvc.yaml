@@ -414,6 +414,80 @@ stages:
           cache: false
       - reports/figures/loc_heatmaps.png:
           cache: false
+  eval_real:
+    foreach: ${data.real}  # one stage per real scene: eval_real@0, eval_real@1, ... (data.real's order)
+    do:
+      desc: Tables I and II on a real RGB-D scene (never trained on) - the four variants' renders with the oracle and depth, RNR-Map / RNR-Map++ with and without the particle filter, the map_centre baseline
+      cmd: >-
+        python -m stages.eval_real ${item.scene} --scene-dir ${item.root}/${item.scene}
+        --manifest data/prepared/manifest.json --autoencoders models/autoencoder --localizers models/localizer
+        --out reports/real/${item.scene}.json --recon-figure reports/figures/real_${item.scene}.png
+        --track-figure reports/figures/real_${item.scene}_tracks.png
+      deps:
+        - reports/stages/check_params.json
+        - ${item.root}/${item.scene}
+        - data/prepared/manifest.json
+        - models/autoencoder/false_false.pt
+        - models/autoencoder/true_false.pt
+        - models/autoencoder/false_true.pt
+        - models/autoencoder/true_true.pt
+        - models/localizer/rnr_map.pt
+        - models/localizer/proposed.pt
+        - rnr/__init__.py
+        - rnr/determinism.py
+        - rnr/errors.py
+        - rnr/geometry.py
+        - rnr/model.py
+        - rnr/config
+        - rnr/data/__init__.py
+        - rnr/data/gravity.py
+        - rnr/data/prepare.py
+        - rnr/data/raycast.py
+        - rnr/data/real.py
+        - rnr/data/resize.py
+        - rnr/data/scannet.py
+        - rnr/data/scannet_layout.py
+        - rnr/data/store.py
+        - rnr/data/synthetic.py
+        - rnr/data/synthetic_geometry.py
+        - rnr/data/textures.py
+        - rnr/evaluation/__init__.py
+        - rnr/evaluation/localization.py
+        - rnr/evaluation/real_scenes.py
+        - rnr/evaluation/recon.py
+        - rnr/inference
+        - rnr/io/__init__.py
+        - rnr/io/atomic.py
+        - rnr/io/tensor_files.py
+        - rnr/localization
+        - rnr/mapping/__init__.py
+        - rnr/mapping/encoder.py
+        - rnr/mapping/fusion.py
+        - rnr/mapping/height_share.py
+        - rnr/mapping/positional.py
+        - rnr/mapping/registration.py
+        - rnr/mapping/weights.py
+        - rnr/rendering
+        - rnr/reporting/__init__.py
+        - rnr/reporting/figures.py
+        - rnr/reporting/inputs.py
+        - rnr/reporting/localization_figures.py
+        - rnr/reporting/localization_table.py
+        - rnr/reporting/real_table.py
+        - rnr/reporting/recon_table.py
+        - stages/__init__.py
+        - stages/_common.py
+        - stages/eval_real.py
+      params: [data_seed, weight, pe, data.real, data.skip_bad_frames, resize, model, eval_recon, eval_real, localizer, eval_localization, particle_filter, inference]
+      outs:
+        - reports/real/${item.scene}.json:
+            cache: false
+            persist: true  # a failed re-run keeps the last good one (atomic overwrite)
+      plots:
+        - reports/figures/real_${item.scene}.png:
+            cache: false
+        - reports/figures/real_${item.scene}_tracks.png:
+            cache: false
   record_jackal:
     desc: Simulated Jackal mapping drives of the Laboratory and the Corridor (and a drive the other way) as ROS 2 bags (MCAP)
     cmd: python -m stages.record_jackal --out data/bags --metrics reports/stages/record_jackal.json
@@ -519,6 +593,118 @@ stages:
           persist: true  # a failed re-run keeps the last good one (atomic overwrite)
     plots:
       - reports/figures/replay_jackal.png:
+          cache: false
+  record_real_bag:
+    desc: A real RGB-D scene (the HoloLens office, a test scene) as a robot's ROS 2 bag (MCAP) - compressed colour, depth at its own resolution, both CameraInfos, wheel odometry with drift and noise, reference poses
+    cmd: >-
+      python -m stages.record_real_bag --scene ${real_bag.record.scene_root}/${real_bag.record.scene}
+      --out data/real_bag --metrics reports/stages/record_real_bag.json
+    deps:
+      - reports/stages/check_params.json
+      - ${real_bag.record.scene_root}/${real_bag.record.scene}
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
+      - rnr/geometry.py
+      - rnr/config
+      - rnr/data/__init__.py
+      - rnr/data/gravity.py
+      - rnr/data/raycast.py
+      - rnr/data/resize.py
+      - rnr/data/scannet.py
+      - rnr/data/scannet_layout.py
+      - rnr/data/store.py
+      - rnr/data/synthetic.py
+      - rnr/data/synthetic_geometry.py
+      - rnr/data/textures.py
+      - rnr/io/__init__.py
+      - rnr/io/atomic.py
+      - rnr/io/bags.py
+      - rnr/localization/__init__.py
+      - rnr/localization/pose.py
+      - rnr/navigation/__init__.py
+      - rnr/navigation/actions.py
+      - rnr/navigation/record.py
+      - rnr/navigation/scene_to_bag.py
+      - rnr/navigation/sim.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/record_real_bag.py
+    params: [data_seed, resize, real_bag.topics, real_bag.record]
+    outs:
+      - data/real_bag
+      - reports/stages/record_real_bag.json:
+          cache: false
+          persist: true  # a failed re-run keeps the last good one (atomic overwrite)
+  replay_real_bag:
+    desc: A real robot log replayed as Table II - RNR-Map / RNR-Map++ maps from its first part (gravity from its depth), the rest localized with the bag's odometry, with and without the particle filter
+    cmd: >-
+      python -m stages.replay_real_bag --bag data/real_bag --autoencoders models/autoencoder
+      --localizers models/localizer --out reports/real_bag.json --figure reports/figures/real_bag.png
+    deps:
+      - reports/stages/check_params.json
+      - data/real_bag
+      - models/autoencoder/false_false.pt
+      - models/autoencoder/${weight}_${pe}.pt
+      - models/localizer/rnr_map.pt
+      - models/localizer/proposed.pt
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
+      - rnr/geometry.py
+      - rnr/model.py
+      - rnr/baselines
+      - rnr/config
+      - rnr/data/__init__.py
+      - rnr/data/gravity.py
+      - rnr/data/raycast.py
+      - rnr/data/resize.py
+      - rnr/data/scannet.py
+      - rnr/data/scannet_layout.py
+      - rnr/data/store.py
+      - rnr/data/synthetic.py
+      - rnr/data/synthetic_geometry.py
+      - rnr/data/textures.py
+      - rnr/evaluation/__init__.py
+      - rnr/evaluation/localization.py
+      - rnr/evaluation/recon.py
+      - rnr/inference
+      - rnr/io
+      - rnr/localization
+      - rnr/mapping/__init__.py
+      - rnr/mapping/encoder.py
+      - rnr/mapping/fusion.py
+      - rnr/mapping/height_share.py
+      - rnr/mapping/positional.py
+      - rnr/mapping/registration.py
+      - rnr/mapping/weights.py
+      - rnr/navigation/__init__.py
+      - rnr/navigation/actions.py
+      - rnr/navigation/goal_check.py
+      - rnr/navigation/keyframes.py
+      - rnr/navigation/methods.py
+      - rnr/navigation/navigator.py
+      - rnr/navigation/occupancy.py
+      - rnr/navigation/planner.py
+      - rnr/navigation/real_bag.py
+      - rnr/navigation/record.py
+      - rnr/navigation/replay.py
+      - rnr/navigation/replay_figures.py
+      - rnr/navigation/sim.py
+      - rnr/rendering
+      - rnr/reporting/__init__.py
+      - rnr/reporting/figures.py
+      - rnr/reporting/localization_figures.py
+      - stages/__init__.py
+      - stages/_common.py
+      - stages/replay_real_bag.py
+    params: [data_seed, weight, pe, model, resize, localizer, eval_localization, particle_filter, inference, real_bag.topics, real_bag.replay]
+    outs:
+      - reports/real_bag.json:
+          cache: false
+          persist: true  # a failed re-run keeps the last good one (atomic overwrite)
+    plots:
+      - reports/figures/real_bag.png:
           cache: false
   navigate:
     desc: Table III - image-goal episodes between every ordered landmark pair, RNR-Nav, RNR-Nav + goal check (beyond the paper) and RNR-Map w/ Optim.; each episode as a bag
@@ -660,7 +846,7 @@ stages:
       - reports/figures/bench_scaling.png:
           cache: false
   report:
-    desc: reports/metrics.json, Tables II-III and timings (md + tex), reports/README.md with Tables I-III beside the paper
+    desc: reports/metrics.json, Tables II-III and timings (md + tex), reports/README.md with Tables I-III beside the paper and the real scenes' Tables I-II
     cmd: python -m stages.report
     deps:
       - reports/stages/check_params.json
@@ -669,12 +855,15 @@ stages:
       - reports/navigation.json
       - reports/bench.json
       - reports/replay.json
+      - reports/real_bag.json
+      - reports/real
       - data/prepared/manifest.json
       - reports/stages/prepare_data.json
       - reports/stages/resize.json
       - reports/stages/train_localizer_rnr_map.json
       - reports/stages/train_localizer_proposed.json
       - reports/stages/record_jackal.json
+      - reports/stages/record_real_bag.json
       - configs/smoke.yaml
       - configs/paper.yaml
       - rnr/__init__.py
@@ -691,6 +880,8 @@ stages:
       - rnr/reporting/localization_table.py
       - rnr/reporting/navigation_table.py
       - rnr/reporting/reading.py
+      - rnr/reporting/real_bag_table.py
+      - rnr/reporting/real_table.py
       - rnr/reporting/recon_table.py
       - rnr/reporting/replay_table.py
       - rnr/reporting/report.py
@@ -713,6 +904,8 @@ stages:
       - reports/tables/bench.md:
           cache: false
       - reports/tables/replay.md:
+          cache: false
+      - reports/tables/real_bag.md:
           cache: false
       - reports/tables/bench.tex:
           cache: false

@@ -23,6 +23,13 @@ data:
     up: z
     max_frames: 0
   skip_bad_frames: false # true: count and skip corrupt/missing frame files instead of failing
+  real:                  # real RGB-D test scenes in ScanNet's layout (<root>/<scene>/{color,depth,pose,intrinsic} or <scene>.sens): eval_real
+    - root: ../shared/fixtures/scannet_sun3d_studyroom/export   # from the repository root: the shared fixtures beside the clone
+      scene: scene_sun3d_studyroom                              # SUN3D, 50 frames
+      up: auto                                                  # auto: estimate gravity (real worlds are rarely z-up)
+    - root: ../shared/fixtures/hololens_office/export
+      scene: hololens_office                                    # HoloLens 2, 373 frames, y-up world
+      up: auto
 
 synthetic:
   frames_per_scene: 200
@@ -134,6 +141,10 @@ eval_localization:
   frame_stride: 5              # evaluation sequences: every 5th frame of a test scene
   baseline_max_frames: 20      # Loc-NeRF / optimisation: first 20 of those per scene (rendering is slow)
   success_m: 0.5               # RR threshold
+
+eval_real:                     # Tables I and II on data.real (the pipeline's models; real scenes are never trained on)
+  full_frames: 60              # Full set: the largest frame stride leaving >= 60 frames (all frames of a shorter scene)
+  max_frames: 0                # 0 = every frame of each real scene
 
 particle_filter:
   particles: 1000
@@ -253,11 +264,39 @@ bags:                          # name a real Jackal's topics here to replay its 
   rgb_topic: /camera/rgb/image_color
   depth_topic: /camera/depth/image_raw
   camera_info_topic: /camera/rgb/camera_info
+  depth_camera_info_topic: ''   # '' = depth registered to colour at its size
   odom_topic: /odometry/filtered
   pose_topic: /orb_slam3/camera_pose
   tf_static_topic: /tf_static
   max_sync_s: 0.02
   compress: true
+
+real_bag:                      # a real scene as a robot's ROS 2 bag (record_real_bag) and its replay (replay_real_bag)
+  topics:                      # name your robot's topics here to replay your own bag (docs/robot-logs.md)
+    rgb_topic: /camera/color/image_raw/compressed   # sensor_msgs/Image (rgb8, bgr8) or CompressedImage (jpeg)
+    depth_topic: /camera/depth/image_rect_raw       # sensor_msgs/Image 16UC1 mm or 32FC1 m
+    camera_info_topic: /camera/color/camera_info
+    depth_camera_info_topic: /camera/depth/camera_info  # depth at its own size; '' = registered to colour at its size
+    odom_topic: /odom
+    pose_topic: /slam/camera_pose                  # reference poses (the ground truth of the replay)
+    tf_static_topic: /tf_static
+    max_sync_s: 0.02
+    compress: true
+  record:
+    scene_root: ../shared/fixtures/hololens_office/export  # a real test scene beside the clone; never trained on
+    scene: hololens_office
+    max_frames: 0                # 0 = all (373)
+    rate_hz: 10.0
+    colour: jpeg                 # rgb8 | bgr8 | jpeg (CompressedImage)
+    jpeg_quality: 90
+    depth_encoding: 16UC1        # 16UC1 mm | 32FC1 m
+    depth_scale: 0.5             # depth at half the colour's size, with its own CameraInfo
+    odometry_scale_error: 0.02   # wheel odometry reports 2 % too much travel ...
+    odometry_yaw_drift_deg_per_m: 1.0  # ... drifts 1 degree of heading per metre ...
+    odometry_noise_xy: 0.01      # ... and is noisy: metres per frame and axis
+    odometry_noise_yaw_deg: 0.5  # degrees per frame
+  replay:
+    map_share: 0.3               # the first 30 % of the log builds the maps; the rest is localized
 
 inference:               # precision of the trained encoders in build_maps, eval_localization, replay, navigate
   dtype: float32         # float32 | bfloat16 (autocast; about 2x faster F_reg on CPUs with AMX, see bench)

@@ -47,6 +47,9 @@ train_localizer:
 eval_localization:
   frame_stride: 6
   baseline_max_frames: 2
+eval_real:
+  full_frames: 12
+  max_frames: 24
 particle_filter:
   particles: 200
 loc_nerf:
@@ -62,6 +65,11 @@ navigation:
     max_steps: 8
   planner:
     look_around_steps: 2
+real_bag:
+  record:
+    max_frames: 40   # the HoloLens office's first 40 frames ...
+  replay:
+    map_share: 0.45  # ... 18 map (fewer misjudge the floor), 22 are localized
 bench:
   warmup: 0
   repeats: 1

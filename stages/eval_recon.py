@@ -7,7 +7,7 @@ import torch
 
 from rnr.config import Config
 from rnr.data.store import load_split
-from rnr.evaluation.recon import LpipsMetric, evaluate_scene, render_frame
+from rnr.evaluation.recon import LpipsMetric, evaluate_scene, sample_renders
 from rnr.io.atomic import atomic_open, atomic_write_json
 from rnr.mapping import GlobalMap
 from rnr.model import Variant, load_model
@@ -28,10 +28,8 @@ def main(cfg: Config, weight: bool, pe: bool, resized: Path, model: Path, maps: 
         gmap = GlobalMap.from_dict(data, cfg.model.map, cfg.model.encoder.latent_dim,
                                    weight=variant.weight, pe=variant.pe)
         per_scene[scene.name] = evaluate_scene(net, gmap, scene, cfg, lpips_metric)
-        if k == 0:  # renders of the first test scene for the figures
-            idx = np.linspace(0, len(scene) - 1, SAMPLE_FRAMES).round().astype(int)
-            shown = {"frames": idx, "gt": scene.rgb[idx],
-                     "pred": np.stack([render_frame(net, gmap, scene, int(i))[0] for i in idx])}
+        if k == 0:  # renders, rendered depth and the oracle of the first test scene for the figures
+            shown = sample_renders(net, gmap, scene, np.linspace(0, len(scene) - 1, SAMPLE_FRAMES).round())
     result = {"variant": variant.tag, "lpips_available": lpips_metric.available, "lpips_reason": lpips_metric.reason}
     for name in ("seen", "full"):
         keys = per_scene[next(iter(per_scene))][name].keys()

@@ -41,14 +41,16 @@ CONFIGS = Path("configs")
 
 
 def main(cfg: Config) -> str:
-    raw = load_inputs(".")
+    real_scenes = [real.scene for real in cfg.data.real]
+    raw = load_inputs(".", real_scenes)
     proposed = variant_tag(cfg.weight, cfg.pe)
     report = collect(raw, proposed)
     params = to_dict(cfg)
     profile = detect_profile(params, load_overlays(CONFIGS))
     info = RunInfo(profile=profile.label, params_diff=param_diffs(params),
                    data=data_summary(raw["manifest"], INPUTS["manifest"][0]), packages=package_versions(),
-                   machine=machine(), figures=figures_in(REPORTS), lpips_reason=lpips_reason(raw["stages"]))
+                   machine=machine(), figures=figures_in(REPORTS, real_scenes),
+                   lpips_reason=lpips_reason(raw["stages"]))
     write_report(report, info, REPORTS)
     h = report.metrics["headline"]
     fmt = lambda v, d, s=1.0: "n/a" if v is None else f"{v * s:.{d}f}"  # noqa: E731

@@ -7,7 +7,7 @@ import sys
 import pytest
 import yaml
 
-from rnr.config import Config, ConfigError, apply_overlay, from_dict, load_params, to_dict
+from rnr.config import Config, ConfigError, apply_overlay, describe, from_dict, load_params, to_dict
 from tests.conftest import REPO
 
 
@@ -156,3 +156,36 @@ def test_the_old_seed_and_localization_keys_are_unknown_keys_naming_their_replac
         (tmp_path / "params.yaml").write_text(text)
         with pytest.raises(ConfigError, match=rf"unknown key\(s\) {key}; known keys here: data_seed, train_seed"):
             load_params(tmp_path / "params.yaml")
+
+
+REAL = {"root": "../shared/fixtures/scannet_sun3d_studyroom/export", "scene": "scene_sun3d_studyroom"}
+
+
+@pytest.mark.parametrize("data, message", [
+    ({"data": {"real": [dict(REAL, upp="auto")]}}, "unknown key(s) data.real[0].upp; known keys here: root, scene, up"),
+    ({"data": {"real": [dict(REAL, up="y")]}}, "data.real[0].up: 'y' is not one of ['auto', 'z']"),
+    ({"data": {"real": ["../shared/fixtures/x"]}}, "data.real[0]: expected a mapping, got str"),
+    ({"data": {"real": []}}, "data.real: list at least one real RGB-D scene"),
+    ({"data": {"real": [{"root": "r"}]}}, "data.real[0]: both root and scene must be given"),
+    ({"data": {"real": [REAL, dict(REAL, root="elsewhere")]}}, "scene_sun3d_studyroom listed more than once"),
+    ({"data": {"real": [REAL], "train": {"source": "scannet", "root": "data/scannet",
+                                         "scenes": ["scene0000_00", "scene_sun3d_studyroom"]}}},
+     "data.real: scene_sun3d_studyroom is also in data.train.scenes; a real scene is a test scene only"),
+    ({"eval_real": {"full_frames": 0}}, "eval_real.full_frames: 0 is out of range"),
+    ({"eval_real": {"cap": 3}}, "unknown key(s) eval_real.cap"),
+])
+def test_bad_real_scenes_name_the_key(data, message):
+    with pytest.raises(ConfigError) as err:
+        from_dict(data)
+    assert message in str(err.value)
+
+
+def test_the_real_scenes_default_to_the_shared_fixtures_with_gravity_estimated_and_every_key_documented():
+    cfg = Config()
+    assert [(r.root, r.scene, r.up) for r in cfg.data.real] == [
+        ("../shared/fixtures/scannet_sun3d_studyroom/export", "scene_sun3d_studyroom", "auto"),
+        ("../shared/fixtures/hololens_office/export", "hololens_office", "auto")]
+    assert all(f.metadata.get("doc") for f in dataclasses.fields(cfg.data.real[0]))
+    lines = describe()
+    assert any(line.startswith("data.real[1].up = 'auto'  # world up axis") for line in lines)
+    assert from_dict({"data": {"real": [dict(REAL, up="z")]}}).data.real[0].up == "z"

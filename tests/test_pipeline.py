@@ -38,6 +38,9 @@ def copy_project(dest: Path) -> Path:
         return skip
 
     shutil.copytree(REPO, dest, ignore=ignore)
+    shared = dest.parent / "shared"  # the real fixtures beside the clone, where params.yaml finds them (../shared)
+    if not shared.exists():
+        shared.symlink_to(REPO.parent / "shared", target_is_directory=True)
     (dest / "dvc.lock").unlink(missing_ok=True)
     subprocess.run(["git", "init", "-q"], cwd=dest, check=True)
     return dest
@@ -77,6 +80,23 @@ def test_smoke_repro_runs_every_stage(smoke_project):
                                     (manifest["summary"]["train"], manifest["summary"]["test"]))
 
 
+def test_the_real_scenes_are_evaluated_and_reported(smoke_project):
+    """eval_real@0 and @1: the two shared fixtures (data.real), capped at eval_real.max_frames frames each, with
+    Tables I and II in metrics.json under real.<scene> and in the README."""
+    project, _ = smoke_project
+    metrics = json.loads((project / "reports/metrics.json").read_text())["real"]
+    assert set(metrics) == {"scene_sun3d_studyroom", "hololens_office"}
+    for scene, m in metrics.items():
+        data = json.loads((project / f"reports/real/{scene}.json").read_text())
+        assert data["frames"] == 24 and data["gravity"]["mode"] == "auto"
+        assert set(m["localization"]) == {"rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf", "map_centre"}
+        assert m["recon"]["oracle"]["full"]["psnr"] > 0 and "psnr" in m["recon"]["true_true"]["full"]
+        for figure in (f"real_{scene}.png", f"real_{scene}_tracks.png"):
+            assert (project / "reports/figures" / figure).stat().st_size > 10_000
+    readme = (project / "reports/README.md").read_text()
+    assert "## Real scenes: Tables I and II" in readme and "](figures/real_hololens_office_tracks.png)" in readme
+
+
 def test_second_repro_has_nothing_to_do(smoke_project):
     project, _ = smoke_project
     second = dvc(project, "repro")
@@ -104,8 +124,8 @@ def test_a_pulled_workspace_without_checkpoints_retrains_nothing(smoke_project):
     assert status.returncode == 0 and json.loads(status.stdout or "{}") == {}, status.stdout
 
 
-DOWNSTREAM_OF_PROPOSED = {"check_params", "train_localizer@proposed", "eval_localization", "replay_jackal",
-                          "navigate", "bench", "report"}
+DOWNSTREAM_OF_PROPOSED = {"check_params", "train_localizer@proposed", "eval_localization", "eval_real@0",
+                          "eval_real@1", "replay_jackal", "navigate", "bench", "report"}
 """What `dvc exp run -S weight=false` re-runs: the stages that use the proposed model (bench times its configuration;
 report reads all of params.yaml).  Table I's stages and the rnr_map localizer stay cached."""
 
@@ -168,7 +188,8 @@ def test_an_evaluation_only_key_leaves_every_training_stage_cached(smoke_project
         status = dvc(project, "status", "--json")
         assert status.returncode == 0, status.stderr
         stale = set(json.loads(status.stdout or "{}"))
-        assert stale == {"check_params", "eval_localization", "replay_jackal", "report"}, status.stdout
+        assert stale == {"check_params", "eval_localization", "eval_real@0", "eval_real@1", "replay_jackal",
+                         "report"}, status.stdout
     finally:
         params.write_text(original)
     assert json.loads(dvc(project, "status", "--json").stdout or "{}") == {}

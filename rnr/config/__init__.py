@@ -14,8 +14,8 @@ so that DVC hashes the parameters the stages really read.
 """
 
 from rnr.config.cli import main
-from rnr.config.data import DataConfig, ResizeConfig, SplitConfig, SyntheticConfig
-from rnr.config.evaluation import EvalLocalizationConfig, EvalReconConfig
+from rnr.config.data import DataConfig, RealSceneConfig, ResizeConfig, SplitConfig, SyntheticConfig
+from rnr.config.evaluation import EvalLocalizationConfig, EvalRealConfig, EvalReconConfig
 from rnr.config.fields import ConfigError, param, section
 from rnr.config.loader import (
     PARAMS_FILE,
@@ -31,15 +31,17 @@ from rnr.config.loader import (
 from rnr.config.localization import LocalizerConfig, LocNerfConfig, OptimConfig, ParticleFilterConfig
 from rnr.config.model import EncoderConfig, InferenceConfig, MapConfig, ModelConfig, RendererConfig
 from rnr.config.navigation import BagsConfig, NavigationConfig
+from rnr.config.real_bag import RealBagConfig, RealBagRecordConfig, RealBagReplayConfig
 from rnr.config.root import Config
 from rnr.config.runtime import BenchConfig, RuntimeConfig
 from rnr.config.training import TrainAutoencoderConfig, TrainLocalizerConfig
 
 __all__ = [
     "PARAMS_FILE", "BagsConfig", "BenchConfig", "Config", "ConfigError", "DataConfig", "EncoderConfig",
-    "EvalLocalizationConfig", "EvalReconConfig", "InferenceConfig", "LocNerfConfig", "LocalizerConfig", "MapConfig",
-    "ModelConfig", "NavigationConfig", "OptimConfig", "ParticleFilterConfig", "RendererConfig", "ResizeConfig",
-    "RuntimeConfig", "SplitConfig", "SyntheticConfig", "TrainAutoencoderConfig", "TrainLocalizerConfig",
-    "apply_overlay", "deep_merge", "describe", "differing_keys", "from_dict", "load_params", "main", "param",
-    "section", "section_from_dict", "to_dict",
+    "EvalLocalizationConfig", "EvalRealConfig", "EvalReconConfig", "InferenceConfig", "LocNerfConfig",
+    "LocalizerConfig", "MapConfig", "ModelConfig", "NavigationConfig", "OptimConfig", "ParticleFilterConfig",
+    "RealBagConfig", "RealBagRecordConfig", "RealBagReplayConfig", "RealSceneConfig",
+    "RendererConfig", "ResizeConfig", "RuntimeConfig", "SplitConfig", "SyntheticConfig",
+    "TrainAutoencoderConfig", "TrainLocalizerConfig", "apply_overlay", "deep_merge", "describe", "differing_keys",
+    "from_dict", "load_params", "main", "param", "section", "section_from_dict", "to_dict",
 ]

@@ -21,11 +21,29 @@ class SplitConfig:
 
 
 @dataclass
+class RealSceneConfig:
+    """One real RGB-D test scene in ScanNet's layout (``eval_real``): ``<root>/<scene>/{color,depth,pose,intrinsic}``
+    or ``<root>/<scene>/<scene>.sens``. Never a training scene."""
+
+    root: str = param("", "folder holding the scene folder (relative paths: from the repository root)")
+    scene: str = param("", "the scene folder's name (unique within data.real; names the stage's outputs and metrics)")
+    up: Literal["auto", "z"] = param("auto", "world up axis: auto (estimate gravity from depth and trajectory: real worlds are rarely z-up) or z (already z-up)")
+
+
+REAL_FIXTURES = [
+    RealSceneConfig(root="../shared/fixtures/scannet_sun3d_studyroom/export", scene="scene_sun3d_studyroom"),
+    RealSceneConfig(root="../shared/fixtures/hololens_office/export", scene="hololens_office"),
+]
+"""The default ``data.real``: the shared real fixtures beside the clone (SUN3D, 50 frames; HoloLens 2, 373 frames)."""
+
+
+@dataclass
 class DataConfig:
-    """Scene selection for the training and test splits."""
+    """Scene selection for the training and test splits, and the real test scenes."""
 
     train: SplitConfig = section(lambda: SplitConfig(scenes=24, split_list="train"), "training scenes")
     test: SplitConfig = section(lambda: SplitConfig(scenes=6, split_list="test"), "test scenes")
+    real: list[RealSceneConfig] = param(REAL_FIXTURES, "real RGB-D test scenes in ScanNet's layout, each {root, scene, up}, evaluated by eval_real (Tables I and II); at least one, never one of the training scenes")
     skip_bad_frames: bool = param(False, "count and skip frames whose files are missing or corrupt instead of stopping with an error")
 
 

@@ -27,3 +27,11 @@ class EvalLocalizationConfig:
     frame_stride: int = param(5, "every n-th frame of a test scene is one step of its evaluation sequence (1 = every frame)", ge=1)
     baseline_max_frames: int = param(20, "the rendering baselines (Loc-NeRF, optimisation) run on at most this many frames per scene (0 = all)", ge=0)
     success_m: float = param(0.5, "a frame counts towards RR when its distance error is below this (paper: 0.5 m)", gt=0)
+
+
+@dataclass
+class EvalRealConfig:
+    """Tables I and II on the real scenes of ``data.real`` (evaluation only: the models are the pipeline's)."""
+
+    full_frames: int = param(60, "Table I's Full set on a real scene: every n-th frame with n the largest stride that leaves at least this many (every frame when the scene has fewer)", ge=1)
+    max_frames: int = param(0, "keep at most this many frames of each real scene, evenly strided (0 = all; a cap for quick runs)", ge=0)

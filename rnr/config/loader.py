@@ -241,6 +241,10 @@ def describe(obj: Any = None, prefix: str = "") -> list[str]:
         if dataclasses.is_dataclass(value):
             lines.append(f"{key}:  # {f.metadata.get('doc', '')}")
             lines.extend(describe(value, key))
+        elif isinstance(value, list) and value and all(dataclasses.is_dataclass(v) for v in value):
+            lines.append(f"{key}:  # {f.metadata.get('doc', '')}")  # a list of sections (data.real): each item's keys
+            for i, item in enumerate(value):
+                lines.extend(describe(item, f"{key}[{i}]"))
         else:
             lines.append(f"{key} = {value!r}  # {f.metadata.get('doc', '')}")
     return lines

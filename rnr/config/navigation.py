@@ -126,9 +126,10 @@ class NavigationConfig:
 class BagsConfig:
     """ROS 2 bag topics (a real Jackal's bags are read unchanged by naming its topics here)."""
 
-    rgb_topic: str = param("/camera/rgb/image_color", "sensor_msgs/msg/Image colour topic (rgb8 or bgr8)")
+    rgb_topic: str = param("/camera/rgb/image_color", "colour topic: sensor_msgs/msg/Image (rgb8 or bgr8) or sensor_msgs/msg/CompressedImage (jpeg)")
     depth_topic: str = param("/camera/depth/image_raw", "sensor_msgs/msg/Image depth topic (16UC1 mm or 32FC1 m)")
-    camera_info_topic: str = param("/camera/rgb/camera_info", "sensor_msgs/msg/CameraInfo topic")
+    camera_info_topic: str = param("/camera/rgb/camera_info", "sensor_msgs/msg/CameraInfo topic of the colour camera")
+    depth_camera_info_topic: str = param("", "sensor_msgs/msg/CameraInfo of the depth camera when depth has its own size or intrinsics (same optical centre as colour); '' = depth registered to colour at its size")
     odom_topic: str = param("/odometry/filtered", "nav_msgs/msg/Odometry topic (wheel odometry)")
     pose_topic: str = param("/orb_slam3/camera_pose", "geometry_msgs/msg/PoseStamped reference poses (ORB-SLAM3 in the paper)")
     tf_static_topic: str = param("/tf_static", "tf2_msgs/msg/TFMessage static transforms (camera mount)")

@@ -6,11 +6,12 @@ from dataclasses import dataclass
 from typing import Literal
 
 from rnr.config.data import DataConfig, ResizeConfig, SplitConfig, SyntheticConfig
-from rnr.config.evaluation import EvalLocalizationConfig, EvalReconConfig
+from rnr.config.evaluation import EvalLocalizationConfig, EvalRealConfig, EvalReconConfig
 from rnr.config.fields import ConfigError, param, section
 from rnr.config.localization import LocalizerConfig, LocNerfConfig, OptimConfig, ParticleFilterConfig
 from rnr.config.model import InferenceConfig, ModelConfig
 from rnr.config.navigation import BagsConfig, NavigationConfig
+from rnr.config.real_bag import RealBagConfig
 from rnr.config.runtime import BenchConfig, RuntimeConfig
 from rnr.config.training import TrainAutoencoderConfig, TrainLocalizerConfig
 
@@ -33,11 +34,13 @@ class Config:
     localizer: LocalizerConfig = section(LocalizerConfig, "correlation localizer architecture")
     train_localizer: TrainLocalizerConfig = section(TrainLocalizerConfig, "localizer training")
     eval_localization: EvalLocalizationConfig = section(EvalLocalizationConfig, "Table II's evaluation protocol")
+    eval_real: EvalRealConfig = section(EvalRealConfig, "Tables I and II on the real scenes (data.real)")
     particle_filter: ParticleFilterConfig = section(ParticleFilterConfig, "particle filter")
     loc_nerf: LocNerfConfig = section(LocNerfConfig, "Loc-NeRF baseline")
     optim: OptimConfig = section(OptimConfig, "optimisation-based tracking baseline")
     navigation: NavigationConfig = section(NavigationConfig, "RNR-Nav simulation")
     bags: BagsConfig = section(BagsConfig, "ROS 2 bag topics")
+    real_bag: RealBagConfig = section(RealBagConfig, "a real scene as a robot's ROS 2 bag, and its replay")
     inference: InferenceConfig = section(InferenceConfig, "inference precision of the trained encoders")
     bench: BenchConfig = section(BenchConfig, "benchmarks")
     runtime: RuntimeConfig = section(RuntimeConfig, "execution settings that do not change results")
@@ -76,3 +79,27 @@ class Config:
                     raise ConfigError(f"data.{name}.scenes: the list of scene names is empty")
             if split.source == "scannet" and not split.root:
                 raise ConfigError(f"data.{name}.root must name a ScanNet folder when data.{name}.source is scannet")
+        check_real_scenes(self.data)
+
+
+def check_real_scenes(data: DataConfig) -> None:
+    """``data.real``: at least one scene, unique names, each with a root and a name, and none of the training
+    scenes named in ``data.train.scenes`` (real scenes are test scenes only; a drawn count is checked against the
+    prepared manifest by ``eval_real``)."""
+    if not data.real:
+        raise ConfigError("data.real: list at least one real RGB-D scene ({root, scene}; the shared fixtures by "
+                          "default)")
+    for i, real in enumerate(data.real):
+        if not real.root or not real.scene:
+            raise ConfigError(f"data.real[{i}]: both root and scene must be given, got root {real.root!r}, "
+                              f"scene {real.scene!r}")
+    names = [real.scene for real in data.real]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ConfigError(f"data.real: scene name(s) {', '.join(twice)} listed more than once")
+    train = data.train
+    if train.source == "scannet" and isinstance(train.scenes, list):
+        clash = [n for n in names if n in train.scenes]
+        if clash:
+            raise ConfigError(f"data.real: {', '.join(clash)} is also in data.train.scenes; a real scene is a test "
+                              f"scene only, never train on it")

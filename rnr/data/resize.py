@@ -150,6 +150,18 @@ def map_frame_indices(n: int, fraction: float) -> np.ndarray:
 def resize_scene(entry: dict[str, Any], up: str, cfg: ResizeConfig, out_path: Path) -> dict[str, Any]:
     """Resize one manifest scene and write ``out_path``; returns its index entry."""
     t0 = time.perf_counter()
+    scene = resized_scene(entry, up, cfg)
+    save_scene(out_path, scene)
+    seconds = time.perf_counter() - t0
+    return {"name": entry["name"], "file": out_path.name, "frames": len(scene), "map_frames": len(scene.map_frames),
+            "size": [scene.rgb.shape[2], scene.rgb.shape[1]], "gravity": scene.info["gravity"],
+            "seconds": round(seconds, 3)}
+
+
+def resized_scene(entry: dict[str, Any], up: str, cfg: ResizeConfig) -> SceneFrames:
+    """One manifest scene (``entry``: name, root, format, kept frame ids) resized in memory: frames at fx = fy =
+    ``cfg.focal`` [N, H, W], colour registered to depth, poses in the z-up, floor-at-0 world (``up``: z or auto),
+    its uniformly sampled map frames; ``info["gravity"]`` says how the world was aligned."""
     reader = open_scene(Path(entry["root"]), entry["name"])
     check_registration(reader)
     resampler = FrameResampler(reader.intrinsics, cfg)
@@ -167,15 +179,11 @@ def resize_scene(entry: dict[str, Any], up: str, cfg: ResizeConfig, out_path: Pa
     gravity = align_to_floor(depth, poses, resampler.cam.K, up, cfg, entry["name"])
     T_align = np.asarray(gravity.pop("T_align"))
     poses = T_align[None] @ poses
-    scene = SceneFrames(
+    return SceneFrames(
         name=entry["name"], rgb=rgb, depth=depth, poses=poses, K=resampler.cam.K,
         frame_ids=np.asarray(ids, np.int64), map_frames=map_frame_indices(len(ids), cfg.map_fraction),
         T_align=T_align, info={"source_root": entry["root"], "format": entry["format"], "gravity": gravity},
     )
-    save_scene(out_path, scene)
-    seconds = time.perf_counter() - t0
-    return {"name": entry["name"], "file": out_path.name, "frames": len(ids), "map_frames": len(scene.map_frames),
-            "size": [w, h], "gravity": gravity, "seconds": round(seconds, 3)}
 
 
 def align_to_floor(depth_mm: np.ndarray, poses: np.ndarray, K: np.ndarray, up: str, cfg: ResizeConfig,

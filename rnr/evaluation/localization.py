@@ -23,6 +23,7 @@ import numpy as np
 from rnr.data.store import SceneFrames
 from rnr.localization.api import Estimate, Localizer
 from rnr.localization.pose import angle_error_deg, body_delta, camera_tilt, planar_pose
+from rnr.mapping.fusion import GlobalMap
 
 
 @dataclass
@@ -92,15 +93,42 @@ def run_sequence(localizer: Localizer, scene: SceneFrames, frames: np.ndarray, o
     return records
 
 
-def summarise(records: list[FrameRecord], success_m: float) -> dict[str, float]:
-    """Table II numbers of a list of frames: e_dist (m), e_ori (deg), rr (fraction), ms (median), frames."""
+def summarise(records: list[FrameRecord], success_m: float) -> dict[str, float | None]:
+    """Table II numbers of a list of frames: e_dist (m), e_ori (deg), rr (fraction), ms (median), frames; e_ori
+    and ms are None for a method that gives neither (every record NaN: :func:`map_centre_records`)."""
     if not records:
         raise ValueError("summarise: no frames were evaluated")
     d = np.array([r.e_dist for r in records])
     o = np.array([r.e_ori for r in records])
     ms = np.array([r.ms for r in records])
-    return {"e_dist": float(d.mean()), "e_ori": float(o.mean()), "rr": float((d < success_m).mean()),
-            "ms": float(np.median(ms)), "e_dist_median": float(np.median(d)), "frames": len(records)}
+    return {"e_dist": float(d.mean()), "e_ori": None if np.isnan(o).all() else float(o.mean()),
+            "rr": float((d < success_m).mean()), "ms": None if np.isnan(ms).all() else float(np.median(ms)),
+            "e_dist_median": float(np.median(d)), "frames": len(records)}
+
+
+MAP_CENTRE = "map_centre"
+"""The trivial baseline of Table II: no image, every frame placed at the centre of the map's observed cells."""
+
+
+def observed_centre(global_map: GlobalMap) -> np.ndarray:
+    """(x, y) [2] metres: the mean of the centres of the map's observed cells (N > 0)."""
+    u, v = np.nonzero(global_map.N.numpy() > 0)
+    if not len(u):
+        raise ValueError("observed_centre: the map has no observed cell")
+    x0, y0 = global_map.grid.origin_xy
+    s = global_map.grid.cell_size
+    return np.array([x0 + (u.mean() + 0.5) * s, y0 + (v.mean() + 0.5) * s])
+
+
+def map_centre_records(scene: SceneFrames, frames: np.ndarray, centre_xy: np.ndarray) -> list[FrameRecord]:
+    """:data:`MAP_CENTRE` on ``frames``: every estimate at ``centre_xy`` [2], whatever the image. It has no
+    heading (e_ori NaN: undefined, not the prior's yaw) and costs no time (ms NaN); its e_dist and RR say how
+    much of a method's accuracy the map's extent alone gives."""
+    truth = planar_pose(scene.poses[frames])
+    estimate = np.array([centre_xy[0], centre_xy[1], np.nan])
+    return [FrameRecord(frame=int(i), estimate=estimate.copy(), truth=t, e_dist=float(np.hypot(*(centre_xy - t[:2]))),
+                        e_ori=float("nan"), ms=float("nan"), predict_only=False, converged=False)
+            for i, t in zip(frames, truth, strict=True)]
 
 
 def failure_headings(records: list[FrameRecord], success_m: float) -> dict[str, float | int | None]:
@@ -165,6 +193,10 @@ def records_to_arrays(records: list[FrameRecord]) -> dict[str, np.ndarray]:
 
 METHODS = ("rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf", "loc_nerf")
 """Table II rows in the paper's order; ``rnr_map_pp`` is the model the top-level weight / pe choose."""
+
+CORRELATION_METHODS = {"rnr_map": ("rnr_map", False), "rnr_map_pf": ("rnr_map", True),
+                       "rnr_map_pp": ("proposed", False), "rnr_map_pp_pf": ("proposed", True)}
+"""Table II's correlation rows -> (localizer / autoencoder key, with the particle filter)."""
 
 LABELS = {"rnr_map": "RNR-Map", "rnr_map_pf": "RNR-Map w/ PF", "rnr_map_pp": "RNR-Map++",
           "rnr_map_pp_pf": "RNR-Map++ w/ PF", "loc_nerf": "Loc-NeRF"}

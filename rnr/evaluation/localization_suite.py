@@ -6,10 +6,11 @@ Methods (:data:`rnr.evaluation.localization.METHODS`): ``rnr_map`` / ``rnr_map_p
 reimplementation rendering the proposed model's maps. ``rnr_map_optim`` (RNR-Map's optimisation-based tracking
 started from its correlation estimate of the first frame) and ``rnr_map_pp_pf_cluster`` (beyond the paper:
 ``rnr_map_pp_pf``'s own filter read out as its heaviest cluster after every step of the same pass,
-``ParticleFilter.estimate("cluster")``) are run beside them. The rendering baselines run on the first
-``localization.baseline_max_frames`` frames of a scene only, so :func:`assemble` also summarises every method
-on exactly those frames. Per scene there is a kidnapping run of the proposed filter (teleport half way,
-odometry does not see the jump).
+``ParticleFilter.estimate("cluster")``) are run beside them, and ``map_centre``, the trivial baseline that
+uses no image (every frame at the centre of the proposed map's observed cells; no heading: its e_ori is None).
+The rendering baselines run on the first ``localization.baseline_max_frames`` frames of a scene only, so
+:func:`assemble` also summarises every method on exactly those frames. Per scene there is a kidnapping run of
+the proposed filter (teleport half way, odometry does not see the jump).
 """
 
 from __future__ import annotations
@@ -26,12 +27,16 @@ from rnr.config import Config
 from rnr.data.store import SceneFrames
 from rnr.evaluation.error_breakdown import method_breakdowns
 from rnr.evaluation.localization import (
+    CORRELATION_METHODS,
+    MAP_CENTRE,
     METHODS,
     FrameRecord,
     evaluation_frames,
     failure_headings,
     kidnapped_sequence,
+    map_centre_records,
     noisy_odometry,
+    observed_centre,
     paired_comparison,
     records_to_arrays,
     recovery_frames,
@@ -46,13 +51,13 @@ from rnr.localization.pose import camera_tilt, planar_pose
 from rnr.mapping.fusion import GlobalMap
 from rnr.model import RNRMapModel
 
-EXTRA_METHODS = ("rnr_map_optim", "rnr_map_pp_pf_cluster")
+EXTRA_METHODS = ("rnr_map_optim", "rnr_map_pp_pf_cluster", MAP_CENTRE)
 ALL_METHODS = (*METHODS, *EXTRA_METHODS)
-CORRELATION_METHODS = {"rnr_map": ("rnr_map", False), "rnr_map_pf": ("rnr_map", True),
-                       "rnr_map_pp": ("proposed", False), "rnr_map_pp_pf": ("proposed", True)}
-"""Table II row -> (localizer / autoencoder key, with the particle filter)."""
 PAIRED = (("rnr_map", "rnr_map_pp"), ("rnr_map_pf", "rnr_map_pp_pf"))
 """(a, b) pairs of ``assemble``'s paired comparisons: RNR-Map++ against RNR-Map, without and with the filter."""
+MAP_CENTRE_NOTE = ("no image: every frame placed at the centre of the proposed map's observed cells; no heading "
+                   "(e_ori undefined, not the prior's yaw) and no time")
+"""The note under Table II's ``map_centre`` row."""
 CLUSTER_READ_OUT = "rnr_map_pp_pf_cluster"
 """The extra row: ``rnr_map_pp_pf``'s filter read out as its heaviest cluster (as ``estimate: cluster`` reports)."""
 
@@ -100,6 +105,7 @@ def evaluate_scene(cfg: Config, scene: SceneFrames, index: int, models: dict[str
         read_outs = {"cluster": partial(_cluster_read_out, localizer)} if method == "rnr_map_pp_pf" else None
         records[method] = run_sequence(localizer, scene, frames, odo, read_outs=read_outs)
     records[CLUSTER_READ_OUT] = [r.read_outs["cluster"] for r in records["rnr_map_pp_pf"]]
+    records[MAP_CENTRE] = map_centre_records(scene, frames, observed_centre(maps["proposed"]))
     render_map = RenderMap.from_global_map(models["proposed"].renderer, maps["proposed"])
     records["loc_nerf"] = run_sequence(LocNerf(cfg.loc_nerf, render_map, scene.K, None, seed=seed), scene,
                                        frames[:n_base], odo[:n_base])
@@ -150,7 +156,7 @@ def assemble(cfg: Config, results: list[SceneResult]) -> dict[str, Any]:
     kidnap = {res.name: res.kidnap for res in results}
     recov = [v["recovery_frames"] for v in kidnap.values()]
     out = {"localization": {m: {k: table[m][k] for k in ("e_dist", "e_ori", "rr", "ms")}
-                            for m in (*METHODS, CLUSTER_READ_OUT)},
+                            for m in (*METHODS, CLUSTER_READ_OUT, MAP_CENTRE)},
            "extra": {"rnr_map_optim": table["rnr_map_optim"]},
            "details": table, "same_frames_as_baselines": same, "per_scene": per_scene,
            "kidnapping": {"scenes": kidnap, "recovered": sum(r is not None for r in recov),
@@ -160,6 +166,7 @@ def assemble(cfg: Config, results: list[SceneResult]) -> dict[str, Any]:
            "rotations": lc.rotations, "particles": cfg.particle_filter.particles,
            "loc_nerf_note": "Loc-NeRF weights particles by rendering this project's renderer conditioned on the "
                             "scene's RNR-Map++ (the paper's Loc-NeRF trains one NeRF per scene)"}
+    out["localization"][MAP_CENTRE]["note"] = MAP_CENTRE_NOTE
     out["failure_headings"] = {m: failure_headings(pooled[m], ev.success_m) for m in CORRELATION_METHODS}
     out["paired"] = {f"{b}_vs_{a}": paired_comparison(pooled[a], pooled[b], ev.success_m) for a, b in PAIRED}
     sequences = {res.name: {m: records_to_arrays(res.records[m]) for m in ALL_METHODS} for res in results}

@@ -56,6 +56,18 @@ def render_frame(model: RNRMapModel, gmap: GlobalMap, scene: SceneFrames, i: int
     return (rgb.clamp(0, 1) * 255.0 + 0.5).to(torch.uint8).numpy(), depth.numpy()
 
 
+def sample_renders(model: RNRMapModel, gmap: GlobalMap, scene: SceneFrames,
+                   frames: np.ndarray) -> dict[str, np.ndarray]:
+    """What Table I's figures show of ``frames`` [S]: ``gt`` / ``pred`` / ``oracle`` uint8 [S, H, W, 3] (the truth,
+    the render, the frame painted with its mean colour), ``depth`` float32 [S, H, W] the rendered z-depth (m) and
+    ``gt_depth`` uint16 [S, H, W] the sensor's (mm, 0 = invalid)."""
+    frames = np.asarray(frames, dtype=np.int64)
+    renders = [render_frame(model, gmap, scene, int(i)) for i in frames]
+    return {"frames": frames, "gt": scene.rgb[frames], "pred": np.stack([r[0] for r in renders]),
+            "oracle": np.stack([mean_colour_image(scene.rgb[i]) for i in frames]),
+            "depth": np.stack([r[1] for r in renders]).astype(np.float32), "gt_depth": scene.depth[frames]}
+
+
 def mean_colour_image(target: np.ndarray) -> np.ndarray:
     """The trivial baseline of Table I: uint8 [H, W, 3] ``target`` painted with its own mean colour (an
     oracle: it knows the frame's average). A render that does not beat it carries no more of the scene than

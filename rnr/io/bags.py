@@ -1,9 +1,12 @@
-"""ROS 2 bags of a Jackal RGB-D robot (rosbag2 folder: ``metadata.yaml`` + ``.mcap``, CDR), without ROS.
+"""ROS 2 bags of an RGB-D robot (rosbag2 folder: ``metadata.yaml`` + ``.mcap``, CDR), without ROS.
 
 Written and read with standard messages on the topics named in :class:`~rnr.config.BagsConfig`:
 
-* colour ``sensor_msgs/msg/Image`` (``rgb8``; ``bgr8`` also read), depth ``sensor_msgs/msg/Image``
-  (``16UC1`` millimetres; ``32FC1`` metres also read), ``sensor_msgs/msg/CameraInfo`` (K);
+* colour ``sensor_msgs/msg/Image`` (``rgb8`` or ``bgr8``) or ``sensor_msgs/msg/CompressedImage`` (``jpeg``,
+  as image_transport's ``compressed`` writes it; decoded with OpenCV), depth ``sensor_msgs/msg/Image``
+  (``16UC1`` millimetres or ``32FC1`` metres), ``sensor_msgs/msg/CameraInfo`` (K) of the colour camera, and
+  of the depth camera where depth has its own size (``depth_camera_info_topic``: same optical centre as
+  colour, another resolution or intrinsics; the frame then carries both K);
 * ``nav_msgs/msg/Odometry``: the wheel odometry's integrated planar pose of ``base_link`` in ``odom``;
 * ``geometry_msgs/msg/PoseStamped``: reference camera-to-world poses (ORB-SLAM3's, in the paper);
 * ``tf2_msgs/msg/TFMessage`` on ``/tf_static``: ``base_link`` -> the camera's optical frame (the mount).
@@ -12,8 +15,8 @@ Sensor time is ``header.stamp``.  Reading honours ``step`` (row padding), ``enco
 ``is_bigendian``, checks every image's size against its data before decoding (a crafted message
 cannot make it allocate more than it holds), pairs colour, depth, odometry and pose messages whose
 stamps are within ``cfg.max_sync_s`` of the colour image's, and turns every problem (truncated or
-corrupt file, missing topic, bad message) into a :class:`~rnr.errors.DataError` naming the file, the
-topic and the message's position.
+corrupt file, missing topic, a topic of another message type, an unknown encoding or compressed format,
+bad message) into a :class:`~rnr.errors.DataError` naming the file, the topic and the message's position.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+import cv2
 import numpy as np
 
 from rnr.config import BagsConfig
@@ -37,15 +41,24 @@ _MAX_SIDE = 16384  # no image side beyond this is believed
 _ENCODINGS = {"rgb8": (3, "u1"), "bgr8": (3, "u1"), "16UC1": (1, "u2"), "mono16": (1, "u2"), "32FC1": (1, "f4")}
 _COLOUR = ("rgb8", "bgr8")
 _DEPTH = ("16UC1", "mono16", "32FC1")
+JPEG = "jpeg"  # the colour "encoding" that writes sensor_msgs/CompressedImage
+_JPEG_FORMAT = "rgb8; jpeg compressed bgr8"  # what image_transport's compressed plugin writes for rgb8 colour
+IMAGE, COMPRESSED = "sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage"
+CAMERA_INFO = "sensor_msgs/msg/CameraInfo"
+_TYPES = {"rgb": (IMAGE, COMPRESSED), "depth": (IMAGE,), "info": (CAMERA_INFO,), "dinfo": (CAMERA_INFO,),
+          "odom": ("nav_msgs/msg/Odometry",), "pose": ("geometry_msgs/msg/PoseStamped",)}
+"""The message types read on each topic."""
 
 
 @dataclass
 class BagFrame:
     """One synchronised RGB-D frame of a robot log.
 
-    ``stamp_ns``: the colour image's sensor time (ns); ``rgb`` [H, W, 3] uint8; ``depth`` [H, W]
-    float32 metres (0 = invalid); ``K`` [3, 3]; ``odometry`` (x, y, yaw) [3] of base_link in the odom
-    frame (None when the bag has none); ``T_wc`` [4, 4] reference camera-to-world (None when absent).
+    ``stamp_ns``: the colour image's sensor time (ns); ``rgb`` [H, W, 3] uint8; ``depth`` [Hd, Wd]
+    float32 metres (0 = invalid); ``K`` [3, 3] of the colour camera; ``odometry`` (x, y, yaw) [3] of
+    base_link in the odom frame (None when the bag has none); ``T_wc`` [4, 4] reference camera-to-world
+    (None when absent); ``K_depth`` [3, 3] of the depth camera (same optical centre as colour), None when
+    depth is registered to colour at its size (``K`` then holds for both).
     """
 
     stamp_ns: int
@@ -54,6 +67,7 @@ class BagFrame:
     K: np.ndarray
     odometry: np.ndarray | None = None
     T_wc: np.ndarray | None = None
+    K_depth: np.ndarray | None = None
 
 
 # --------------------------------------------------------------------------- rotations
@@ -122,6 +136,13 @@ class _Messages:
             header=self.header(stamp_ns, CAMERA_FRAME), height=h, width=w, encoding=encoding,
             is_bigendian=int(bigendian), step=row.shape[1], data=np.ascontiguousarray(row).reshape(-1))
 
+    def compressed(self, stamp_ns: int, rgb: np.ndarray, quality: int):
+        ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(rgb[..., ::-1]), [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
+        if not ok:
+            raise ValueError("write_jackal_bag: OpenCV could not encode a JPEG")
+        return self.t[COMPRESSED](header=self.header(stamp_ns, CAMERA_FRAME), format=_JPEG_FORMAT,
+                                  data=np.asarray(buf, np.uint8).reshape(-1))
+
     def camera_info(self, stamp_ns: int, K: np.ndarray, size: tuple[int, int]):
         P = np.zeros((3, 4))
         P[:, :3] = K
@@ -158,19 +179,22 @@ class _Messages:
 
 def write_jackal_bag(path: Path | str, frames: Iterable[BagFrame], cfg: BagsConfig, *,
                      T_base_camera: np.ndarray | None = None, rgb_encoding: str = "rgb8",
-                     depth_encoding: str = "16UC1", row_padding: int = 0, bigendian: bool = False) -> dict:
+                     depth_encoding: str = "16UC1", row_padding: int = 0, bigendian: bool = False,
+                     jpeg_quality: int = 90) -> dict:
     """Write ``frames`` as a rosbag2 folder ``path`` (MCAP storage, CDR; replaced whole, atomically).
 
-    Every frame gives one colour, depth and CameraInfo message; odometry and reference poses where
+    Every frame gives one colour, depth and CameraInfo message (a second CameraInfo, of the depth camera, on
+    ``cfg.depth_camera_info_topic`` where the frame has ``K_depth``); odometry and reference poses where
     the frame has them; ``T_base_camera`` [4, 4] (the mount) goes once on the tf_static topic.
-    ``rgb_encoding`` rgb8 / bgr8, ``depth_encoding`` 16UC1 (mm, rounded) / 32FC1 (m),
-    ``row_padding`` bytes after each image row, ``bigendian`` byte order: the variants a real driver
-    may produce.  Returns ``{"frames", "bytes", "path"}``.
+    ``rgb_encoding`` rgb8 / bgr8 (sensor_msgs/Image) or jpeg (sensor_msgs/CompressedImage at
+    ``jpeg_quality``), ``depth_encoding`` 16UC1 (mm, rounded) / 32FC1 (m), ``row_padding`` bytes after each
+    image row, ``bigendian`` byte order: the variants a real driver may produce.  Returns ``{"frames",
+    "bytes", "path"}``.
     """
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 
-    if rgb_encoding not in _COLOUR or depth_encoding not in ("16UC1", "32FC1"):
+    if rgb_encoding not in (*_COLOUR, JPEG) or depth_encoding not in ("16UC1", "32FC1"):
         raise ValueError(f"write_jackal_bag: unsupported encodings {rgb_encoding!r} / {depth_encoding!r}")
     path = Path(path)
     m = _Messages()
@@ -187,9 +211,10 @@ def write_jackal_bag(path: Path | str, frames: Iterable[BagFrame], cfg: BagsConf
             def conn(topic, typ):
                 return writer.add_connection(topic, typ, typestore=ts)
 
-            c_rgb = conn(cfg.rgb_topic, "sensor_msgs/msg/Image")
-            c_depth = conn(cfg.depth_topic, "sensor_msgs/msg/Image")
-            c_info = conn(cfg.camera_info_topic, "sensor_msgs/msg/CameraInfo")
+            c_rgb = conn(cfg.rgb_topic, COMPRESSED if rgb_encoding == JPEG else IMAGE)
+            c_depth = conn(cfg.depth_topic, IMAGE)
+            c_info = conn(cfg.camera_info_topic, CAMERA_INFO)
+            c_dinfo = None
             c_odom = conn(cfg.odom_topic, "nav_msgs/msg/Odometry")
             c_pose = conn(cfg.pose_topic, "geometry_msgs/msg/PoseStamped")
             c_tf = conn(cfg.tf_static_topic, "tf2_msgs/msg/TFMessage")
@@ -204,13 +229,22 @@ def write_jackal_bag(path: Path | str, frames: Iterable[BagFrame], cfg: BagsConf
                 rgb = np.asarray(f.rgb, np.uint8)
                 if rgb.ndim != 3 or rgb.shape[2] != 3:
                     raise ValueError(f"write_jackal_bag: frame {count} colour has shape {rgb.shape}, not [H, W, 3]")
-                put(c_rgb, stamp, m.image(stamp, rgb if rgb_encoding == "rgb8" else rgb[..., ::-1], rgb_encoding,
-                                          row_padding, False))
+                if rgb_encoding == JPEG:
+                    put(c_rgb, stamp, m.compressed(stamp, rgb, jpeg_quality))
+                else:
+                    put(c_rgb, stamp, m.image(stamp, rgb if rgb_encoding == "rgb8" else rgb[..., ::-1], rgb_encoding,
+                                              row_padding, False))
                 d = np.asarray(f.depth, np.float32)
                 if depth_encoding == "16UC1":
                     d = np.rint(np.clip(np.nan_to_num(d, nan=0.0, posinf=0.0), 0, 65.535) * 1000).astype(np.uint16)
                 put(c_depth, stamp, m.image(stamp, d, depth_encoding, row_padding, bigendian))
                 put(c_info, stamp, m.camera_info(stamp, f.K, (rgb.shape[1], rgb.shape[0])))
+                if f.K_depth is not None:
+                    if not cfg.depth_camera_info_topic:
+                        raise ValueError("write_jackal_bag: a frame has its own depth camera (K_depth) but "
+                                         "cfg.depth_camera_info_topic is ''")
+                    c_dinfo = c_dinfo or conn(cfg.depth_camera_info_topic, CAMERA_INFO)
+                    put(c_dinfo, stamp, m.camera_info(stamp, f.K_depth, (d.shape[1], d.shape[0])))
                 if f.odometry is not None:
                     put(c_odom, stamp, m.odometry(stamp, np.asarray(f.odometry, np.float64)))
                 if f.T_wc is not None:
@@ -267,6 +301,30 @@ def decode_image(msg, kinds: tuple[str, ...], where: str) -> np.ndarray:
         d[~np.isfinite(d) | (d < 0)] = 0
         return d
     return a[..., 0].astype(np.float32) / np.float32(1000)
+
+
+def decode_compressed(msg, size: tuple[int, int], where: str) -> np.ndarray:
+    """A sensor_msgs/CompressedImage of colour (``format`` jpeg, or image_transport's ``"<enc>; jpeg compressed
+    bgr8"``) as [H, W, 3] uint8 RGB; it must be a whole JPEG of ``size`` (W, H: its CameraInfo's; 0 = unknown)."""
+    fmt = str(msg.format)
+    codec = fmt.split(";")[-1].strip().lower()
+    if codec != JPEG and not codec.startswith("jpeg compressed"):
+        raise DataError(f"{where}: compressed format {fmt!r}; only jpeg colour is read")
+    data = np.asarray(msg.data, np.uint8).reshape(-1)
+    if len(data) < 4 or data[0] != 0xFF or data[1] != 0xD8:
+        raise DataError(f"{where}: not a JPEG image ({len(data)} bytes)")
+    end = int(np.flatnonzero(data)[-1]) + 1  # trailing zero padding allowed
+    if end < 4 or data[end - 2] != 0xFF or data[end - 1] != 0xD9:
+        raise DataError(f"{where}: JPEG is truncated (no end-of-image marker)")
+    try:
+        bgr = cv2.imdecode(data, cv2.IMREAD_COLOR | cv2.IMREAD_IGNORE_ORIENTATION)
+    except cv2.error as err:
+        raise DataError(f"{where}: JPEG does not decode ({err})") from None
+    if bgr is None:
+        raise DataError(f"{where}: JPEG does not decode")
+    if all(size) and (bgr.shape[1], bgr.shape[0]) != tuple(size):
+        raise DataError(f"{where}: JPEG is {bgr.shape[1]}x{bgr.shape[0]}, its CameraInfo says {size[0]}x{size[1]}")
+    return cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
 
 
 def _open_reader(path: Path):
@@ -329,15 +387,22 @@ def read_jackal_bag(path: Path | str, cfg: BagsConfig, **kwargs) -> list[BagFram
 def _frames(reader, path: Path, cfg: BagsConfig, require_odometry: bool, require_pose: bool) -> Iterator[BagFrame]:
     want = {"rgb": cfg.rgb_topic, "depth": cfg.depth_topic, "info": cfg.camera_info_topic, "odom": cfg.odom_topic,
             "pose": cfg.pose_topic}
-    required = ["rgb", "depth", "info"] + ["odom"] * require_odometry + ["pose"] * require_pose
+    if cfg.depth_camera_info_topic and cfg.depth_camera_info_topic != cfg.camera_info_topic:
+        want["dinfo"] = cfg.depth_camera_info_topic
+    required = ["rgb", "depth", "info"] + ["dinfo"] * ("dinfo" in want) + ["odom"] * require_odometry \
+        + ["pose"] * require_pose
     topics = {k: _Topic(t, [c for c in reader.connections if c.topic == t], []) for k, t in want.items()}
     present = sorted({c.topic for c in reader.connections})
     for k in required:
         if not topics[k].connections:
             raise DataError(f"{path}: topic {want[k]} is missing (the bag has: {', '.join(present) or 'none'}); "
-                            f"name the right topics in params.yaml bags")
+                            f"name the right topics in params.yaml (bags, or real_bag.topics for replay_real_bag)")
+    for k, t in topics.items():
+        for c in t.connections:
+            if c.msgtype not in _TYPES[k]:
+                raise DataError(f"{path}: topic {t.name} carries {c.msgtype}; expected {' or '.join(_TYPES[k])}")
     by_conn = {id(c): k for k, t in topics.items() for c in t.connections}
-    small: dict[str, list] = {"info": [], "odom": [], "pose": []}
+    small: dict[str, list] = {k: [] for k in topics if k not in ("rgb", "depth")}
 
     def messages(conns):
         """(kind, message index on its topic, raw) of ``conns``, errors located."""
@@ -380,12 +445,12 @@ def _frames(reader, path: Path, cfg: BagsConfig, require_odometry: bool, require
         small[k].sort(key=lambda x: x[0])
     tol = int(round(cfg.max_sync_s * 1e9))
     ref = [s for s, _ in topics["rgb"].stamps]
-    match = {k: _sync(ref, [s for s, _ in topics[k].stamps] if k == "depth" else [s for s, _ in small[k]],
-                      tol if k != "info" else 2**62) for k in ("depth", "odom", "pose", "info")}
+    match = {k: _sync(ref, [s for s, _ in topics[k].stamps] if k == "depth" else [s for s, _ in small.get(k, [])],
+                      2**62 if k in ("info", "dinfo") else tol) for k in ("depth", "odom", "pose", "info", "dinfo")}
     plan = {}  # rgb message index -> (frame number, depth message index)
     n = 0
     for j, (_, ri) in enumerate(topics["rgb"].stamps):
-        if match["depth"][j] is None or match["info"][j] is None:
+        if match["depth"][j] is None or match["info"][j] is None or ("dinfo" in want and match["dinfo"][j] is None):
             continue
         if (require_odometry and match["odom"][j] is None) or (require_pose and match["pose"][j] is None):
             continue
@@ -408,20 +473,18 @@ def _frames(reader, path: Path, cfg: BagsConfig, require_odometry: bool, require
         if not targets:
             continue
         where = f"{path}: topic {topics[k].name} message {i}"
-        image = decode_image(decode(conn, raw, where), _COLOUR if k == "rgb" else _DEPTH, where)
+        msg = decode(conn, raw, where)
+        if conn.msgtype == COMPRESSED:
+            image = decode_compressed(msg, small["info"][match["info"][plan[i][1]]][1][1], where)
+        else:
+            image = decode_image(msg, _COLOUR if k == "rgb" else _DEPTH, where)
         for ri in targets:
             slot = pending.setdefault(ri, {})
             slot[k] = image
             if len(slot) == 2:
                 num, j, _ = plan[ri]
-                rgb, depth = slot["rgb"], slot["depth"]
-                if rgb.shape[:2] != depth.shape:
-                    raise DataError(f"{where}: colour {rgb.shape[1]}x{rgb.shape[0]} and depth "
-                                    f"{depth.shape[1]}x{depth.shape[0]} differ (register depth to colour first)")
-                K = small["info"][match["info"][j]][1]
-                odo = small["odom"][match["odom"][j]][1] if match["odom"][j] is not None else None
-                pose = small["pose"][match["pose"][j]][1] if match["pose"][j] is not None else None
-                ready[num] = BagFrame(ref[j], rgb, depth, K, odo, pose)
+                near = {s: None if match[s][j] is None else small[s][match[s][j]][1] for s in small}
+                ready[num] = _frame(slot["rgb"], slot["depth"], ref[j], near, want, where)
                 del pending[ri]
         while next_out in ready:
             yield ready.pop(next_out)
@@ -430,15 +493,33 @@ def _frames(reader, path: Path, cfg: BagsConfig, require_odometry: bool, require
         raise DataError(f"{path}: {n - next_out} planned frames never completed (messages vanished on the second read)")
 
 
-def _small(kind: str, msg, where: str) -> tuple[int, np.ndarray]:
-    """(stamp ns, K [3, 3] | odometry (x, y, yaw) [3] | T_wc [4, 4]) of a CameraInfo, Odometry or PoseStamped."""
+def _frame(rgb: np.ndarray, depth: np.ndarray, stamp: int, near: dict, want: dict[str, str], where: str) -> BagFrame:
+    """One frame from its two images and the nearest small messages (``near``: kind -> value or None); the
+    depth camera's K where the bag has a depth CameraInfo, whose size must be the depth image's."""
+    (K, _), K_depth = near["info"], None
+    if "dinfo" in want:
+        K_depth, size = near["dinfo"]
+        if all(size) and size != (depth.shape[1], depth.shape[0]):
+            raise DataError(f"{where}: depth is {depth.shape[1]}x{depth.shape[0]}, its CameraInfo on "
+                            f"{want['dinfo']} says {size[0]}x{size[1]}")
+    elif rgb.shape[:2] != depth.shape:
+        raise DataError(f"{where}: colour {rgb.shape[1]}x{rgb.shape[0]} and depth {depth.shape[1]}x{depth.shape[0]} "
+                        f"differ: name the depth camera's CameraInfo topic in depth_camera_info_topic (bags, "
+                        f"real_bag.topics; depth with colour's optical centre at another resolution), or register "
+                        f"depth to colour first")
+    return BagFrame(stamp, rgb, depth, K, near["odom"], near["pose"], K_depth)
+
+
+def _small(kind: str, msg, where: str) -> tuple[int, np.ndarray | tuple[np.ndarray, tuple[int, int]]]:
+    """(stamp ns, (K [3, 3], (W, H)) | odometry (x, y, yaw) [3] | T_wc [4, 4]) of a CameraInfo, Odometry or
+    PoseStamped."""
     try:
         stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
-        if kind == "info":
+        if kind in ("info", "dinfo"):
             K = np.asarray(msg.k, np.float64).reshape(3, 3)
             if not (np.isfinite(K).all() and K[0, 0] > 0 and K[1, 1] > 0):
                 raise ValueError(f"implausible K {K.tolist()}")
-            return stamp, K
+            return stamp, (K, (int(msg.width), int(msg.height)))
         pose = msg.pose.pose if kind == "odom" else msg.pose
         p, o = pose.position, pose.orientation
         q = np.array([o.x, o.y, o.z, o.w], np.float64)

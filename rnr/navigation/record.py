@@ -175,22 +175,32 @@ def record_mapping_run(kind: str, cfg: Config, seed: int, out_dir: Path | str, *
             "seconds": round(time.perf_counter() - t0, 2)}
 
 
+def _depth_K(f: BagFrame) -> np.ndarray:
+    return np.asarray(f.K if f.K_depth is None else f.K_depth, np.float64)
+
+
 def bag_to_scene_frames(frames: list[BagFrame], cfg: ResizeConfig, name: str, *, map_fraction: float = 1.0,
-                        up: str = "z") -> SceneFrames:
+                        up: str = "z", T_align: np.ndarray | None = None) -> SceneFrames:
     """Resized frames (fx = fy = ``cfg.focal``, ``cfg.crop_px`` cropped) of a read-back bag, posed by
-    its reference ``T_wc`` and aligned to a z-up world with the floor at 0 (``up``: z or auto);
-    ``map_frames`` = a uniform ``map_fraction`` of them.  DataError when a frame has no pose or the
-    frames' cameras differ."""
+    its reference ``T_wc`` and aligned to a z-up world with the floor at 0 (``up``: z or auto), or by
+    ``T_align`` (another part of the log's, e.g. its mapping drive's) without estimating anything;
+    ``map_frames`` = a uniform ``map_fraction`` of them.  Depth with its own camera (``K_depth``: another
+    resolution, the same optical centre) is the geometry, as in ``resize``: the output camera looks through
+    it and colour is sampled where each depth pixel lands in the colour camera.  DataError when a frame has no
+    pose or the frames' cameras differ."""
     if not frames:
         raise DataError(f"{name}: no frames")
     h, w = frames[0].depth.shape
-    K = np.asarray(frames[0].K, np.float64)
+    hc, wc = frames[0].rgb.shape[:2]
+    K, K_depth = np.asarray(frames[0].K, np.float64), _depth_K(frames[0])
     for i, f in enumerate(frames):
         if f.T_wc is None:
             raise DataError(f"{name}: frame {i} (stamp {f.stamp_ns}) has no reference pose")
-        if f.depth.shape != (h, w) or not np.allclose(f.K, K):
-            raise DataError(f"{name}: frame {i} has another camera ({f.depth.shape}, K {np.round(f.K, 3).tolist()})")
-    intr = SceneIntrinsics(K, K, (w, h), (w, h), np.eye(4), np.eye(4), 1000.0)
+        if (f.depth.shape != (h, w) or f.rgb.shape[:2] != (hc, wc) or not np.allclose(f.K, K)
+                or not np.allclose(_depth_K(f), K_depth)):
+            raise DataError(f"{name}: frame {i} has another camera (colour {f.rgb.shape[:2]}, depth {f.depth.shape}, "
+                            f"K {np.round(f.K, 3).tolist()}, depth K {np.round(_depth_K(f), 3).tolist()})")
+    intr = SceneIntrinsics(K, K_depth, (wc, hc), (w, h), np.eye(4), np.eye(4), 1000.0)
     resampler = FrameResampler(intr, cfg)
     cw, ch = resampler.cam.size
     n = len(frames)
@@ -201,8 +211,12 @@ def bag_to_scene_frames(frames: list[BagFrame], cfg: ResizeConfig, name: str, *,
         depth[i] = resampler.depth(raw)
         rgb[i] = resampler.color(f.rgb, depth[i])
     poses = np.stack([np.asarray(f.T_wc, np.float64) for f in frames])
-    gravity = align_to_floor(depth, poses, resampler.cam.K, up, cfg, name)
-    T_align = np.asarray(gravity.pop("T_align"))
+    if T_align is None:
+        gravity = align_to_floor(depth, poses, resampler.cam.K, up, cfg, name)
+        T_align = np.asarray(gravity.pop("T_align"))
+    else:
+        gravity = {"mode": "given"}
+        T_align = np.asarray(T_align, np.float64).copy()
     return SceneFrames(name=name, rgb=rgb, depth=depth, poses=T_align[None] @ poses, K=resampler.cam.K,
                        frame_ids=np.arange(n, dtype=np.int64), map_frames=map_frame_indices(n, map_fraction),
                        T_align=T_align, info={"source": "bag", "stamps_ns": [int(f.stamp_ns) for f in frames],

@@ -49,11 +49,7 @@ def scene_from_bag(bag: Path, cfg: Config, name: str, T_align: np.ndarray | None
     Every frame registers into the map (``map_frames`` = all).  ``T_align`` (another bag's, e.g. the
     mapping drive's) puts a second drive in the same world instead of estimating its floor anew."""
     frames = read_jackal_bag(bag, cfg.bags)
-    scene = bag_to_scene_frames(frames, cfg.resize, name, map_fraction=1.0)
-    if T_align is not None:
-        raw = np.linalg.inv(scene.T_align)[None] @ scene.poses
-        scene.poses = np.asarray(T_align)[None] @ raw
-        scene.T_align = np.asarray(T_align).copy()
+    scene = bag_to_scene_frames(frames, cfg.resize, name, map_fraction=1.0, T_align=T_align)
     odometry = np.stack([f.odometry for f in frames]).astype(np.float64)
     return scene, odometry
 

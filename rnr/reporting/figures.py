@@ -56,3 +56,13 @@ def plot_loss_curve(history: list[dict[str, float]], path: Path, title: str) -> 
         ax.legend(loc="best", fontsize=8)
     fig.suptitle(title, fontsize=10)
     save_figure(fig, path)
+
+
+def plot_message(text: str, path: Path, title: str = "") -> None:
+    """A figure that only says ``text`` (a stage's figure when there is nothing to draw, e.g. a skipped scene)."""
+    fig, ax = plt.subplots(figsize=(6, 1.6))
+    ax.text(0.5, 0.5, text, ha="center", va="center", wrap=True, fontsize=9)
+    ax.axis("off")
+    if title:
+        ax.set_title(title, fontsize=10)
+    save_figure(fig, path)

@@ -9,7 +9,8 @@ import numpy as np
 from rnr.reporting.figures import plt, save_figure
 
 METHOD_COLOURS = {"rnr_map": "#7f7f7f", "rnr_map_pf": "#1f77b4", "rnr_map_pp": "#ff7f0e",
-                  "rnr_map_pp_pf": "#d62728", "loc_nerf": "#2ca02c", "rnr_map_optim": "#9467bd"}
+                  "rnr_map_pp_pf": "#d62728", "loc_nerf": "#2ca02c", "rnr_map_optim": "#9467bd",
+                  "map_centre": "#17becf"}
 
 
 def plot_error_cdfs(errors: dict[str, list[float]], threshold: float, path: Path) -> None:
@@ -37,7 +38,8 @@ def _extent(origin_xy, cell_size: float, shape) -> list[float]:
 
 
 def plot_trajectories(tracks: dict[str, dict[str, np.ndarray]], backgrounds: dict[str, tuple], methods: tuple[str, ...],
-                      labels: dict[str, str], path: Path, max_scenes: int = 6) -> None:
+                      labels: dict[str, str], path: Path, max_scenes: int = 6,
+                      title: str = "Particle-filter tracks over the maps (grey: observed cells)") -> None:
     """Small multiples, one per scene: the map's observed cells (grey), the true camera track (black) and
     the estimates of ``methods`` (``tracks["<scene>/<method>"]`` with ``estimate`` / ``truth`` [T, 3])."""
     names = list(backgrounds)[:max_scenes]
@@ -65,7 +67,7 @@ def plot_trajectories(tracks: dict[str, dict[str, np.ndarray]], backgrounds: dic
     for ax in list(axes.flat)[len(names):]:
         ax.axis("off")
     axes.flat[0].legend(fontsize=7, loc="best")
-    fig.suptitle("Particle-filter tracks over the maps (grey: observed cells)", fontsize=10)
+    fig.suptitle(title, fontsize=10)
     save_figure(fig, path)
 
 

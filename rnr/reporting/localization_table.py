@@ -14,11 +14,12 @@ from rnr.errors import DataError
 from rnr.reporting.inputs import fmt, hz, mapping, number, numeric_extras, section
 
 METHODS = ("loc_nerf", "rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf")  # the paper's row order
-OPTIONAL_METHODS = ("rnr_map_pp_pf_cluster",)  # beyond the paper: a row when localization.json has it
+OPTIONAL_METHODS = ("rnr_map_pp_pf_cluster", "map_centre")  # beyond the paper: a row when localization.json has it
 METHOD_LABELS = {"loc_nerf": "Loc-NeRF", "rnr_map": "RNR-Map", "rnr_map_pf": "RNR-Map w/ PF",
                  "rnr_map_pp": "RNR-Map++", "rnr_map_pp_pf": "RNR-Map++ w/ PF",
-                 "rnr_map_pp_pf_cluster": "RNR-Map++ w/ PF, cluster read-out (beyond the paper)"}
-LATEX_LABELS = METHOD_LABELS | {"rnr_map_pp_pf_cluster": "RNR-Map++ w/ PF (cluster)"}
+                 "rnr_map_pp_pf_cluster": "RNR-Map++ w/ PF, cluster read-out (beyond the paper)",
+                 "map_centre": "Map centre (no image; trivial baseline)"}
+LATEX_LABELS = METHOD_LABELS | {"rnr_map_pp_pf_cluster": "RNR-Map++ w/ PF (cluster)", "map_centre": "Map centre"}
 KEYS = ("e_dist", "e_ori", "rr", "ms")
 # Table II of the paper (ScanNet test scenes): e_dist [m], e_ori [deg], RR [fraction], time [ms];
 # the paper quotes times only for RNR-Map++ w/ PF (33.8 ms) and Loc-NeRF (2340 ms), in its text.

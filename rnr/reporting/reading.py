@@ -14,6 +14,7 @@ from typing import Any
 from rnr.reporting.bench_table import PAPER_BENCH
 from rnr.reporting.localization_table import PAPER_TABLE_II
 from rnr.reporting.navigation_table import PAPER_TABLE_III
+from rnr.reporting.real_bag_table import RR_TARGET as REAL_BAG_RR
 from rnr.reporting.recon_table import PAPER_TABLE_I, VARIANT_LABELS, VARIANT_ORDER
 
 REALTIME_HZ = 10.0  # "real time" here: at least 10 localizations per second (the paper: 29.6 Hz)
@@ -243,6 +244,11 @@ def targets(metrics: dict[str, Any], proposed: str = "true_true") -> list[Target
             [("", _ratio(c, a), paper_ratio)], _times, log=True,
             paper_text=f"{p3['rnr_nav']['loc_ms']:.1f} vs {p3['rnr_map_optim']['loc_ms']:.0f} ms ({paper_ratio:.1f}×)",
             ours_text=f"{_f(a, 1)} vs {_f(c, 1)} ms ({_times(_ratio(c, a))})"))
+    if "real_bag" in metrics:
+        rr = metrics["real_bag"]["rnr_map_pp_pf"]["rr"]
+        out.append(Target(f"RNR-Map++ w/ PF localizes along a real robot log (RR ≥ {100 * REAL_BAG_RR:.0f} %)",
+                          "— (not in the paper: this project's bar on the HoloLens office as a ROS 2 bag)",
+                          _f(rr, 1, " %", 100.0), _reaches(rr, REAL_BAG_RR, 1, 100.0), "real_bag_rr"))
     return out
 
 

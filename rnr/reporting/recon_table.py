@@ -60,10 +60,10 @@ def recon_metrics(results: dict[str, dict[str, Any]]) -> dict[str, Any]:
     return {"recon": out}
 
 
-def baseline_markdown(metrics: dict[str, Any]) -> str:
+def baseline_markdown(metrics: dict[str, Any], scenes: str = "each test scene") -> str:
     """Table I against a trivial baseline and the sensor: each variant's PSNR minus that of each frame painted
     with its own mean colour (same frames), and its rendered depth's error against the sensor depth ('' when the
-    metrics predate these measures)."""
+    metrics predate these measures); ``scenes`` names where the Full frames come from."""
     r = metrics["recon"]
     if "oracle" not in r:
         return ""
@@ -76,7 +76,7 @@ def baseline_markdown(metrics: dict[str, Any]) -> str:
                     f"{_fmt(v['full'].get('depth_abs_m'), 3)} | {_fmt(v['full'].get('depth_abs_rel'), 3)} |")
     o = r["oracle"]
     full_stride = o["full"].get("stride")
-    stride = (f"every {full_stride}th frame of each test scene" if full_stride and full_stride > 1
+    stride = (f"every {ordinal(full_stride)} frame of {scenes}" if full_stride and full_stride > 1
               else "every frame" if full_stride == 1 else "the eval_recon.full_stride-th frames")
     note = (f"Oracle: each frame painted with its own mean colour (it knows the frame's average), on exactly the "
             f"frames of each row: Seen PSNR {o['seen']['psnr']:.2f} dB / SSIM {o['seen']['ssim']:.3f} over "
@@ -84,6 +84,12 @@ def baseline_markdown(metrics: dict[str, Any]) -> str:
             f"{o['full']['frames']} frames ({stride}; the paper's Full set is every frame). Depth error: mean "
             f"absolute difference of the rendered z-depth to the sensor's over its valid pixels.")
     return "\n".join(rows) + "\n\n" + note + "\n"
+
+
+def ordinal(n: int) -> str:
+    """``2`` -> ``2nd``, ``11`` -> ``11th``, ``23`` -> ``23rd``."""
+    suffix = "th" if 10 <= n % 100 <= 20 else {1: "st", 2: "nd", 3: "rd"}.get(n % 10, "th")
+    return f"{n}{suffix}"
 
 
 def _signed(value: float | None, digits: int = 2) -> str:
@@ -118,21 +124,22 @@ def _flags(tag: str) -> tuple[bool, bool]:
     return weight == "true", pe == "true"
 
 
-def table_markdown(metrics: dict[str, Any], lpips_reason: str = "") -> str:
-    """Table I in Markdown: each cell 'ours (paper)'."""
+def table_markdown(metrics: dict[str, Any], lpips_reason: str = "", paper: bool = True) -> str:
+    """Table I in Markdown: each cell 'ours (paper)', or ours alone without ``paper`` (a real scene's rows)."""
     rows = ["| Weight | PE | Seen PSNR ↑ | Seen SSIM ↑ | Seen LPIPS ↓ | Full PSNR ↑ | Full SSIM ↑ | Full LPIPS ↓ |",
             "|:-:|:-:|--:|--:|--:|--:|--:|--:|"]
     for tag in VARIANT_ORDER:
         weight, pe = _flags(tag)
         cells = []
         for s in ("seen", "full"):
-            for m, paper, digits in zip(METRICS, PAPER_TABLE_I[tag][s], (2, 3, 3), strict=True):
-                cells.append(f"{_fmt(metrics['recon'][tag][s][m], digits)} ({paper:.{digits}f})")
+            for m, theirs, digits in zip(METRICS, PAPER_TABLE_I[tag][s], (2, 3, 3), strict=True):
+                ours = _fmt(metrics['recon'][tag][s][m], digits)
+                cells.append(f"{ours} ({theirs:.{digits}f})" if paper else ours)
         rows.append(f"| {'✓' if weight else '✗'} | {'✓' if pe else '✗'} | " + " | ".join(cells) + " |")
-    note = "Each cell: ours (the paper's, ScanNet test scenes)."
+    note = "Each cell: ours (the paper's, ScanNet test scenes)." if paper else ""
     if lpips_reason:
         note += f" LPIPS n/a: {lpips_reason}."
-    return "\n".join(rows) + "\n\n" + note + "\n"
+    return "\n".join(rows) + "\n\n" + (note.strip() + "\n" if note else "")
 
 
 def table_latex(metrics: dict[str, Any]) -> str:
@@ -163,23 +170,48 @@ def table_latex(metrics: dict[str, Any]) -> str:
 
 def plot_recon_samples(samples: dict[str, dict[str, np.ndarray]], path, titles: dict[str, str],
                        suptitle: str = "Renders from the test maps (first test scene)") -> None:
-    """Ground truth beside the renders of each variant in ``samples`` (the paper's Fig. 4)."""
+    """The paper's Fig. 4 and more, one row per frame: ground truth, the oracle (the frame painted with its mean
+    colour) and each variant's render; then the sensor's depth beside each variant's rendered depth (one colour
+    scale per row, grey: no sensor depth).  ``samples[tag]``: :func:`rnr.evaluation.recon.sample_renders`'s
+    arrays; samples written before the depth and the oracle existed (``frames``, ``gt``, ``pred`` only) give the
+    colour columns alone."""
     tags = list(samples)
     first = samples[tags[0]]
+    with_oracle = "oracle" in first
+    with_depth = "gt_depth" in first and all("depth" in samples[t] for t in tags)
+    columns = [("ground truth", lambda row: first["gt"][row], None)]
+    if with_oracle:
+        columns.append(("oracle: mean colour", lambda row: first["oracle"][row], None))
+    columns += [(titles[t], lambda row, t=t: samples[t]["pred"][row], None) for t in tags]
+    if with_depth:
+        columns.append(("sensor depth", lambda row: _sensor_depth_m(first["gt_depth"][row]), "depth"))
+        columns += [(f"depth, {titles[t].split(' (')[0]}", lambda row, t=t: samples[t]["depth"][row], "depth")
+                    for t in tags]
     n = len(first["frames"])
-    fig, axes = plt.subplots(n, len(tags) + 1, figsize=(2.6 * (len(tags) + 1), 2.0 * n), squeeze=False)
+    fig, axes = plt.subplots(n, len(columns), figsize=(2.4 * len(columns), 2.0 * n), squeeze=False)
+    cmap = plt.get_cmap("viridis").with_extremes(bad="#bbbbbb")
     for row in range(n):
-        axes[row, 0].imshow(first["gt"][row])
+        far = float(first["gt_depth"][row].max()) / 1000.0 if with_depth else 0.0
+        for col, (_, image, kind) in enumerate(columns):
+            if kind == "depth":
+                axes[row, col].imshow(image(row), cmap=cmap, vmin=0.0, vmax=far if far > 0 else 1.0)
+            else:
+                axes[row, col].imshow(image(row))
         axes[row, 0].set_ylabel(f"frame {int(first['frames'][row])}", fontsize=8)
-        for col, tag in enumerate(tags, start=1):
-            axes[row, col].imshow(samples[tag]["pred"][row])
-    for col, title in enumerate(["ground truth"] + [titles[t] for t in tags]):
-        axes[0, col].set_title(title, fontsize=9)
+    for col, (title, _, _) in enumerate(columns):
+        axes[0, col].set_title(title, fontsize=8)
     for ax in axes.ravel():
         ax.set_xticks([])
         ax.set_yticks([])
-    fig.suptitle(suptitle, fontsize=10)
+    fig.suptitle(suptitle + (" (depth: 0 m to each row's farthest sensor depth)" if with_depth else ""), fontsize=10)
     save_figure(fig, path)
+
+
+def _sensor_depth_m(depth_mm: np.ndarray) -> np.ndarray:
+    """uint16 mm [H, W] -> float metres, NaN where the sensor has no depth (0)."""
+    out = depth_mm.astype(np.float64) / 1000.0
+    out[depth_mm == 0] = np.nan
+    return out
 
 
 def relative_log_weights(beta: np.ndarray) -> np.ndarray:

@@ -56,6 +56,15 @@ finite numbers and objects of them are copied into ``details.json``, anything el
                                "occupancy": {"obstacle_recall", "free_precision", "free_coverage"}},
                 "corridor": {...}}}
 
+``reports/real_bag.json`` (stage ``replay_real_bag``; optional in ``collect``: a real robot log replayed)::
+
+    {"real_bag": {"<method>": {"e_dist", "e_ori", "rr", "ms", "frames"}},   # rnr_map, rnr_map_pf, rnr_map_pp,
+     "log": {"frames", "mapping_frames", "map_frames", "localized_frames",  # rnr_map_pp_pf
+             "odometry_alone": {"e_dist", "rr"}}}                           # optional
+
+``reports/real/<scene>.json`` (stage ``eval_real``, one per scene of ``data.real``; read when ``load_inputs`` is
+given the scenes): Tables I and II on a real scene, :mod:`rnr.reporting.real_table` has the schema.
+
 ``data/prepared/manifest.json`` (stage ``prepare_data``): scenes and frames kept / dropped per split.
 ``reports/stages/<stage>.json`` (optional): a ``seconds`` field (or, without one, the sum of ``runs[].seconds``)
 becomes ``stages.<stage>.seconds``; so does the top-level ``seconds`` of the five input files above (their stages).
@@ -70,7 +79,8 @@ Output ``reports/metrics.json`` (DVC's metrics: the headline numbers only, so th
      "localization": {method: {e_dist, e_ori, rr, ms}},                         # Table II
      "navigation": {method: {laboratory|corridor|total: {success}, loc_ms}},    # Table III
      "bench": {f_reg_ms, localization_pf_ms, loc_nerf_ratio, optim_ratio},
-     "replay": {env: {track: {rr}}}}                                            # with a replay
+     "replay": {env: {track: {rr}}},                                            # with a replay
+     "real_bag": {method: {rr, e_dist, e_ori}}}                                 # with a real robot log
 
 Output ``reports/details.json`` (a plain output, not a DVC metric; what the tables and README are rendered
 from, and what ``--from-metrics`` reads)::
@@ -81,6 +91,7 @@ from, and what ``--from-metrics`` reads)::
      "localization_breakdown": {method: {frames, failures, start_up_failures, lost_failures, ...}},
      "navigation": {method: {laboratory|corridor|total: {success, k, n}, loc_ms}},
      "bench": {...}, "replay": {env: {track: {e_dist, e_ori, rr, ms}, occupancy: {...}}},
+     "real_bag": {method: {e_dist, e_ori, rr, ms, frames}, log: {...}},
      "stages": {name: {"seconds": s}}}
 
 Every detail stays in the stages' own JSON files too (``reports/*.json``, ``reports/stages/*.json``).
@@ -113,6 +124,17 @@ from rnr.reporting.localization_table import (
 from rnr.reporting.navigation_table import ENVIRONMENTS as NAV_ENVIRONMENTS
 from rnr.reporting.navigation_table import navigation_latex, navigation_markdown, navigation_metrics
 from rnr.reporting.reading import reading, targets, targets_markdown
+from rnr.reporting.real_bag_table import HEADLINE_KEYS as REAL_BAG_KEYS
+from rnr.reporting.real_bag_table import METHODS as REAL_BAG_METHODS
+from rnr.reporting.real_bag_table import real_bag_markdown, real_bag_metrics
+from rnr.reporting.real_table import (
+    REAL_DIR,
+    real_figure_captions,
+    real_headline,
+    real_markdown,
+    real_scene_metrics,
+    real_seconds,
+)
 from rnr.reporting.recon_table import METRICS as RECON_METRICS
 from rnr.reporting.recon_table import (
     VARIANT_LABELS,
@@ -130,6 +152,7 @@ INPUTS = {
     "navigation": ("reports/navigation.json", "navigate"),
     "bench": ("reports/bench.json", "bench"),
     "replay": ("reports/replay.json", "replay_jackal"),
+    "real_bag": ("reports/real_bag.json", "replay_real_bag"),
     "manifest": ("data/prepared/manifest.json", "prepare_data"),
 }
 STAGES_DIR = "reports/stages"
@@ -141,10 +164,12 @@ LOCALIZERS = ("rnr_map", "proposed")  # train_localizer's foreach keys
 PIPELINE_STAGES = (
     "check_params", "prepare_data", "resize", *(f"train_autoencoder_{t}" for t in VARIANT_ORDER),
     *(f"build_maps_{t}" for t in VARIANT_ORDER), *(f"eval_recon_{t}" for t in VARIANT_ORDER), "recon_report",
-    *(f"train_localizer_{k}" for k in LOCALIZERS), "eval_localization", "record_jackal", "replay_jackal",
+    *(f"train_localizer_{k}" for k in LOCALIZERS), "eval_localization", "eval_real", "record_jackal", "replay_jackal",
+    "record_real_bag", "replay_real_bag",
     "navigate", "bench", "report",
 )
-"""The stages of dvc.yaml in its order, matrix and foreach stages by their metrics file's name (``<stage>_<item>``)."""
+"""The stages of dvc.yaml in its order, matrix and foreach stages by their metrics file's name (``<stage>_<item>``);
+``eval_real`` (one stage per real scene) by its name, timed as the sum over its scenes."""
 SUMMED_SECONDS = "runs"  # a stage metrics file without ``seconds``: the sum of its runs' (record_jackal's drives)
 
 HEADLINE_BENCH = ("f_reg_ms", "localization_pf_ms", "loc_nerf_ratio", "optim_ratio")
@@ -157,7 +182,8 @@ def figure_captions(proposed: str = "true_true") -> dict[str, str]:
             for t in VARIANT_ORDER}
     return {
         **loss,
-        "recon_samples": "Renders from the test maps: ground truth, RNR-Map, RNR-Map++ (the paper's Fig. 4)",
+        "recon_samples": "Renders from the test maps: ground truth, the oracle (each frame's mean colour), RNR-Map, "
+                         "RNR-Map++ (the paper's Fig. 4); the sensor's depth beside the rendered depths",
         "weight_maps": "Pixel weights of the RNR-Map++ encoder (the paper's Fig. 3)",
         "loss_localizer_rnr_map": "Localizer training loss and top-1 accuracy: RNR-Map (F_k, F_q, F_E on the frozen "
                                   "`false_false` encoder, plain rotation)",
@@ -169,6 +195,8 @@ def figure_captions(proposed: str = "true_true") -> dict[str, str]:
         "loc_heatmaps": "Table II: query images beside their correlation heatmaps (true position: white cross, "
                         "argmax: red dot)",
         "replay_jackal": "Replay of the recorded Jackal drives over their occupancy maps",
+        "real_bag": "A real robot log (the HoloLens office as a ROS 2 bag): the filters' tracks over the maps of "
+                    "its first part",
         "navigation_trajectories": "Table III: every episode's true track (coloured by outcome) and the estimates",
         "navigation_goal_views": "Table III: goal images beside the views where RNR-Nav + goal check stopped",
         "bench_components": "Run time of each component (median, p10-p90 whiskers)",
@@ -263,7 +291,8 @@ def headline_metrics(metrics: dict[str, Any]) -> dict[str, Any]:
     if "oracle" in metrics["recon"]:
         out["recon"]["oracle"] = {"full": {k: metrics["recon"]["oracle"]["full"][k] for k in ("psnr", "ssim")}}
     loc = metrics["localization"]
-    out["localization"] = {m: {k: loc[m][k] for k in LOC_KEYS} for m in shown_methods(loc)}
+    out["localization"] = {m: {k: loc[m][k] for k in LOC_KEYS if loc[m][k] is not None or m != "map_centre"}
+                           for m in shown_methods(loc)}  # map_centre: no heading, no time
     out["navigation"] = {m: {**{e: {"success": row[e]["success"]} for e in (*NAV_ENVIRONMENTS, "total")},
                              "loc_ms": row["loc_ms"]}
                          for m, row in metrics["navigation"].items() if isinstance(row, dict) and "total" in row}
@@ -271,6 +300,10 @@ def headline_metrics(metrics: dict[str, Any]) -> dict[str, Any]:
     if "replay" in metrics:
         out["replay"] = {env: {track: {"rr": t["rr"]} for track, t in entry.items() if track != "occupancy"}
                          for env, entry in metrics["replay"].items()}
+    if "real_bag" in metrics:
+        out["real_bag"] = {m: {k: metrics["real_bag"][m][k] for k in REAL_BAG_KEYS} for m in REAL_BAG_METHODS}
+    if "real" in metrics:
+        out["real"] = real_headline(metrics["real"])
     return out
 
 
@@ -303,7 +336,14 @@ def collect(raw: dict[str, Any], proposed: str, paths: dict[str, str] | None = N
         metrics["localization_breakdown"] = breakdown
     if raw.get("replay") is not None:
         metrics["replay"] = replay_metrics(raw["replay"], paths.get("replay", INPUTS["replay"][0]))
+    if raw.get("real_bag") is not None:
+        metrics["real_bag"] = real_bag_metrics(raw["real_bag"], paths.get("real_bag", INPUTS["real_bag"][0]))
     timed = dict(raw.get("stages", {}))
+    if raw.get("real"):
+        metrics["real"] = {scene: real_scene_metrics(data, f"{REAL_DIR}/{scene}.json")
+                           for scene, data in raw["real"].items()}
+        if real_seconds(metrics["real"]) is not None:
+            timed.setdefault("eval_real", {"seconds": real_seconds(metrics["real"])})
     for name, (_, stage) in INPUTS.items():  # the top-level ``seconds`` of eval_localization, navigate, ...
         if isinstance(raw.get(name), dict) and stage not in timed and _seconds(raw[name].get("seconds")) is not None:
             timed[stage] = {"seconds": raw[name]["seconds"]}
@@ -314,11 +354,14 @@ def collect(raw: dict[str, Any], proposed: str, paths: dict[str, str] | None = N
     return Report(metrics, proposed, notes, device)
 
 
-def load_inputs(root: Path | str = ".") -> dict[str, Any]:
-    """Parse every input under ``root``; a missing file is a DataError naming it and its stage."""
+def load_inputs(root: Path | str = ".", real_scenes: tuple[str, ...] | list[str] = ()) -> dict[str, Any]:
+    """Parse every input under ``root``, and ``reports/real/<scene>.json`` of each of ``real_scenes`` (the names of
+    ``data.real``); a missing file is a DataError naming it and its stage."""
     root = Path(root)
     raw = {name: read_json(root / path, stage) for name, (path, stage) in INPUTS.items()}
     raw["stages"] = {p.stem: read_json(p, p.stem) for p in sorted((root / STAGES_DIR).glob("*.json"))}
+    if real_scenes:
+        raw["real"] = {s: read_json(root / REAL_DIR / f"{s}.json", "eval_real") for s in real_scenes}
     return raw
 
 
@@ -432,6 +475,10 @@ def render_readme(report: Report, info: RunInfo) -> str:
           if "localization_breakdown" in m else ()),
         "## Table III: navigation\n", navigation_markdown(m["navigation"]),
         *(("## Replay of the recorded Jackal drives\n", replay_markdown(m["replay"])) if "replay" in m else ()),
+        *(("## A real robot's log (ROS 2 bag)\n", real_bag_markdown(m["real_bag"]))
+          if "real_bag" in m else ()),
+        *(("## Real scenes: Tables I and II\n", real_markdown(m["real"], info.figures, info.lpips_reason))
+          if "real" in m else ()),
         "## Run times of the components\n", bench_markdown(m["bench"], report.bench_device),
         "## Figures\n", _figures(info, report.proposed),
         "## Stage times\n", _stage_times(m),
@@ -441,7 +488,8 @@ def render_readme(report: Report, info: RunInfo) -> str:
 
 def write_report(report: Report, info: RunInfo, out_dir: Path | str) -> list[Path]:
     """Write ``metrics.json`` (the headline numbers), ``details.json`` (all the checked numbers), ``README.md``,
-    ``tables/{localization,navigation,bench}.{md,tex}`` and (with a replay) ``tables/replay.md`` atomically."""
+    ``tables/{localization,navigation,bench}.{md,tex}`` and (with a replay, a real robot log) ``tables/replay.md``,
+    ``tables/real_bag.md`` atomically."""
     out_dir = Path(out_dir)
     m = report.metrics
     files = {
@@ -455,6 +503,8 @@ def write_report(report: Report, info: RunInfo, out_dir: Path | str) -> list[Pat
     }
     if "replay" in m:
         files["tables/replay.md"] = replay_markdown(m["replay"])
+    if "real_bag" in m:
+        files["tables/real_bag.md"] = real_bag_markdown(m["real_bag"])
     written = []
     for name, text in files.items():
         atomic_write_text(out_dir / name, text)
@@ -465,11 +515,13 @@ def write_report(report: Report, info: RunInfo, out_dir: Path | str) -> list[Pat
     return written
 
 
-def figures_in(out_dir: Path | str) -> list[str]:
-    """The names of the pipeline's figures (:func:`figure_captions`) under ``<out_dir>/figures``, in the pipeline's
-    order; PNGs that no stage writes (the scripts' studies) are left out."""
+def figures_in(out_dir: Path | str, real_scenes: tuple[str, ...] | list[str] = ()) -> list[str]:
+    """The names of the pipeline's figures (:func:`figure_captions`, and those of ``real_scenes``:
+    :func:`rnr.reporting.real_table.real_figure_captions`) under ``<out_dir>/figures``, in the pipeline's order;
+    PNGs that no stage writes (the scripts' studies) are left out."""
     folder = Path(out_dir) / FIGURES_DIR
-    return [f"{stem}.png" for stem in figure_captions() if (folder / f"{stem}.png").is_file()]
+    stems = [*figure_captions(), *real_figure_captions(real_scenes)]
+    return [f"{stem}.png" for stem in stems if (folder / f"{stem}.png").is_file()]
 
 
 def render_from_metrics(metrics: dict[str, Any], out_dir: Path | str, proposed: str = "true_true",
@@ -494,6 +546,12 @@ def render_from_metrics(metrics: dict[str, Any], out_dir: Path | str, proposed: 
         raw["localization"]["error_breakdown"] = metrics["localization_breakdown"]
     if "replay" in metrics:
         raw["replay"] = {"replay": metrics["replay"]}
+    if "real" in metrics:
+        raw["real"] = metrics["real"]
+    if "real_bag" in metrics:
+        rb = dict(metrics["real_bag"])
+        log = rb.pop("log", None)
+        raw["real_bag"] = {"real_bag": rb} | ({} if log is None else {"log": log})
     report = collect(raw, proposed, paths={k: f"metrics[{k!r}]" for k in INPUTS})
     info = info or RunInfo(figures=figures_in(out_dir))
     write_report(report, info, out_dir)

@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from rnr.config import from_dict
-from rnr.evaluation.localization import METHODS, evaluation_frames, noisy_odometry, summarise
+from rnr.evaluation.localization import METHODS, evaluation_frames, noisy_odometry, observed_centre, summarise
 from rnr.evaluation.localization_suite import ALL_METHODS, assemble, evaluate_scene
 from rnr.localization.localizer import CorrelationLocalizer
 from rnr.localization.net import LocalizationNet
@@ -65,6 +65,9 @@ def test_every_method_runs_on_the_scene_frames_and_the_baselines_on_their_share(
     assert res.example is not None and res.example["heatmap"].log_prob.ndim == 3
     assert set(res.tracks) == set(METHODS)
     assert res.kidnap["frames_after_jump"] == n - n // 2
+    centre = observed_centre(maps[0]["proposed"])
+    assert [r.frame for r in res.records["map_centre"]] == [r.frame for r in res.records["rnr_map"]]
+    assert all(np.allclose(r.estimate[:2], centre) and np.isnan(r.estimate[2]) for r in res.records["map_centre"])
 
 
 def test_assembled_table_pools_frames_and_repeats_on_the_baselines_frames(setup):
@@ -95,14 +98,16 @@ def test_assembled_table_pools_frames_and_repeats_on_the_baselines_frames(setup)
             eb["failures"]
         assert set(eb["scenes"]) == {s.name for s in scenes}
     assert out["error_breakdown"]["rnr_map"]["confident_failures"] is None  # correlation alone never converges
+    mc = out["localization"]["map_centre"]
+    assert mc["e_ori"] is None and mc["ms"] is None and "no image" in mc["note"] and 0.0 <= mc["rr"] <= 1.0
 
 
 def test_the_same_seeded_scene_evaluates_identically_twice(setup):
     cfg, scenes, models, nets, maps = setup
     a = evaluate_scene(cfg, scenes[1], 1, models, maps[1], nets)
     b = evaluate_scene(cfg, scenes[1], 1, models, maps[1], nets)
-    for m in ALL_METHODS:
-        assert [r.estimate.tolist() for r in a.records[m]] == [r.estimate.tolist() for r in b.records[m]]
+    for m in ALL_METHODS:  # map_centre's yaw is NaN (no heading): compared as equal
+        np.testing.assert_array_equal([r.estimate for r in a.records[m]], [r.estimate for r in b.records[m]])
 
 
 def test_the_cluster_row_reads_out_the_same_filter_as_the_mean_row(setup):

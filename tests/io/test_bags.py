@@ -173,3 +173,122 @@ def test_fuzz_mutated_bags_raise_only_data_error(small_bag, tmp_path_factory, wh
         shutil.rmtree(path.parent, ignore_errors=True)
     for f in frames:
         assert f.rgb.dtype == np.uint8 and f.depth.dtype == np.float32
+
+
+# --------------------------------------------------------------------------- compressed colour, depth of its own
+
+
+def _smooth_frames(n: int = 3, h: int = 24, w: int = 32, depth_scale: float = 1.0) -> list[BagFrame]:
+    """Frames with smooth colour (JPEG keeps it close) and, at ``depth_scale`` < 1, depth of a smaller camera."""
+    frames = _frames(n, h, w)
+    yy, xx = np.mgrid[0:h, 0:w]
+    out = []
+    for k, f in enumerate(frames):
+        rgb = np.stack([xx * 255 // (w - 1), yy * 255 // (h - 1), np.full_like(xx, 40 * k)], -1).astype(np.uint8)
+        hd, wd = round(h * depth_scale), round(w * depth_scale)
+        K_depth = None if depth_scale == 1.0 else np.diag([K[0, 0] * depth_scale, K[1, 1] * depth_scale, 1.0])
+        out.append(dataclasses.replace(f, rgb=rgb, depth=f.depth[:hd, :wd].copy(), K_depth=K_depth))
+    return out
+
+
+DEPTH_INFO = dataclasses.replace(CFG, depth_camera_info_topic="/camera/depth/camera_info")
+
+
+def test_compressed_colour_round_trip(tmp_path):
+    frames = _smooth_frames()
+    write_jackal_bag(tmp_path / "bag", frames, CFG, rgb_encoding="jpeg", jpeg_quality=95)
+    back = read_jackal_bag(tmp_path / "bag", CFG)
+    assert len(back) == len(frames)
+    for a, b in zip(frames, back, strict=True):
+        assert b.rgb.shape == a.rgb.shape and b.rgb.dtype == np.uint8
+        assert np.abs(b.rgb.astype(int) - a.rgb.astype(int)).mean() < 2.0  # JPEG: close, not exact
+        assert np.array_equal(b.depth, a.depth) and np.array_equal(b.K, a.K) and b.K_depth is None
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([tmp_path / "bag"]) as reader:
+        conn = next(c for c in reader.connections if c.topic == CFG.rgb_topic)
+        msg = reader.deserialize(next(reader.messages([conn]))[2], conn.msgtype)
+    assert conn.msgtype == "sensor_msgs/msg/CompressedImage" and "jpeg" in msg.format
+    assert bytes(msg.data[:2]) == b"\xff\xd8"
+
+
+def test_depth_at_its_own_resolution_comes_with_its_camera(tmp_path):
+    frames = _smooth_frames(depth_scale=0.5)
+    write_jackal_bag(tmp_path / "bag", frames, DEPTH_INFO, depth_encoding="32FC1")
+    back = read_jackal_bag(tmp_path / "bag", DEPTH_INFO)
+    for a, b in zip(frames, back, strict=True):
+        assert b.rgb.shape == (24, 32, 3) and b.depth.shape == (12, 16)
+        assert np.array_equal(b.depth, a.depth) and np.array_equal(b.K, K) and np.array_equal(b.K_depth, a.K_depth)
+    with pytest.raises(DataError, match=r"colour 32x24 and depth 16x12 differ: name the depth camera's CameraInfo "
+                                        r"topic in depth_camera_info_topic"):
+        read_jackal_bag(tmp_path / "bag", CFG)
+    with pytest.raises(ValueError, match="depth_camera_info_topic is ''"):
+        write_jackal_bag(tmp_path / "other", frames, CFG)
+    write_jackal_bag(tmp_path / "plain", _frames(2), CFG)  # a bag without the depth CameraInfo the params name
+    with pytest.raises(DataError, match="topic /camera/depth/camera_info is missing"):
+        read_jackal_bag(tmp_path / "plain", DEPTH_INFO)
+
+
+def _bag_with(path, topic: str, msgtype: str, make, cfg: BagsConfig = CFG):
+    """A normal two-frame bag plus one hand-made message ``make(types, header)`` of ``msgtype`` on ``topic`` (the
+    bag's own connection there is left out)."""
+    from rosbags.rosbag2 import StoragePlugin, Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    from rnr.io.bags import _Messages
+
+    m = _Messages()
+    f = _frames(1)[0]
+    ts = get_typestore(Stores.ROS2_HUMBLE)
+    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+        def put(t, typ, msg):
+            c = w.add_connection(t, typ, typestore=ts)
+            w.write(c, f.stamp_ns, ts.serialize_cdr(msg, typ))
+        stamp = f.stamp_ns
+        for t, typ, msg in ((cfg.rgb_topic, "sensor_msgs/msg/Image", m.image(stamp, f.rgb, "rgb8", 0, False)),
+                            (cfg.depth_topic, "sensor_msgs/msg/Image",
+                             m.image(stamp, np.rint(f.depth * 1000).astype(np.uint16), "16UC1", 0, False)),
+                            (cfg.camera_info_topic, "sensor_msgs/msg/CameraInfo", m.camera_info(stamp, K, (16, 12)))):
+            if t != topic:
+                put(t, typ, msg)
+        put(topic, msgtype, make(ts.types, m.header(stamp, "c")))
+    return path
+
+
+def _jpeg(rgb: np.ndarray) -> np.ndarray:
+    import cv2
+
+    return cv2.imencode(".jpg", rgb[..., ::-1])[1].reshape(-1)
+
+
+@pytest.mark.parametrize("fmt, data, message", [
+    ("png", _jpeg(np.zeros((12, 16, 3), np.uint8)), r"compressed format 'png'; only jpeg colour is read"),
+    ("rgb8; theora compressed", _jpeg(np.zeros((12, 16, 3), np.uint8)), "compressed format 'rgb8; theora"),
+    ("jpeg", _jpeg(np.zeros((12, 16, 3), np.uint8))[:-40], r"JPEG is truncated \(no end-of-image marker\)"),
+    ("jpeg", np.zeros(50, np.uint8), r"not a JPEG image \(50 bytes\)"),
+    ("jpeg", _jpeg(np.zeros((10, 16, 3), np.uint8)), "JPEG is 16x10, its CameraInfo says 16x12"),
+])
+def test_a_bad_compressed_colour_message_names_topic_message_and_problem(tmp_path, fmt, data, message):
+    bag = _bag_with(tmp_path / "bad", CFG.rgb_topic, "sensor_msgs/msg/CompressedImage",
+                    lambda T, header: T["sensor_msgs/msg/CompressedImage"](header=header, format=fmt, data=data))
+    with pytest.raises(DataError, match=rf"topic /camera/rgb/image_color message 0: {message}"):
+        read_jackal_bag(bag, CFG, require_odometry=False, require_pose=False)
+
+
+def test_a_topic_of_another_message_type_is_named(tmp_path):
+    def depth_png(T, header):  # what image_transport's compressedDepth plugin publishes
+        return T["sensor_msgs/msg/CompressedImage"](header=header, format="16UC1; compressedDepth",
+                                                    data=np.zeros(8, np.uint8))
+
+    bag = _bag_with(tmp_path / "bad", CFG.depth_topic, "sensor_msgs/msg/CompressedImage", depth_png)
+    with pytest.raises(DataError, match=r"topic /camera/depth/image_raw carries sensor_msgs/msg/CompressedImage; "
+                                        r"expected sensor_msgs/msg/Image"):
+        read_jackal_bag(bag, CFG, require_odometry=False, require_pose=False)
+
+
+def test_a_truncated_bag_with_compressed_colour_names_the_file(tmp_path):
+    write_jackal_bag(tmp_path / "bag", _smooth_frames(), CFG, rgb_encoding="jpeg")
+    mcap = next((tmp_path / "bag").glob("*.mcap"))
+    mcap.write_bytes(mcap.read_bytes()[:-100])
+    with pytest.raises(DataError, match=rf"{mcap.parent}.*(not a readable|damaged)"):
+        read_jackal_bag(tmp_path / "bag", CFG)

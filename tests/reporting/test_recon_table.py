@@ -6,6 +6,8 @@ from rnr.reporting.recon_table import (
     VARIANT_ORDER,
     baseline_markdown,
     map_contribution_markdown,
+    ordinal,
+    plot_recon_samples,
     plot_weight_maps,
     recon_metrics,
     relative_log_weights,
@@ -95,3 +97,45 @@ def test_the_oracle_and_depth_columns_come_from_the_results_and_say_which_frames
     assert "| RNR-Map++ (weight + PE) | +3.50 | +3.50 | 0.170 | 0.170 | 0.100 |" in md
     assert "Full PSNR 17.50 dB / SSIM 0.550 over 120 frames (every 10th frame of each test scene" in md
     assert baseline_markdown(recon_metrics(fake_results(with_lpips=False))) == ""  # results from before the oracle
+
+
+def _samples(n=2, h=6, w=8, depth=True):
+    rng = np.random.default_rng(0)
+    gt = rng.integers(0, 255, (n, h, w, 3), dtype=np.uint8)
+    out = {"frames": np.arange(n), "gt": gt, "pred": gt // 2}
+    if depth:
+        sensor = np.full((n, h, w), 2500, np.uint16)
+        sensor[:, 0] = 0  # the top row has no sensor depth
+        out |= {"oracle": np.zeros_like(gt), "depth": np.full((n, h, w), 1.5, np.float32), "gt_depth": sensor}
+    return out
+
+
+@pytest.mark.parametrize("depth", [True, False])
+def test_the_recon_figure_shows_the_oracle_and_the_rendered_depth_beside_the_sensors(monkeypatch, tmp_path, depth):
+    import rnr.reporting.recon_table as recon_table
+
+    shown = {}
+    monkeypatch.setattr(recon_table, "save_figure", lambda fig, path: shown.update(fig=fig))
+    samples = {"false_false": _samples(depth=depth), "true_true": _samples(depth=depth)}
+    plot_recon_samples(samples, tmp_path / "f.png", {"false_false": "RNR-Map (no weight, no PE)",
+                                                     "true_true": "RNR-Map++ (weight + PE)"})
+    axes = np.array(shown["fig"].axes).reshape(2, -1)
+    titles = [ax.get_title() for ax in axes[0]]
+    if not depth:  # samples written before the depth and the oracle: the colour columns alone
+        assert titles == ["ground truth", "RNR-Map (no weight, no PE)", "RNR-Map++ (weight + PE)"]
+        return
+    assert titles == ["ground truth", "oracle: mean colour", "RNR-Map (no weight, no PE)", "RNR-Map++ (weight + PE)",
+                      "sensor depth", "depth, RNR-Map", "depth, RNR-Map++"]
+    sensor = axes[1, 4].get_images()[0]
+    shown_depth = np.ma.filled(sensor.get_array(), np.nan)  # matplotlib masks the NaN (drawn grey)
+    assert np.isnan(shown_depth[0]).all() and shown_depth[1, 0] == pytest.approx(2.5)
+    assert sensor.get_clim() == axes[1, 5].get_images()[0].get_clim() == (0.0, 2.5)  # one depth scale per row
+
+
+def test_a_real_scenes_table_one_has_the_same_columns_without_the_papers_numbers():
+    metrics = recon_metrics(fake_results(with_lpips=False))
+    ours, theirs = table_markdown(metrics, paper=False).splitlines(), table_markdown(metrics).splitlines()
+    assert ours[:2] == theirs[:2] and all(line.count("|") == 9 for line in ours[:6])
+    assert "(" not in "".join(ours[2:6]) and "paper" not in table_markdown(metrics, paper=False)
+    assert [ordinal(n) for n in (1, 2, 3, 4, 6, 11, 12, 13, 21, 22, 101, 112)] == [
+        "1st", "2nd", "3rd", "4th", "6th", "11th", "12th", "13th", "21st", "22nd", "101st", "112th"]

@@ -16,6 +16,7 @@ from rnr.reporting.reading import targets
 from rnr.reporting.recon_table import VARIANT_ORDER, recon_metrics
 from rnr.reporting.report import INPUTS, RunInfo, collect, load_inputs, render_from_metrics, write_report
 from stages.report import render
+from tests.real_scenes import real_json
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -75,6 +76,17 @@ def replay_json():
     return {"replay": {"laboratory": env(0.97), "corridor": env(0.9)}, "seconds": 126.0}
 
 
+def real_bag_json(rr_pp_pf=0.93):
+    def row(e_dist, rr):
+        return {"e_dist": e_dist, "e_ori": 8.5, "rr": rr, "ms": 31.0, "e_dist_median": 0.2, "frames": 261}
+
+    return {"real_bag": {"rnr_map": row(0.9, 0.41), "rnr_map_pf": row(0.35, 0.88), "rnr_map_pp": row(0.7, 0.55),
+                         "rnr_map_pp_pf": row(0.21, rr_pp_pf)},
+            "log": {"bag": "data/real_bag", "frames": 373, "mapping_frames": 112, "map_frames": 11,
+                    "localized_frames": 261, "gravity": {"mode": "auto", "up": [0.0, 1.0, 0.0]},
+                    "odometry_alone": {"e_dist": 0.62, "rr": 0.45, "end_error_m": 1.2}}}
+
+
 def manifest_json():
     scene = {"name": "synth_test_000", "frames": list(range(198)), "dropped": {"invalid_pose": [67, 139]}}
     return {"splits": {"train": {"source": "synthetic", "scenes": [dict(scene, name="synth_train_000")]},
@@ -84,7 +96,8 @@ def manifest_json():
 def write_inputs(root: Path, **overrides) -> Path:
     files = {"reports/recon.json": recon_json(), "reports/localization.json": localization_json(),
              "reports/navigation.json": navigation_json(), "reports/bench.json": bench_json(),
-             "reports/replay.json": replay_json(), "data/prepared/manifest.json": manifest_json(),
+             "reports/replay.json": replay_json(), "reports/real_bag.json": real_bag_json(),
+             "data/prepared/manifest.json": manifest_json(),
              "reports/stages/prepare_data.json": {"seconds": 320.5, "train": {"scenes": 24}},
              "reports/stages/train_autoencoder_true_true.json": {"seconds": 397.4, "steps": 600},
              "reports/stages/eval_recon_true_true.json": {"lpips_available": False, "lpips_reason": "no lpips"}}
@@ -191,6 +204,7 @@ def test_claims_are_unknown_not_met_when_a_number_is_missing():
                                          ("reports/navigation.json", "navigate"), ("reports/bench.json", "bench"),
                                          ("reports/recon.json", "recon_report"),
                                          ("reports/replay.json", "replay_jackal"),
+                                         ("reports/real_bag.json", "replay_real_bag"),
                                          ("data/prepared/manifest.json", "prepare_data")])
 def test_a_missing_input_names_the_file_and_its_stage(tmp_path, name, stage):
     write_inputs(tmp_path)
@@ -211,7 +225,7 @@ def test_the_stage_exits_2_and_names_the_missing_file(tmp_path):
 
 
 def test_the_stage_reports_the_profile_the_overrides_and_the_machine(tmp_path):
-    write_inputs(tmp_path)
+    write_inputs(tmp_path, **{f"reports/real/{r.scene}.json": real_json(r.scene) for r in Config().data.real})
     params = to_dict(Config())
     params["weight"] = False
     (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
@@ -226,6 +240,7 @@ def test_the_stage_reports_the_profile_the_overrides_and_the_machine(tmp_path):
     assert "Weight ✗, PE ✓" in readme and "torch " in readme and "logical cores" in readme
     assert json.loads((tmp_path / "reports/metrics.json").read_text())["headline"]["recon_full_psnr"] == \
         pytest.approx(18.8)
+    assert "## Real scenes: Tables I and II" in readme and "### `hololens_office`" in readme  # data.real's scenes
 
 
 @pytest.mark.parametrize("name, data, message", [
@@ -505,7 +520,9 @@ def test_metrics_json_holds_the_headline_numbers_only_under_the_details_keys(tmp
     assert groups["bench"] == {"f_reg_ms", "localization_pf_ms", "loc_nerf_ratio", "optim_ratio"}
     assert groups["replay"] == {f"{e}.{t}.rr" for e in ("laboratory", "corridor")
                                 for t in ("localization_pf", "localization_correlation", "localization_nav")}
-    assert set(groups) == {"headline", "recon", "localization", "navigation", "bench", "replay"}
+    assert groups["real_bag"] == {f"{m}.{k}" for m in ("rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf")
+                                  for k in ("rr", "e_dist", "e_ori")}
+    assert set(groups) == {"headline", "recon", "localization", "navigation", "bench", "replay", "real_bag"}
 
 
 def _dvc_stages():
@@ -518,9 +535,15 @@ def _expand(name, stage):
         return [(f"{name}_{str(w).lower()}_{str(p).lower()}", {"${item.weight}": str(w).lower(),
                                                              "${item.pe}": str(p).lower()})
                 for w in stage["matrix"]["weight"] for p in stage["matrix"]["pe"]]
+    if "foreach" in stage and stage["foreach"] == "${data.real}":  # one stage per real scene, named as a group
+        return [(name, {"${item.root}": real["root"], "${item.scene}": real["scene"]}) for real in _real_scenes()]
     if "foreach" in stage:
         return [(f"{name}_{key}", {"${key}": key}) for key in stage["foreach"]]
     return [(name, {})]
+
+
+def _real_scenes():
+    return yaml.safe_load((REPO / "params.yaml").read_text())["data"]["real"]
 
 
 def _declared(kind):
@@ -547,12 +570,13 @@ def test_dvc_yaml_declares_the_headline_as_its_only_metrics_and_every_report_jso
 
 
 def test_the_pipeline_stages_and_figures_the_report_knows_are_dvc_yamls():
+    from rnr.reporting.real_table import real_figure_captions
     from rnr.reporting.report import PIPELINE_STAGES, figure_captions
 
-    names = [item for name, stage in _dvc_stages().items() for item, _ in _expand(name, stage)]
+    names = dict.fromkeys(item for name, stage in _dvc_stages().items() for item, _ in _expand(name, stage))
     assert sorted(PIPELINE_STAGES) == sorted(names)
     pngs = {Path(p).stem for p in _declared("plots") if p.startswith("reports/figures/") and p.endswith(".png")}
-    assert set(figure_captions()) == pngs
+    assert set(figure_captions()) | set(real_figure_captions([r["scene"] for r in _real_scenes()])) == pngs
 
 
 # --------------------------------------------------------------------------- the README
@@ -576,7 +600,8 @@ def test_stage_times_list_every_stage_that_reports_one_and_name_those_that_do_no
     assert ("Stages that report no time: `check_params`, `resize`, `train_autoencoder_false_false`, "
             "`train_autoencoder_true_false`, "
             "`train_autoencoder_false_true`, `build_maps_*`, `eval_recon_*`, `recon_report`, "
-            "`train_localizer_rnr_map` (and this report stage).") in times
+            "`train_localizer_rnr_map`, `eval_real`, `record_real_bag`, `replay_real_bag` (and this report stage).") \
+        in times
     assert report.metrics["stages"]["navigate"] == {"seconds": 1410.5}
 
 

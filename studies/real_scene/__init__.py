@@ -1,2 +1,0 @@
-"""Table I and Table II's methods on the real RGB-D fixture scene (``studies/real_scene/dvc.yaml``,
-``studies/README.md``)."""
