@@ -379,6 +379,7 @@ stages:
       - rnr/data/__init__.py
       - rnr/data/store.py
       - rnr/evaluation/__init__.py
+      - rnr/evaluation/common_frames.py
       - rnr/evaluation/error_breakdown.py
       - rnr/evaluation/localization.py
       - rnr/evaluation/localization_suite.py
@@ -471,6 +472,7 @@ stages:
         - rnr/reporting/__init__.py
         - rnr/reporting/figures.py
         - rnr/reporting/inputs.py
+        - rnr/reporting/localization_common.py
         - rnr/reporting/localization_figures.py
         - rnr/reporting/localization_table.py
         - rnr/reporting/real_table.py
@@ -735,6 +737,8 @@ stages:
       - rnr/data/synthetic.py
       - rnr/data/synthetic_geometry.py
       - rnr/data/textures.py
+      - rnr/evaluation/__init__.py
+      - rnr/evaluation/localization.py
       - rnr/inference
       - rnr/io
       - rnr/localization
@@ -750,6 +754,7 @@ stages:
       - rnr/navigation/episodes.py
       - rnr/navigation/goal_check.py
       - rnr/navigation/keyframes.py
+      - rnr/navigation/map_centre.py
       - rnr/navigation/methods.py
       - rnr/navigation/navigation_figures.py
       - rnr/navigation/navigation_suite.py
@@ -758,6 +763,7 @@ stages:
       - rnr/navigation/planner.py
       - rnr/navigation/replay_figures.py
       - rnr/navigation/sim.py
+      - rnr/navigation/tuning.py
       - rnr/rendering
       - rnr/reporting/__init__.py
       - rnr/reporting/figures.py
@@ -877,6 +883,7 @@ stages:
       - rnr/reporting/environment.py
       - rnr/reporting/figures.py
       - rnr/reporting/inputs.py
+      - rnr/reporting/localization_common.py
       - rnr/reporting/localization_table.py
       - rnr/reporting/navigation_table.py
       - rnr/reporting/reading.py

@@ -8,9 +8,10 @@ started from its correlation estimate of the first frame) and ``rnr_map_pp_pf_cl
 ``rnr_map_pp_pf``'s own filter read out as its heaviest cluster after every step of the same pass,
 ``ParticleFilter.estimate("cluster")``) are run beside them, and ``map_centre``, the trivial baseline that
 uses no image (every frame at the centre of the proposed map's observed cells; no heading: its e_ori is None).
-The rendering baselines run on the first ``localization.baseline_max_frames`` frames of a scene only, so
-:func:`assemble` also summarises every method on exactly those frames. Per scene there is a kidnapping run of
-the proposed filter (teleport half way, odometry does not see the jump).
+The rendering baselines run on the first ``eval_localization.baseline_max_frames`` frames of a scene only, so
+:func:`assemble` also summarises every method on the frames every method ran on
+(:mod:`rnr.evaluation.common_frames`). Per scene there is a kidnapping run of the proposed filter (teleport half
+way, odometry does not see the jump).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import numpy as np
 from rnr.baselines import LocNerf, OptimTracking, RenderMap
 from rnr.config import Config
 from rnr.data.store import SceneFrames
+from rnr.evaluation.common_frames import common_frames_block
 from rnr.evaluation.error_breakdown import method_breakdowns
 from rnr.evaluation.localization import (
     CORRELATION_METHODS,
@@ -142,23 +144,22 @@ def kidnapping(cfg: Config, scene: SceneFrames, index: int, frames: np.ndarray, 
 
 
 def assemble(cfg: Config, results: list[SceneResult]) -> dict[str, Any]:
-    """``reports/localization.json`` of a run: Table II (``localization.<method>``), the same numbers on the
-    baselines' frames, per scene, kidnapping, how the failures are wrong in heading, RNR-Map++ against RNR-Map
-    frame by frame, where each method's error comes from (``error_breakdown``), and what was run (timings
-    excepted)."""
+    """``reports/localization.json`` of a run: Table II (``localization.<method>``, each method on every frame it
+    ran on), every method on the frames every method ran on (``common_frames``), per scene, kidnapping, how the
+    failures are wrong in heading, RNR-Map++ against RNR-Map frame by frame, where each method's error comes from
+    (``error_breakdown``), and what was run (timings excepted)."""
     lc, ev = cfg.localizer, cfg.eval_localization
     pooled = {m: [r for res in results for r in res.records[m]] for m in ALL_METHODS}
-    on_baseline_frames = {m: [r for res in results for r in res.records[m][:res.baseline_frames]]
-                          for m in ALL_METHODS}
     table = {m: summarise(pooled[m], ev.success_m) for m in ALL_METHODS}
-    same = {m: summarise(on_baseline_frames[m], ev.success_m) for m in ALL_METHODS}
+    common = common_frames_block({res.name: res.records for res in results}, ALL_METHODS, ev.success_m,
+                                 ev.frame_stride)
     per_scene = {res.name: {m: summarise(res.records[m], ev.success_m) for m in ALL_METHODS} for res in results}
     kidnap = {res.name: res.kidnap for res in results}
     recov = [v["recovery_frames"] for v in kidnap.values()]
     out = {"localization": {m: {k: table[m][k] for k in ("e_dist", "e_ori", "rr", "ms")}
                             for m in (*METHODS, CLUSTER_READ_OUT, MAP_CENTRE)},
            "extra": {"rnr_map_optim": table["rnr_map_optim"]},
-           "details": table, "same_frames_as_baselines": same, "per_scene": per_scene,
+           "details": table, "common_frames": common, "per_scene": per_scene,
            "kidnapping": {"scenes": kidnap, "recovered": sum(r is not None for r in recov),
                           "max_recovery_frames": max((r for r in recov if r is not None), default=None)},
            "frames": {"stride": ev.frame_stride, "per_method": {m: table[m]["frames"] for m in table},

@@ -12,14 +12,17 @@ from typing import Any
 
 from rnr.errors import DataError
 from rnr.reporting.inputs import fmt, hz, mapping, number, numeric_extras, section
+from rnr.reporting.localization_common import COMMON_ONLY, common_caption, grouped, partial
 
 METHODS = ("loc_nerf", "rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf")  # the paper's row order
 OPTIONAL_METHODS = ("rnr_map_pp_pf_cluster", "map_centre")  # beyond the paper: a row when localization.json has it
 METHOD_LABELS = {"loc_nerf": "Loc-NeRF", "rnr_map": "RNR-Map", "rnr_map_pf": "RNR-Map w/ PF",
                  "rnr_map_pp": "RNR-Map++", "rnr_map_pp_pf": "RNR-Map++ w/ PF",
                  "rnr_map_pp_pf_cluster": "RNR-Map++ w/ PF, cluster read-out (beyond the paper)",
-                 "map_centre": "Map centre (no image; trivial baseline)"}
-LATEX_LABELS = METHOD_LABELS | {"rnr_map_pp_pf_cluster": "RNR-Map++ w/ PF (cluster)", "map_centre": "Map centre"}
+                 "map_centre": "Map centre (no image; trivial baseline)",
+                 "rnr_map_optim": "RNR-Map w/ Optim. (Table III's baseline)"}
+LATEX_LABELS = METHOD_LABELS | {"rnr_map_pp_pf_cluster": "RNR-Map++ w/ PF (cluster)", "map_centre": "Map centre",
+                                "rnr_map_optim": "RNR-Map w/ Optim."}
 KEYS = ("e_dist", "e_ori", "rr", "ms")
 # Table II of the paper (ScanNet test scenes): e_dist [m], e_ori [deg], RR [fraction], time [ms];
 # the paper quotes times only for RNR-Map++ w/ PF (33.8 ms) and Loc-NeRF (2340 ms), in its text.
@@ -198,46 +201,105 @@ def shown_methods(loc: dict[str, Any]) -> list[str]:
     return [m for m in (*METHODS, *OPTIONAL_METHODS) if m in loc]
 
 
-def _cell(value: float | None, paper: float | None, digits: int, scale: float = 1.0) -> str:
-    return f"{fmt(value, digits, scale)} ({fmt(paper, digits, scale) if paper is not None else '–'})"
+def table_rows(loc: dict[str, Any], common: dict[str, Any] | None = None) -> list[str]:
+    """Table II's rows: :func:`shown_methods`, and after Loc-NeRF those of the common frames only (RNR-Map w/
+    Optim.)."""
+    rows = shown_methods(loc)
+    extra = [m for m in COMMON_ONLY if common is not None and m in common["methods"] and m not in loc]
+    at = rows.index("loc_nerf") + 1
+    return rows[:at] + extra + rows[at:]
 
 
-def localization_markdown(loc: dict[str, Any], notes: dict[str, str] | None = None) -> str:
-    """Table II in Markdown, each cell 'ours (paper)'; a time column and its rate in Hz."""
-    rows = ["| Method | e_dist (m) ↓ | e_ori (°) ↓ | RR (%) ↑ | time (ms) ↓ | rate (Hz) ↑ |",
-            "|:--|--:|--:|--:|--:|--:|"]
-    for method in shown_methods(loc):
-        r, p = loc[method], PAPER_TABLE_II.get(method, dict.fromkeys(KEYS))
+def _cell(value: float | None, paper: float | None, digits: int, scale: float = 1.0, empty: str = "n/a") -> str:
+    ours = empty if value is None else fmt(value, digits, scale)
+    return f"{ours} ({fmt(paper, digits, scale) if paper is not None else '–'})"
+
+
+def _ours(method: str, loc: dict[str, Any], common: dict[str, Any] | None) -> dict[str, float | None]:
+    """The full-sequence numbers of a row: None where it ran on fewer frames (its time is kept: a per-frame
+    cost)."""
+    r = loc[method] if method in loc else common["methods"][method]
+    if partial(common, method):
+        return dict.fromkeys(KEYS) | {"ms": r["ms"]}
+    return {k: r[k] for k in KEYS}
+
+
+def localization_markdown(loc: dict[str, Any], notes: dict[str, str] | None = None,
+                          common: dict[str, Any] | None = None) -> str:
+    """Table II in Markdown, each cell 'ours (paper)'; a time column and its rate in Hz; with ``common``
+    (:func:`rnr.reporting.localization_common.common_frames_metrics`), a column group of every row on the frames
+    every method ran on, the full-sequence cells of the rows that ran on fewer frames left empty (–)."""
+    split = grouped(common)
+    first = f"full sequences ({common['sequence_frames']} frames): " if split else ""
+    header = f"| Method | {first}e_dist (m) ↓ | e_ori (°) ↓ | RR (%) ↑ | time (ms) ↓ | rate (Hz) ↑ |"
+    rule = "|:--|--:|--:|--:|--:|--:|"
+    if split:
+        header += f" on the {common['frames']} frames every method ran on: e_dist (m) ↓ | e_ori (°) ↓ | RR (%) ↑ |"
+        rule += "--:|--:|--:|"
+    rows = [header, rule]
+    for method in table_rows(loc, common):
+        r, p = _ours(method, loc, common), PAPER_TABLE_II.get(method, dict.fromkeys(KEYS))
         label = METHOD_LABELS[method] + (" ¹" if notes and method in notes else "")
         rate, paper_rate = hz(r["ms"]), hz(p["ms"])
-        rows.append(f"| {label} | {_cell(r['e_dist'], p['e_dist'], 3)} | {_cell(r['e_ori'], p['e_ori'], 3)} | "
-                    f"{_cell(r['rr'], p['rr'], 1, 100.0)} | {_cell(r['ms'], p['ms'], 1)} | "
-                    f"{_cell(rate, paper_rate, 2)} |")
-    text = "\n".join(rows) + "\n\nEach cell: ours (the paper's, ScanNet test scenes; – where the paper gives none).\n"
+        empty = "–" if partial(common, method) else "n/a"
+        line = (f"| {label} | {_cell(r['e_dist'], p['e_dist'], 3, empty=empty)} | "
+                f"{_cell(r['e_ori'], p['e_ori'], 3, empty=empty)} | {_cell(r['rr'], p['rr'], 1, 100.0, empty)} | "
+                f"{_cell(r['ms'], p['ms'], 1)} | {_cell(rate, paper_rate, 2)} |")
+        if split:
+            c = common["methods"][method]
+            line += f" {fmt(c['e_dist'], 3)} | {fmt(c['e_ori'], 3)} | {fmt(c['rr'], 1, 100.0)} |"
+        rows.append(line)
+    cells = "Each full-sequence cell" if split else "Each cell"
+    text = "\n".join(rows) + (f"\n\n{cells}: ours (the paper's, ScanNet test scenes; – where the paper gives "
+                              f"none){'; each cell on the common frames: ours' if split else ''}.\n")
+    if common is not None:
+        text += common_caption(common)
     for method, note in (notes or {}).items():
         text += f"¹ {METHOD_LABELS[method]}: {note}\n"
     return text
 
 
-def localization_latex(loc: dict[str, Any]) -> str:
-    """Table II as a booktabs tabular in the paper's layout (ours; best of each column in bold)."""
-    lower = {"e_dist": True, "e_ori": True, "rr": False, "ms": True}
-    best = {}
-    for k in KEYS:
-        values = [loc[m][k] for m in shown_methods(loc) if loc[m][k] is not None]
-        best[k] = (min if lower[k] else max)(values) if values else None
-    lines = [r"\begin{tabular}{l|cccc}", r"\toprule",
-             r"\textbf{Method} & $\boldsymbol{e_{dist}(m)}$ $\downarrow$ & "
-             r"$\boldsymbol{e_{ori}(^{\circ})}$ $\downarrow$ & \textbf{RR(\%)} $\uparrow$ & "
-             r"\textbf{Time(ms)} $\downarrow$ \\", r"\midrule"]
-    for method in shown_methods(loc):
+_COLUMNS = (("e_dist", 3, 1.0, True), ("e_ori", 3, 1.0, True), ("rr", 1, 100.0, False), ("ms", 1, 1.0, True))
+"""Table II's columns: key, decimals, scale, lower is better."""
+
+
+def _bold_best(values: dict[str, float | None], lower: bool, digits: int, scale: float,
+               empty: dict[str, str]) -> dict[str, str]:
+    """Each row's cell of one column, the best in bold (``empty[row]`` where a row has none)."""
+    known = [v for v in values.values() if v is not None]
+    best = ((min if lower else max)(known)) if known else None
+    return {m: empty[m] if v is None else (rf"\textbf{{{fmt(v, digits, scale)}}}" if v == best else
+                                           fmt(v, digits, scale)) for m, v in values.items()}
+
+
+def localization_latex(loc: dict[str, Any], common: dict[str, Any] | None = None) -> str:
+    """Table II as a booktabs tabular in the paper's layout (ours; best of each column in bold); with
+    ``common``, a column group of every row on the frames every method ran on."""
+    split = grouped(common)
+    rows = table_rows(loc, common)
+    full = {m: _ours(m, loc, common) for m in rows}
+    empty = {m: "--" if partial(common, m) else "n/a" for m in rows}
+    cells = {m: [] for m in rows}
+    for k, digits, scale, lower in _COLUMNS:
+        for m, text in _bold_best({m: full[m][k] for m in rows}, lower, digits, scale, empty).items():
+            cells[m].append(text)
+    head = (r"\textbf{Method} & $\boldsymbol{e_{dist}(m)}$ $\downarrow$ & "
+            r"$\boldsymbol{e_{ori}(^{\circ})}$ $\downarrow$ & \textbf{RR(\%)} $\uparrow$ & "
+            r"\textbf{Time(ms)} $\downarrow$")
+    lines = [r"\begin{tabular}{l|cccc" + ("|ccc}" if split else "}"), r"\toprule"]
+    if split:
+        for k, digits, scale, lower in _COLUMNS[:3]:
+            values = {m: common["methods"][m][k] for m in rows}
+            for m, text in _bold_best(values, lower, digits, scale, dict.fromkeys(rows, "n/a")).items():
+                cells[m].append(text)
+        lines.append(rf" & \multicolumn{{4}}{{c|}}{{Full sequences ({common['sequence_frames']} frames)}} & "
+                     rf"\multicolumn{{3}}{{c}}{{The {common['frames']} frames every method ran on}} \\")
+        head += (r" & $\boldsymbol{e_{dist}(m)}$ $\downarrow$ & $\boldsymbol{e_{ori}(^{\circ})}$ $\downarrow$ & "
+                 r"\textbf{RR(\%)} $\uparrow$")
+    lines += [head + r" \\", r"\midrule"]
+    for method in rows:
         if method in ("rnr_map", "rnr_map_pp", *OPTIONAL_METHODS):
             lines.append(r"\midrule")
-        cells = []
-        for k, digits, scale in (("e_dist", 3, 1.0), ("e_ori", 3, 1.0), ("rr", 1, 100.0), ("ms", 1, 1.0)):
-            v = loc[method][k]
-            text = fmt(v, digits, scale)
-            cells.append(rf"\textbf{{{text}}}" if v is not None and v == best[k] else text)
-        lines.append(f"{LATEX_LABELS[method]} & " + " & ".join(cells) + r" \\")
+        lines.append(f"{LATEX_LABELS[method]} & " + " & ".join(cells[method]) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}"]
     return "\n".join(lines) + "\n"

@@ -1,7 +1,10 @@
 """Table III (image-goal navigation): checked metrics, Markdown and LaTeX in the paper's layout.
 
 Per method and environment the successes ``k`` of ``n`` episodes and ``success = k / n``; the
-``total`` pools both environments; ``loc_ms`` is the median localization time per step [ms].
+``total`` pools both environments; ``loc_ms`` is the median localization time per step [ms].  The optional
+``map_centre`` row scores the same episodes for an agent that ignores the goal image
+(:mod:`rnr.navigation.map_centre`); the optional ``goal_check_tuning`` block of ``navigation.json``
+(:mod:`rnr.navigation.tuning`) says which episodes the goal check's thresholds were chosen on.
 """
 
 from __future__ import annotations
@@ -13,9 +16,10 @@ from rnr.errors import DataError
 from rnr.reporting.inputs import fmt, hz, mapping, number, numeric_extras, section
 
 METHODS = ("rnr_map_optim", "rnr_nav")  # the paper's row order
-OPTIONAL_METHODS = ("rnr_nav_check",)  # beyond the paper: a row when navigation.json has it
+OPTIONAL_METHODS = ("rnr_nav_check", "map_centre")  # beyond the paper: a row when navigation.json has it
 METHOD_LABELS = {"rnr_map_optim": "RNR-Map w/ Optim.", "rnr_nav": "RNR-Nav (ours)",
-                 "rnr_nav_check": "RNR-Nav + goal check (beyond the paper)"}
+                 "rnr_nav_check": "RNR-Nav + goal check (beyond the paper)",
+                 "map_centre": "Map centre's landmark (no image; trivial baseline)"}
 ENVIRONMENTS = ("laboratory", "corridor")
 ENV_LABELS = {"laboratory": "Laboratory", "corridor": "Corridor", "total": "Total"}
 # Table III of the paper (real Jackal runs): successes k of n per environment, localization ms
@@ -70,12 +74,52 @@ def navigation_metrics(data: Any, path: Path | str) -> dict[str, Any]:
     return out
 
 
+def tuning_metrics(data: Any, path: Path | str) -> dict[str, Any] | None:
+    """The checked optional ``goal_check_tuning`` block of ``navigation.json`` (None when absent): ``table`` and
+    ``tuned_on`` (each ``{data_seed, episodes: {env: n}}``), ``same_episodes`` and ``record``."""
+    if not isinstance(data, dict) or "goal_check_tuning" not in data:
+        return None
+    block = mapping(data, "goal_check_tuning", path, "navigation.json")
+    out: dict[str, Any] = {}
+    for part in ("table", "tuned_on"):
+        entry = mapping(block, part, path, "goal_check_tuning")
+        where = f"goal_check_tuning.{part}"
+        episodes = mapping(entry, "episodes", path, where)
+        out[part] = {"data_seed": _count(entry, "data_seed", path, where),
+                     "episodes": {env: _count(episodes, env, path, f"{where}.episodes") for env in episodes}}
+    for key, kind in (("same_episodes", bool), ("record", str)):
+        if not isinstance(block.get(key), kind):
+            raise DataError(f"{path}: `goal_check_tuning.{key}` must be a {kind.__name__}")
+        out[key] = block[key]
+    return out
+
+
+def _episode_set(part: dict[str, Any]) -> str:
+    envs = [f"the {ENV_LABELS.get(env, env)}'s {n}" for env, n in part["episodes"].items()]
+    return f"{' and '.join(envs)} episodes of `data_seed` {part['data_seed']}"
+
+
+def tuning_sentence(tuning: dict[str, Any]) -> str:
+    """Which episodes Table III reports and which the goal check's thresholds were chosen on, in words."""
+    table, tuned = tuning["table"], tuning["tuned_on"]
+    total = sum(table["episodes"].values())
+    text = (f"Episodes: Table III reports every ordered landmark pair as start and goal, {_episode_set(table)} "
+            f"({total} per method). The goal check's thresholds and switches (`navigation.goal_check`) were "
+            f"chosen on {_episode_set(tuned)} ({tuning['record']}). ")
+    if tuning["same_episodes"]:
+        return text + (f"These are the same {total} episodes: RNR-Nav + goal check is scored on the episodes it "
+                       "was tuned on, not on held-out ones, so its success rate is optimistic. The paper's rows "
+                       "have no goal check.\n")
+    return text + "Table III's episodes are other ones, held out from that tuning.\n"
+
+
 def _rate(k: int, n: int) -> str:
     return f"{100.0 * k / n:.1f} ({k}/{n})"
 
 
-def navigation_markdown(nav: dict[str, Any]) -> str:
-    """Table III in Markdown: success % (k/n) and localization time, ours beside the paper's."""
+def navigation_markdown(nav: dict[str, Any], tuning: dict[str, Any] | None = None) -> str:
+    """Table III in Markdown: success % (k/n) and localization time, ours beside the paper's; with ``tuning``
+    (:func:`tuning_metrics`), which episodes it reports and which the goal check was tuned on."""
     rows = ["| Method | Environment | Success (%) ↑ | paper | Loc. time (ms) ↓ | paper |", "|:--|:--|--:|--:|--:|--:|"]
     for method in _rows(nav):
         r, p = nav[method], PAPER_TABLE_III.get(method)
@@ -84,7 +128,7 @@ def navigation_markdown(nav: dict[str, Any]) -> str:
             time, paper_time = "", ""
             if i == 0:
                 rate = hz(r["loc_ms"])
-                time = f"{fmt(r['loc_ms'], 1)} ({fmt(rate, 2)} Hz)"
+                time = "–" if method == "map_centre" else f"{fmt(r['loc_ms'], 1)} ({fmt(rate, 2)} Hz)"
                 paper_time = "–" if p is None else f"{p['loc_ms']:.1f} ({hz(p['loc_ms']):.2f} Hz)"
             ours = _rate(r[env]["k"], r[env]["n"])
             if env == "total":
@@ -109,6 +153,14 @@ def navigation_markdown(nav: dict[str, Any]) -> str:
                  "`navigation.goal_check.start_check_every` steps of the first look-around until found) and the "
                  "filter starts there, without particle injection afterwards unless "
                  "`navigation.goal_check.track_recovery`.\n")
+    if "map_centre" in nav:
+        text += ("\nMap centre's landmark (no image; trivial baseline, rnr/navigation/map_centre.py): an agent that "
+                 "ignores the goal image, drives to the landmark nearest the centre of the map's observed cells "
+                 "and stops exactly on it, scored on the same episodes (success: that landmark within "
+                 "`navigation.sim.success_m` of the goal landmark; no drive is simulated, so no collision, step "
+                 "limit or localization error: the most such an agent gets).\n")
+    if tuning is not None:
+        text += "\n" + tuning_sentence(tuning)
     timed = [m for m in _rows(nav) if isinstance(nav[m].get("goal_ms"), float)]
     if timed:
         text += ("\nLocating the goal image (once per episode, median): "
@@ -127,13 +179,14 @@ def navigation_latex(nav: dict[str, Any]) -> str:
              r"\textbf{Loc. Time($\boldsymbol{ms}$)} $\downarrow$ \\ \midrule"]
     labels = {"rnr_map_optim": r"\begin{tabular}[c]{@{}c@{}}RNR-Map\\ w/ Optim.\end{tabular}",
               "rnr_nav": r"\textbf{RNR-Nav (Ours)}",
-              "rnr_nav_check": r"\begin{tabular}[c]{@{}c@{}}RNR-Nav\\ + goal check\end{tabular}"}
+              "rnr_nav_check": r"\begin{tabular}[c]{@{}c@{}}RNR-Nav\\ + goal check\end{tabular}",
+              "map_centre": r"\begin{tabular}[c]{@{}c@{}}Map centre\\ (no image)\end{tabular}"}
     rows = _rows(nav)
     for j, method in enumerate(rows):
         r = nav[method]
         rate = hz(r["loc_ms"])
-        time = (rf"\multirow{{3}}{{*}}{{\begin{{tabular}}[c]{{@{{}}c@{{}}}}{fmt(r['loc_ms'], 1)} \\ "
-                rf"({fmt(rate, 2)}Hz)\end{{tabular}}}}")
+        time = "--" if r["loc_ms"] is None else (rf"\multirow{{3}}{{*}}{{\begin{{tabular}}[c]{{@{{}}c@{{}}}}"
+                                                rf"{fmt(r['loc_ms'], 1)} \\ ({fmt(rate, 2)}Hz)\end{{tabular}}}}")
         for i, env in enumerate((*ENVIRONMENTS, "total")):
             first = rf"\multirow{{3}}{{*}}{{{labels[method]}}}" if i == 0 else ""
             cell = _rate(r[env]["k"], r[env]["n"])

@@ -117,6 +117,17 @@ def _relative(key: str, claim: str, parts: list[tuple[str, float | None, float]]
     return Target(claim, paper, ours, met, key, why)
 
 
+def compared_rr(metrics: dict[str, Any], a: str, b: str) -> tuple[float | None, float | None, str]:
+    """RR of methods ``a`` and ``b`` on the same frames, and where: on the frames every method ran on when the
+    report has them (``localization_common``; Loc-NeRF runs on fewer frames than the filters), else Table II's."""
+    common = metrics.get("localization_common")
+    if common and a in common["methods"] and b in common["methods"]:
+        return (common["methods"][a]["rr"], common["methods"][b]["rr"],
+                f"on the {common['frames']} frames every method ran on")
+    loc = metrics["localization"]
+    return loc[a]["rr"], loc[b]["rr"], ""
+
+
 def _ratio(slow: float | None, fast: float | None) -> float | None:
     return None if slow is None or not fast else slow / fast
 
@@ -206,11 +217,12 @@ def targets(metrics: dict[str, Any], proposed: str = "true_true") -> list[Target
         rr = loc["rnr_map_pp_pf"]["rr"]
         out.append(Target("RNR-Map++ w/ PF reaches the paper's RR", f"{100 * p['rnr_map_pp_pf']['rr']:.1f} %",
                           _f(rr, 1, " %", 100.0), _reaches(rr, p["rnr_map_pp_pf"]["rr"], 1, 100.0), "rr"))
+        ln_rr, pf_rr, where = compared_rr(metrics, "loc_nerf", "rnr_map_pp_pf")
         out.append(_relative(
-            "loc_nerf_rr", "Loc-NeRF is less robust than RNR-Map++ w/ PF (RR)",
-            [("", _diff(loc["loc_nerf"]["rr"], rr), p["loc_nerf"]["rr"] - p["rnr_map_pp_pf"]["rr"])], _points,
+            "loc_nerf_rr", f"Loc-NeRF is less robust than RNR-Map++ w/ PF (RR{', ' + where if where else ''})",
+            [("", _diff(ln_rr, pf_rr), p["loc_nerf"]["rr"] - p["rnr_map_pp_pf"]["rr"])], _points,
             paper_text=f"{100 * p['loc_nerf']['rr']:.1f} % < {100 * p['rnr_map_pp_pf']['rr']:.1f} %",
-            ours_text=f"{_f(loc['loc_nerf']['rr'], 1, ' %', 100.0)} vs {_f(rr, 1, ' %', 100.0)}"))
+            ours_text=f"{_f(ln_rr, 1, ' %', 100.0)} vs {_f(pf_rr, 1, ' %', 100.0)}"))
         rate = _hz(loc["rnr_map_pp_pf"]["ms"])
         out.append(Target(f"RNR-Map++ w/ PF runs in real time (≥ {REALTIME_HZ:.0f} Hz)",
                           f"{1000 / p['rnr_map_pp_pf']['ms']:.1f} Hz", _f(rate, 1, " Hz"),
@@ -340,8 +352,9 @@ def _accuracy(ours: float, base: float) -> str:
     return "as accurate as" if o == 0 else ("more accurate than" if o < 0 else "less accurate than")
 
 
-def _loc_paragraph(loc: dict[str, Any], bench: dict[str, Any] | None, claims: dict[str, Target]) -> str:
+def _loc_paragraph(metrics: dict[str, Any], claims: dict[str, Target]) -> str:
     p = PAPER_TABLE_II
+    loc, bench = metrics["localization"], metrics.get("bench")
     a, b = loc["rnr_map_pp"], loc["rnr_map_pp_pf"]
     parts = []
     red = _reduction(a["e_dist"], b["e_dist"])
@@ -360,11 +373,14 @@ def _loc_paragraph(loc: dict[str, Any], bench: dict[str, Any] | None, claims: di
                            f"({b['e_dist']:.3f} vs {base:.3f} m; paper: {p['rnr_map_pp_pf']['e_dist']:.3f} vs "
                            f"{p['rnr_map_pf']['e_dist']:.3f} m)", claims.get("pp_e_dist")))
     ln = loc["loc_nerf"]
-    if ln["rr"] is not None and b["rr"] is not None:
-        o = order(ln["rr"], b["rr"], 1, 100.0)
+    ln_rr, pf_rr, frames = compared_rr(metrics, "loc_nerf", "rnr_map_pp_pf")
+    if ln_rr is not None and pf_rr is not None:
+        o = order(ln_rr, pf_rr, 1, 100.0)
         where = {-1: "below", 0: "level with", 1: "above"}[o]
-        parts.append(_with(f"Loc-NeRF reaches RR {100 * ln['rr']:.1f} % (paper: {100 * p['loc_nerf']['rr']:.1f} %), "
-                           f"{where} ours", claims.get("loc_nerf_rr")))
+        lead = f"{frames}, Loc-NeRF" if frames else "Loc-NeRF"
+        ours = f"ours ({100 * pf_rr:.1f} %)" if frames else "ours"
+        parts.append(_with(f"{lead} reaches RR {100 * ln_rr:.1f} % (paper: {100 * p['loc_nerf']['rr']:.1f} %), "
+                           f"{where} {ours}", claims.get("loc_nerf_rr")))
     if b["ms"]:
         rate = 1000 / b["ms"]
         mark = "within" if _reaches(rate, REALTIME_HZ, 1) else "short of"
@@ -415,6 +431,13 @@ def _nav_paragraph(nav: dict[str, Any], claims: dict[str, Target]) -> str:
                       + (f"{ratio:.1f}× faster than" if ratio >= 1 else f"{1 / ratio:.1f}× slower than")
                       + f" optimisation's {base['loc_ms']:.1f} ms (paper: {p['rnr_nav']['loc_ms']:.1f} vs "
                       f"{p['rnr_map_optim']['loc_ms']:.0f} ms, {paper_ratio:.1f}×)", claims.get("nav_speed"))
+    if "map_centre" in nav:
+        mc = nav["map_centre"]["total"]
+        side = {m: {1: "above", 0: "level with", -1: "below"}[order(r["success"], mc["success"], 1, 100.0)]
+                for m, r in (("ours", t), ("optim", bt))}
+        text += (f". An agent that ignores the goal image and stops at the landmark nearest the map's centre would "
+                 f"reach {mc['k']} of {mc['n']} ({100 * mc['success']:.1f} %): RNR-Nav is {side['ours']} it, "
+                 f"RNR-Map w/ Optim. {side['optim']} it")
     if "rnr_nav_check" in nav:
         c = nav["rnr_nav_check"]
         text += (f". Beyond the paper, RNR-Nav + goal check (the goal pose chosen among the heatmap's modes by "
@@ -452,7 +475,7 @@ def reading(metrics: dict[str, Any], proposed: str = "true_true", profile: str =
     if "recon" in metrics:
         paras.append(_recon_paragraph(metrics["recon"], proposed, claims))
     if "localization" in metrics:
-        paras.append(_loc_paragraph(metrics["localization"], metrics.get("bench"), claims))
+        paras.append(_loc_paragraph(metrics, claims))
     if "navigation" in metrics:
         paras.append(_nav_paragraph(metrics["navigation"], claims))
     if "bench" in metrics:

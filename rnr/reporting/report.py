@@ -23,7 +23,10 @@ finite numbers and objects of them are copied into ``details.json``, anything el
      "paired": {"rnr_map_pp_vs_rnr_map" | "rnr_map_pp_pf_vs_rnr_map_pf":  # optional: b against a, frame by
                 {"frames", "rr_a", "rr_b", "only_a", "only_b", "rr_p", "e_dist_diff", "b_closer", "e_dist_p"}},
      "error_breakdown": {"<method>": {"frames", "e_dist", "rr", "failures", "start_up_failures",  # optional:
-                                      "lost_failures", "confident_failures", ...}}}  # where e_dist comes from
+                                      "lost_failures", "confident_failures", ...}},  # where e_dist comes from
+     "common_frames": {"frame_set": "...", "frames", "sequence_frames",  # optional: every method on the frames
+                       "methods": {"<method>": {"e_dist", "e_ori", "rr", "ms", "frames", "frames_run"}}}}
+                                               # every method ran on (rnr.reporting.localization_common)
 
     methods: rnr_map, rnr_map_pf, rnr_map_pp, rnr_map_pp_pf, loc_nerf (``rnr_map_pp`` = the proposed
     model picked by ``weight`` / ``pe``; ``_pf`` = with the particle filter); a value may be null
@@ -36,7 +39,9 @@ finite numbers and objects of them are copied into ``details.json``, anything el
                                  "total": {"k", "n"},     # optional; must equal the sum of the environments
                                  "loc_ms": ms}}}          # mean localization time per navigation step
 
-    methods: rnr_nav, rnr_map_optim. A ``success`` given beside k / n must equal k / n.
+    methods: rnr_nav, rnr_map_optim (optional: rnr_nav_check, map_centre). A ``success`` given beside k / n must
+    equal k / n. Optional: ``goal_check_tuning`` (``{"table" | "tuned_on": {"data_seed", "episodes": {env: n}},
+    "same_episodes": bool, "record": "..."}``: which episodes the goal check was tuned on).
 
 ``reports/bench.json`` (stage ``bench``)::
 
@@ -89,7 +94,9 @@ from, and what ``--from-metrics`` reads)::
      "localization_failures": {method: {frames, failures, near_0, near_90, near_180, residual_deg}},
      "localization_paired": {pair: {frames, rr_a, rr_b, only_a, only_b, rr_p, e_dist_diff, b_closer, e_dist_p}},
      "localization_breakdown": {method: {frames, failures, start_up_failures, lost_failures, ...}},
+     "localization_common": {frame_set, frames, sequence_frames, methods: {method: {e_dist, e_ori, rr, ms, ...}}},
      "navigation": {method: {laboratory|corridor|total: {success, k, n}, loc_ms}},
+     "navigation_tuning": {table, tuned_on, same_episodes, record},
      "bench": {...}, "replay": {env: {track: {e_dist, e_ori, rr, ms}, occupancy: {...}}},
      "real_bag": {method: {e_dist, e_ori, rr, ms, frames}, log: {...}},
      "stages": {name: {"seconds": s}}}
@@ -107,6 +114,7 @@ from rnr.errors import DataError
 from rnr.io.atomic import atomic_write_json, atomic_write_text
 from rnr.reporting.bench_table import bench_latex, bench_markdown, bench_metrics
 from rnr.reporting.inputs import mapping, number, read_json, section
+from rnr.reporting.localization_common import common_frames_metrics
 from rnr.reporting.localization_table import KEYS as LOC_KEYS
 from rnr.reporting.localization_table import METHOD_LABELS as LOC_LABELS
 from rnr.reporting.localization_table import (
@@ -122,7 +130,7 @@ from rnr.reporting.localization_table import (
     shown_methods,
 )
 from rnr.reporting.navigation_table import ENVIRONMENTS as NAV_ENVIRONMENTS
-from rnr.reporting.navigation_table import navigation_latex, navigation_markdown, navigation_metrics
+from rnr.reporting.navigation_table import navigation_latex, navigation_markdown, navigation_metrics, tuning_metrics
 from rnr.reporting.reading import reading, targets, targets_markdown
 from rnr.reporting.real_bag_table import HEADLINE_KEYS as REAL_BAG_KEYS
 from rnr.reporting.real_bag_table import METHODS as REAL_BAG_METHODS
@@ -294,7 +302,7 @@ def headline_metrics(metrics: dict[str, Any]) -> dict[str, Any]:
     out["localization"] = {m: {k: loc[m][k] for k in LOC_KEYS if loc[m][k] is not None or m != "map_centre"}
                            for m in shown_methods(loc)}  # map_centre: no heading, no time
     out["navigation"] = {m: {**{e: {"success": row[e]["success"]} for e in (*NAV_ENVIRONMENTS, "total")},
-                             "loc_ms": row["loc_ms"]}
+                             **({} if m == "map_centre" else {"loc_ms": row["loc_ms"]})}  # map_centre: no time
                          for m, row in metrics["navigation"].items() if isinstance(row, dict) and "total" in row}
     out["bench"] = {k: metrics["bench"][k] for k in HEADLINE_BENCH}
     if "replay" in metrics:
@@ -334,6 +342,12 @@ def collect(raw: dict[str, Any], proposed: str, paths: dict[str, str] | None = N
     breakdown = error_breakdown_metrics(raw["localization"], paths["localization"])
     if breakdown:
         metrics["localization_breakdown"] = breakdown
+    common = common_frames_metrics(raw["localization"], paths["localization"], shown_methods(loc))
+    if common:
+        metrics["localization_common"] = common
+    tuning = tuning_metrics(raw["navigation"], paths["navigation"])
+    if tuning:
+        metrics["navigation_tuning"] = tuning
     if raw.get("replay") is not None:
         metrics["replay"] = replay_metrics(raw["replay"], paths.get("replay", INPUTS["replay"][0]))
     if raw.get("real_bag") is not None:
@@ -466,14 +480,15 @@ def render_readme(report: Report, info: RunInfo) -> str:
         if all("map_gain_db" in m["recon"][t]["full"] for t in VARIANT_ORDER) else "",
         *(("Against each frame's mean colour (the oracle) and the sensor's depth:\n",
            baseline_markdown({"recon": m["recon"]})) if "oracle" in m["recon"] else ()),
-        "## Table II: localization\n", localization_markdown(m["localization"], report.loc_notes),
+        "## Table II: localization\n",
+        localization_markdown(m["localization"], report.loc_notes, m.get("localization_common")),
         *(("How the failed frames are wrong:\n", failure_headings_markdown(m["localization_failures"]))
           if "localization_failures" in m else ()),
         *(("RNR-Map++ against RNR-Map, frame by frame:\n", paired_markdown(m["localization_paired"]))
           if "localization_paired" in m else ()),
         *(("Where the distance error comes from:\n", error_breakdown_markdown(m["localization_breakdown"]))
           if "localization_breakdown" in m else ()),
-        "## Table III: navigation\n", navigation_markdown(m["navigation"]),
+        "## Table III: navigation\n", navigation_markdown(m["navigation"], m.get("navigation_tuning")),
         *(("## Replay of the recorded Jackal drives\n", replay_markdown(m["replay"])) if "replay" in m else ()),
         *(("## A real robot's log (ROS 2 bag)\n", real_bag_markdown(m["real_bag"]))
           if "real_bag" in m else ()),
@@ -493,9 +508,10 @@ def write_report(report: Report, info: RunInfo, out_dir: Path | str) -> list[Pat
     out_dir = Path(out_dir)
     m = report.metrics
     files = {
-        "tables/localization.md": localization_markdown(m["localization"], report.loc_notes),
-        "tables/localization.tex": localization_latex(m["localization"]),
-        "tables/navigation.md": navigation_markdown(m["navigation"]),
+        "tables/localization.md": localization_markdown(m["localization"], report.loc_notes,
+                                                        m.get("localization_common")),
+        "tables/localization.tex": localization_latex(m["localization"], m.get("localization_common")),
+        "tables/navigation.md": navigation_markdown(m["navigation"], m.get("navigation_tuning")),
         "tables/navigation.tex": navigation_latex(m["navigation"]),
         "tables/bench.md": bench_markdown(m["bench"], report.bench_device),
         "tables/bench.tex": bench_latex(m["bench"]),
@@ -544,6 +560,10 @@ def render_from_metrics(metrics: dict[str, Any], out_dir: Path | str, proposed: 
         raw["localization"]["paired"] = metrics["localization_paired"]
     if "localization_breakdown" in metrics:
         raw["localization"]["error_breakdown"] = metrics["localization_breakdown"]
+    if "localization_common" in metrics:
+        raw["localization"]["common_frames"] = metrics["localization_common"]
+    if "navigation_tuning" in metrics:
+        raw["navigation"]["goal_check_tuning"] = metrics["navigation_tuning"]
     if "replay" in metrics:
         raw["replay"] = {"replay": metrics["replay"]}
     if "real" in metrics:

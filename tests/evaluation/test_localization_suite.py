@@ -70,7 +70,7 @@ def test_every_method_runs_on_the_scene_frames_and_the_baselines_on_their_share(
     assert all(np.allclose(r.estimate[:2], centre) and np.isnan(r.estimate[2]) for r in res.records["map_centre"])
 
 
-def test_assembled_table_pools_frames_and_repeats_on_the_baselines_frames(setup):
+def test_assembled_table_pools_frames_and_repeats_every_row_on_the_frames_every_method_ran_on(setup):
     cfg, scenes, models, nets, maps = setup
     results = [evaluate_scene(cfg, s, i, models, maps[i], nets) for i, s in enumerate(scenes)]
     out = assemble(cfg, results)
@@ -78,9 +78,16 @@ def test_assembled_table_pools_frames_and_repeats_on_the_baselines_frames(setup)
         pooled = [r for res in results for r in res.records[m]]
         assert out["localization"][m]["e_dist"] == pytest.approx(np.mean([r.e_dist for r in pooled]))
         assert out["details"][m]["frames"] == len(pooled)
-    base = [r for res in results for r in res.records["rnr_map_pp_pf"][:res.baseline_frames]]
-    assert out["same_frames_as_baselines"]["rnr_map_pp_pf"] == summarise(base, cfg.eval_localization.success_m)
-    assert out["same_frames_as_baselines"]["loc_nerf"]["frames"] == out["details"]["loc_nerf"]["frames"]
+    common = out["common_frames"]
+    assert common["frames"] == sum(res.baseline_frames for res in results) == out["details"]["loc_nerf"]["frames"]
+    assert common["sequence_frames"] == out["details"]["rnr_map_pp_pf"]["frames"]
+    assert common["frame_set"] == ("the first 3 frames of each of the 2 test scenes' evaluation sequences "
+                                   "(frame stride 2)")
+    assert set(common["methods"]) == set(ALL_METHODS)
+    for m in ALL_METHODS:  # every row on the baselines' frames, from its own run over the whole sequence
+        base = [r for res in results for r in res.records[m][:res.baseline_frames]]
+        assert common["methods"][m] == summarise(base, cfg.eval_localization.success_m) | {
+            "frames_run": out["details"][m]["frames"]}
     assert set(out["per_scene"]) == {s.name for s in scenes} and len(out["kidnapping"]["scenes"]) == 2
     pp, pf = out["details"]["rnr_map_pp"]["e_dist"], out["details"]["rnr_map_pp_pf"]["e_dist"]
     assert out["pf_reduction_e_dist"] == pytest.approx((pp - pf) / pp)

@@ -695,3 +695,66 @@ def test_relative_claims_need_the_papers_sign_and_half_its_size():
     assert relative_met(0.3, 69.2, log=True) is False
     assert order(1.6651, 1.6649, 3) == 0 and order(1.6656, 1.6649, 3) == 1 and order(None, 1.0, 3) is None
     assert order(-0.0001, 0.0, 3) == 0 and order(0.97051, 0.971, 1, 100.0) == 0
+
+
+def _with_common_frames():
+    """localization.json as eval_localization writes it now: the map_centre row and the common frames, on which
+    the filter's RR (93.3 %) is below its full-sequence RR (98.2 %) and Loc-NeRF ran on those frames only."""
+    loc = localization_json()
+    loc["localization"]["map_centre"] = {"e_dist": 2.1, "e_ori": None, "rr": 0.05, "ms": None, "note": "no image"}
+
+    def row(e_dist, rr, frames_run=600, e_ori=5.0, ms=30.0):
+        return {"e_dist": e_dist, "e_ori": e_ori, "rr": rr, "ms": ms, "frames": 300, "frames_run": frames_run}
+
+    loc["common_frames"] = {
+        "frame_set": "the first 50 frames of each of the 6 test scenes' evaluation sequences (frame stride 5)",
+        "frames": 300, "sequence_frames": 600,
+        "methods": {"rnr_map": row(0.5, 0.8), "rnr_map_pf": row(0.2, 0.93), "rnr_map_pp": row(0.4, 0.85),
+                    "rnr_map_pp_pf": row(0.19, 0.933), "loc_nerf": row(1.205, 0.517, 300, 38.9, 1873.0),
+                    "rnr_map_optim": row(0.41, 0.78, 300), "map_centre": row(2.2, 0.04, e_ori=None, ms=None)}}
+    nav = navigation_json()
+    nav["navigation"]["map_centre"] = {"laboratory": {"k": 4, "n": 20}, "corridor": {"k": 3, "n": 12},
+                                       "total": {"k": 7, "n": 32}, "loc_ms": None, "goal_ms": None}
+    nav["goal_check_tuning"] = {"table": {"data_seed": 0, "episodes": {"laboratory": 20, "corridor": 12}},
+                                "tuned_on": {"data_seed": 0, "episodes": {"laboratory": 20, "corridor": 12}},
+                                "same_episodes": True, "record": "docs/studies/goal-check-search.md"}
+    return {"reports/localization.json": loc, "reports/navigation.json": nav}
+
+
+def test_every_compared_number_shares_its_frames_and_the_report_says_which_episodes_tuned_the_goal_check(tmp_path):
+    write_inputs(tmp_path, **_with_common_frames())
+    report, readme = build(tmp_path)
+    # Table II: the full sequences beside the frames every method ran on, named in the header and the caption
+    assert "| Method | full sequences (600 frames): e_dist (m) ↓ |" in readme
+    assert "| on the 300 frames every method ran on: e_dist (m) ↓ | e_ori (°) ↓ | RR (%) ↑ |" in readme
+    assert "| RNR-Map++ w/ PF | 0.131 (0.119) | 4.520 (4.117) | 98.2 (97.1) | 28.7 (33.8) | 34.84 (29.59) | 0.190 | " \
+           "5.000 | 93.3 |" in readme
+    assert "| Loc-NeRF ¹ | – (1.472) | – (44.738) | – (44.3) | 1873.0 (2340.0) |" in readme
+    assert "the first 50 frames of each of the 6 test scenes' evaluation sequences (frame stride 5)" in readme
+    # Loc-NeRF's RR is compared with the filter's on the frames both ran on (93.3 %, not 98.2 %)
+    claim = {t.key: t for t in targets(report.metrics)}["loc_nerf_rr"]
+    assert claim.claim == "Loc-NeRF is less robust than RNR-Map++ w/ PF (RR, on the 300 frames every method ran on)"
+    assert claim.ours == "51.7 % vs 93.3 %" and claim.met is True
+    assert "on the 300 frames every method ran on, Loc-NeRF reaches RR 51.7 % (paper: 44.3 %), below ours (93.3 %)" \
+        in readme
+    # Table III: the trivial baseline's row and prose, and which episodes the goal check was tuned on
+    assert "| Map centre's landmark (no image; trivial baseline) | Laboratory | 20.0 (4/20) |" in readme
+    assert ("An agent that ignores the goal image and stops at the landmark nearest the map's centre would reach 7 "
+            "of 32 (21.9 %): RNR-Nav is above it, RNR-Map w/ Optim. above it") in readme
+    nav_section = readme[readme.index("## Table III"):readme.index("## Replay")]
+    assert "These are the same 32 episodes: RNR-Nav + goal check is scored on the episodes it was tuned on" \
+        in nav_section
+    metrics = _flat(json.loads((tmp_path / "reports/metrics.json").read_text()))
+    assert {k for k in metrics if k.startswith("navigation.map_centre")} == {
+        f"navigation.map_centre.{e}.success" for e in ("laboratory", "corridor", "total")}
+    assert metrics["navigation.map_centre.total.success"] == 7 / 32
+    assert not any("common" in k for k in metrics) and len(metrics) <= 80
+    details = json.loads((tmp_path / "reports/details.json").read_text())
+    assert details["localization_common"]["methods"]["rnr_map_pp_pf"]["rr"] == 0.933
+    assert details["navigation_tuning"]["same_episodes"] is True
+    # the details alone give the same tables back
+    out = tmp_path / "again"
+    render_from_metrics(copy.deepcopy(details), out, info=RunInfo(profile="default"))
+    assert json.loads((out / "details.json").read_text()) == details
+    for name in ("localization.tex", "navigation.md", "navigation.tex"):
+        assert (out / "tables" / name).read_text() == (tmp_path / "reports/tables" / name).read_text()
