@@ -86,9 +86,11 @@ def test_the_real_scenes_are_evaluated_and_reported(smoke_project):
     project, _ = smoke_project
     metrics = json.loads((project / "reports/metrics.json").read_text())["real"]
     assert set(metrics) == {"scene_sun3d_studyroom", "hololens_office"}
+    # 24 evenly strided frames each; one of SUN3D's (frame 17) has the -inf pose its README describes and is dropped
+    frames = {"scene_sun3d_studyroom": 23, "hololens_office": 24}
     for scene, m in metrics.items():
         data = json.loads((project / f"reports/real/{scene}.json").read_text())
-        assert data["frames"] == 24 and data["gravity"]["mode"] == "auto"
+        assert data["frames"] == frames[scene] and data["gravity"]["mode"] == "auto"
         assert set(m["localization"]) == {"rnr_map", "rnr_map_pf", "rnr_map_pp", "rnr_map_pp_pf", "map_centre"}
         assert m["recon"]["oracle"]["full"]["psnr"] > 0 and "psnr" in m["recon"]["true_true"]["full"]
         for figure in (f"real_{scene}.png", f"real_{scene}_tracks.png"):
@@ -125,7 +127,7 @@ def test_a_pulled_workspace_without_checkpoints_retrains_nothing(smoke_project):
 
 
 DOWNSTREAM_OF_PROPOSED = {"check_params", "train_localizer@proposed", "eval_localization", "eval_real@0",
-                          "eval_real@1", "replay_jackal", "navigate", "bench", "report"}
+                          "eval_real@1", "replay_jackal", "replay_real_bag", "navigate", "bench", "report"}
 """What `dvc exp run -S weight=false` re-runs: the stages that use the proposed model (bench times its configuration;
 report reads all of params.yaml).  Table I's stages and the rnr_map localizer stay cached."""
 
@@ -189,7 +191,7 @@ def test_an_evaluation_only_key_leaves_every_training_stage_cached(smoke_project
         assert status.returncode == 0, status.stderr
         stale = set(json.loads(status.stdout or "{}"))
         assert stale == {"check_params", "eval_localization", "eval_real@0", "eval_real@1", "replay_jackal",
-                         "report"}, status.stdout
+                         "replay_real_bag", "report"}, status.stdout
     finally:
         params.write_text(original)
     assert json.loads(dvc(project, "status", "--json").stdout or "{}") == {}
