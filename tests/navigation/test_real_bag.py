@@ -20,17 +20,9 @@ from rnr.localization.pose import apply_delta, body_delta
 from rnr.model import RNRMapModel, Variant
 from rnr.navigation.real_bag import dead_reckoning, read_log, replay_log, replay_summary, split_log
 from rnr.navigation.scene_to_bag import record_scene_bag
-from tests.conftest import SHARED
+from tests.real_bag_config import SCENE, tiny_bag_config
 
-SCENE = SHARED / "fixtures" / "hololens_office" / "export" / "hololens_office"
-TINY = {
-    "model": {"map": {"size": 48}, "encoder": {"width": 8, "latent_dim": 4, "pe_bands": 2},
-              "renderer": {"layers": 2, "width": 16, "pe_bands": 2, "samples": 8}},
-    "localizer": {"window": 12, "rotations": 8, "feature_dim": 4, "unet_width": 4, "unet_levels": 1, "head_width": 2},
-    "particle_filter": {"particles": 64},
-    "resize": {"gravity_frames": 20},
-    "real_bag": {"record": {"max_frames": 30}, "replay": {"map_share": 0.6}},  # 18 frames find the floor
-}
+TINY = tiny_bag_config(64, 30, 0.6)
 
 
 @pytest.fixture(scope="module")

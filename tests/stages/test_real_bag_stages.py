@@ -15,17 +15,10 @@ from rnr.config import from_dict
 from rnr.localization.net import LocalizationNet, save_localizer
 from rnr.model import RNRMapModel, Variant, model_path, save_model
 from stages import record_real_bag, replay_real_bag
-from tests.conftest import REPO, SHARED
+from tests.conftest import REPO
+from tests.real_bag_config import SCENE, tiny_bag_config
 
-SCENE = SHARED / "fixtures" / "hololens_office" / "export" / "hololens_office"
-TINY = {
-    "model": {"map": {"size": 48}, "encoder": {"width": 8, "latent_dim": 4, "pe_bands": 2},
-              "renderer": {"layers": 2, "width": 16, "pe_bands": 2, "samples": 8}},
-    "localizer": {"window": 12, "rotations": 8, "feature_dim": 4, "unet_width": 4, "unet_levels": 1, "head_width": 2},
-    "particle_filter": {"particles": 32},
-    "resize": {"gravity_frames": 20},
-    "real_bag": {"record": {"max_frames": 24}, "replay": {"map_share": 0.75}},
-}
+TINY = tiny_bag_config(32, 24, 0.75)
 
 
 def test_record_then_replay_writes_the_bag_the_metrics_and_the_figure(tmp_path):
