@@ -15,7 +15,7 @@ import numpy as np
 
 from rnr.config import Config
 from rnr.data.store import load_split
-from rnr.evaluation.recon import LpipsMetric, build_scene_map, evaluate_scene, mean_colour_image, render_frame
+from rnr.evaluation.recon import LpipsMetric, build_scene_map, evaluate_scene, sample_renders
 from rnr.io.atomic import atomic_write_json
 from rnr.model import Variant, load_model
 from rnr.training.autoencoder import train_autoencoder
@@ -36,11 +36,10 @@ def main(cfg: Config, resized: Path, metrics: Path, figure: Path) -> str:
         model = load_model(Path(tmp) / "model.pt", cfg.model, variant)
     gmap, stats = build_scene_map(model, scene, cfg)
     result = evaluate_scene(model, gmap, scene, cfg, LpipsMetric(False))
-    examples = []
-    for i in (0, len(scene) // 2, int(np.asarray(scene.map_frames)[1])):
-        pred, depth = render_frame(model, gmap, scene, i)
-        examples.append({"label": f"frame {i}", "gt": scene.rgb[i], "flat": mean_colour_image(scene.rgb[i]),
-                         "pred": pred, "sensor_depth": scene.depth[i] / 1000.0, "pred_depth": depth})
+    shown = sample_renders(model, gmap, scene, np.array([0, len(scene) // 2, int(np.asarray(scene.map_frames)[1])]))
+    examples = [{"label": f"frame {i}", "gt": shown["gt"][k], "flat": shown["oracle"][k], "pred": shown["pred"][k],
+                 "sensor_depth": shown["gt_depth"][k] / 1000.0, "pred_depth": shown["depth"][k]}
+                for k, i in enumerate(shown["frames"])]
     out = {"scene": scene.name, "variant": variant.tag, "steps": steps, "seconds": summary["seconds"],
            "final_batch_psnr": summary["final_psnr"], "seen": result["seen"], "full": result["full"], "map": stats,
            "history": summary["history"]}

@@ -19,11 +19,15 @@ from rnr.model import RNRMapModel, Variant
 from tests.reliability.tiny_project import TINY_PARAMS, tiny_frames
 
 
-def test_build_scene_map_reports_the_weight_heads_logit_spread():
+def tiny_model(variant: Variant):
+    """(config, a 13-frame tiny scene, a seeded untrained model of ``variant`` in eval mode)."""
     cfg = from_dict(TINY_PARAMS)
-    scene = tiny_frames(13)
     torch.manual_seed(0)
-    weighted = RNRMapModel(cfg.model, Variant(weight=True, pe=False)).eval()
+    return cfg, tiny_frames(13), RNRMapModel(cfg.model, variant).eval()
+
+
+def test_build_scene_map_reports_the_weight_heads_logit_spread():
+    cfg, scene, weighted = tiny_model(Variant(weight=True, pe=False))
     _, fresh = build_scene_map(weighted, scene, cfg)
     assert fresh["logit_std"] == 0.0 and fresh["logit_saturated"] == 0.0  # the head starts at zero
     with torch.no_grad():
@@ -51,10 +55,7 @@ def test_the_mean_colour_oracle_and_the_depth_errors_against_their_references():
 
 
 def test_evaluate_scene_sets_each_render_beside_the_oracle_on_the_same_frames():
-    cfg = from_dict(TINY_PARAMS)
-    scene = tiny_frames(13)
-    torch.manual_seed(0)
-    model = RNRMapModel(cfg.model, Variant(weight=True, pe=True)).eval()
+    cfg, scene, model = tiny_model(Variant(weight=True, pe=True))
     gmap, _ = build_scene_map(model, scene, cfg)
     out = evaluate_scene(model, gmap, scene, cfg, LpipsMetric(False))
     for name in ("seen", "full"):
