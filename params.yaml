@@ -101,6 +101,7 @@ train_autoencoder:
   logit_lr_scale: 1.0    # weight-logit head's lr / lr; 0.1 keeps it off the tanh bound (docs/studies/weight-head.md)
   logit_l2: 0.0          # L2 penalty on the weight logits: a restoring force against their random walk (docs/studies/weight-head.md)
   height_decorrelation: 0.0 # penalty on the latents' within-cell variance explained by height alone (docs/studies/pe-what-it-does.md)
+  surface_colour_weight: 0.0 # L1 of the field's colour at each ray's sensor surface point; 0 = the paper's loss (docs/studies/recon-diagnostics.md)
   diagnostics: false      # true: height and colour R² of the latents every step (the report's height_r2*, colour_r2*; ~10 % of a step)
   colour_retention: 0.1   # penalty 1 - R² of a linear colour read-out of the context pixels' latents (docs/studies/colour-retention.md)
   checkpoint_every: 100

@@ -34,6 +34,9 @@ class TrainAutoencoderConfig:
     colour_retention: float = param(0.1, "weight of a penalty 1 - R^2 of a linear read-out of the context pixels' colour "
                                          "from their latents (rnr.mapping.colour_probe, a ridge fit; docs/studies/"
                                          "colour-retention.md)", ge=0)
+    surface_colour_weight: float = param(0.0, "weight of an L1 loss between the radiance field's colour at each ray's "
+                                              "sensor surface point (depth back-projected) and the pixel's colour; beyond the "
+                                              "paper's photometric loss (docs/studies/recon-diagnostics.md)", ge=0)
     diagnostics: bool = param(False, "every step, also measure how much of the latents' variance the pixels' heights explain and how much of their colour a linear read-out recovers (height_r2*, colour_r2* in the stage's report; about a tenth of a step); off: computed only where a penalty above needs it")
     checkpoint_every: int = param(100, "steps between checkpoints (a killed run resumes from the last one)", ge=1)
     clips_per_step: int = param(1, "clips per step (each rays rays); torchrun processes share them, the result does not depend on their number", ge=1)

@@ -2,7 +2,7 @@
 
 from rnr.rendering.field import RadianceField, positional_encoding
 from rnr.rendering.lookup import lookup_latents, lookup_latents_batched, lookup_latents_reference
-from rnr.rendering.rays import camera_rays
+from rnr.rendering.rays import camera_rays, surface_points
 from rnr.rendering.renderer import MapRenderer
 from rnr.rendering.volume import composite, sample_depths
 
@@ -16,4 +16,5 @@ __all__ = [
     "lookup_latents_reference",
     "positional_encoding",
     "sample_depths",
+    "surface_points",
 ]

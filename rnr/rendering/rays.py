@@ -33,3 +33,11 @@ def camera_rays(K: torch.Tensor, T_wc: torch.Tensor, H: int, W: int,
     dirs = (cam / norm[:, None]) @ T_wc[:3, :3].T
     origins = T_wc[:3, 3].expand_as(dirs)
     return origins, dirs, 1.0 / norm
+
+
+def surface_points(origins: torch.Tensor, dirs: torch.Tensor, z_scale: torch.Tensor,
+                   depth: torch.Tensor) -> torch.Tensor:
+    """Where rays meet the surface the sensor measured: ``origins``, ``dirs`` [R, 3] (unit), ``z_scale`` [R] (as
+    :func:`camera_rays`), ``depth`` [R] camera z-depth in metres -> world points [R, 3] (the ray's origin where
+    ``depth`` is 0). The distance along a ray is ``depth / z_scale``."""
+    return origins + dirs * (depth / z_scale)[:, None]

@@ -60,6 +60,14 @@ class MapRenderer(nn.Module):
         rgb, depth, acc, _ = composite(sigma.view(R, n), rgb.view(R, n, 3), t, cfg.far)
         return {"rgb": rgb, "depth": depth, "acc": acc}
 
+    def colour_at(self, map_latents: torch.Tensor, origin_xy, cell_size: float, points: torch.Tensor) -> torch.Tensor:
+        """The field's colour at world ``points`` [N, 3] (no compositing) -> rgb [N, 3]; differentiable.
+
+        Training supervises it at the sensor's surface points (``train_autoencoder.surface_colour_weight``)."""
+        origin = torch.as_tensor(origin_xy, dtype=points.dtype, device=points.device)
+        latent = lookup_latents(map_latents, origin, cell_size, points[:, :2])
+        return self.field(latent, (points[:, :2] - origin) / cell_size, points[:, 2])[1]
+
     @torch.no_grad()
     def render_image(self, map_latents: torch.Tensor, origin_xy, cell_size: float, K: torch.Tensor,
                      T_wc: torch.Tensor, H: int, W: int, chunk: int | None = None) -> tuple[torch.Tensor, torch.Tensor]:

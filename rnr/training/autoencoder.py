@@ -45,7 +45,7 @@ from rnr.mapping import (
 )
 from rnr.mapping.colour_probe import colour_r2, colour_share
 from rnr.model import RNRMapModel, Variant, frames_to_tensors, save_model
-from rnr.rendering import camera_rays
+from rnr.rendering import MapRenderer, camera_rays, surface_points
 from rnr.training.checkpoint import checkpoint_lock, restore, resumable_checkpoint, save_checkpoint, step_rng
 from rnr.training.distributed import DistContext, all_reduce_sum, barrier, shard_clips
 from rnr.training.schedule import warmup_cosine
@@ -166,13 +166,16 @@ class ClipPieces(nn.Module):
     rays, so the pieces of a clip add up to one penalty; with ``height_decorrelation`` > 0 likewise
     ``height_penalty``, that weight x the clip's ``height_r2_cell``; with ``colour_retention`` > 0
     ``colour_penalty``, that weight x (1 - the ridge :func:`~rnr.mapping.colour_probe.colour_share` of the
-    context pixels), which keeps their colour linearly readable from their latents."""
+    context pixels), which keeps their colour linearly readable from their latents; with
+    ``surface_colour_weight`` > 0 ``surface_penalty``, that weight x the piece's part of the clip's mean L1
+    between the field's colour at its rays' sensor surface points and their pixels' colour."""
 
     def __init__(self, model: RNRMapModel, logit_l2: float = 0.0, height_decorrelation: float = 0.0,
-                 colour_retention: float = 0.0, diagnostics: bool = True):
+                 colour_retention: float = 0.0, diagnostics: bool = True, surface_colour_weight: float = 0.0):
         super().__init__()
         self.model, self.logit_l2, self.height_decorrelation = model, logit_l2, height_decorrelation
         self.colour_retention, self.measure = colour_retention, diagnostics
+        self.surface_colour_weight = surface_colour_weight
         self.diagnostics: dict[str, float] = {}
 
     def forward(self, draws: dict[int, ClipDraw], pieces: list[tuple[int, int, int]],
@@ -191,6 +194,9 @@ class ClipPieces(nn.Module):
                                               rays["dirs"], rays["z_scale"], stratified=True, generator=gen,
                                               chunk=stop - first)
             share = (stop - first) / len(draw.rays["rgb"])
+            if self.surface_colour_weight > 0:
+                pred["surface_penalty"] = self.surface_colour_weight * surface_colour_l1(
+                    model.renderer, M, draw.grid, rays, int((draw.rays["depth"] > 0).sum()))
             if self.logit_l2 > 0 and local.logits is not None:
                 pred["logit_penalty"] = self.logit_l2 * share * logit_l2_penalty(local.logits, local.mask)
             bands = model.encoder.pe_bands
@@ -219,8 +225,26 @@ class ClipPieces(nn.Module):
 COLOUR_RIDGE = 1e-3
 """Ridge of the colour-retention fit, relative to the latents' mean variance (bounds its gradient)."""
 
-PENALTIES = ("logit_penalty", "height_penalty", "colour_penalty")
+PENALTIES = ("logit_penalty", "height_penalty", "colour_penalty", "surface_penalty")
 """The keys of :class:`ClipPieces`' predictions that training_step adds to the loss, in this order."""
+
+
+def surface_colour_l1(renderer: MapRenderer, map_latents: torch.Tensor, grid: MapGrid, rays: dict[str, torch.Tensor],
+                      n_valid: int) -> torch.Tensor:
+    """Sum over ``rays`` with sensor depth of the L1 error (mean over RGB) of the field's colour at their surface
+    points, divided by ``n_valid`` (the clip's rays with depth, so a clip's pieces add up to its mean).
+
+    ``map_latents`` [D, U, V] on ``grid``; ``rays``: origins, dirs [R, 3], z_scale, depth [R] (metres), rgb [R, 3].
+    Departure from the paper (which trains on rendered pixels only): volume rendering spreads a ray's colour
+    error over every sample in proportion to its weight, so while the geometry is blurred the field's colour
+    at the surface is barely trained; on oracle latents this term lifts it by +2.7 dB
+    (docs/studies/recon-diagnostics.md)."""
+    valid = rays["depth"] > 0
+    if not n_valid or not bool(valid.any()):
+        return map_latents.sum() * 0
+    points = surface_points(rays["origins"][valid], rays["dirs"][valid], rays["z_scale"][valid], rays["depth"][valid])
+    colour = renderer.colour_at(map_latents, grid.origin_xy, grid.cell_size, points)
+    return (colour - rays["rgb"][valid]).abs().mean(dim=-1).sum() / n_valid
 
 
 def logit_l2_penalty(logits: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
@@ -273,7 +297,7 @@ def training_step(model: RNRMapModel, scenes: Sequence[SceneFrames], cfg: TrainA
     """
     ctx = ctx or DistContext()
     forward = forward or ClipPieces(model, cfg.logit_l2, cfg.height_decorrelation, cfg.colour_retention,
-                                    cfg.diagnostics)
+                                    cfg.diagnostics, cfg.surface_colour_weight)
     clips = cfg.clips_per_step
     pieces = shard_clips(clips, cfg.rays, ctx.rank, ctx.world_size)
     draws = {c: draw_clip(scenes, cfg, model.cfg, seed, step, c) for c, _, _ in pieces}
@@ -359,7 +383,8 @@ def _train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFram
         start, history = blob["step"], blob["history"]
         say(f"train_autoencoder[{variant.tag}]: resuming from step {start} ({checkpoint_path})")
     # no logits without weight: no logit penalty
-    pieces = ClipPieces(model, tcfg.logit_l2, tcfg.height_decorrelation, tcfg.colour_retention, tcfg.diagnostics)
+    pieces = ClipPieces(model, tcfg.logit_l2, tcfg.height_decorrelation, tcfg.colour_retention, tcfg.diagnostics,
+                        tcfg.surface_colour_weight)
     forward: nn.Module = pieces
     if ctx.is_distributed:
         forward = DistributedDataParallel(pieces, device_ids=None)

@@ -102,6 +102,7 @@ stages:
       - studies/recon_diagnostics/params.yaml:
           - oracle_bands
           - renderer_steps
+          - surface_colour_weights
     metrics:
       - studies/recon_diagnostics/results/oracle_renderer.json:
           cache: false

@@ -18,13 +18,17 @@ DEPTH_RANGE_M = 6.0
 
 def example_grid(rows: list[dict], path: Path, title: str) -> None:
     """``rows``: dicts with ``label``, ``gt`` and ``flat`` (uint8 [H, W, 3]), ``pred`` (uint8 [H, W, 3]),
-    ``sensor_depth`` and optional ``pred_depth`` (metres [H, W]) -> one figure row each."""
-    columns = ["ground truth", "mean colour (oracle)", "diagnostic", "sensor depth", "rendered depth"]
-    if all(row.get("pred_depth") is None for row in rows):
-        columns = columns[:4]  # painted from the table at the sensor's points: no depth of its own
+    ``sensor_depth``, optional ``pred_depth`` (metres [H, W]) and optional ``surface`` (uint8 [H, W, 3], the
+    field's colour at the sensor's points) -> one figure row each."""
+    keys = ["gt", "flat", "pred", "surface", "sensor_depth", "pred_depth"]
+    names = ["ground truth", "mean colour (oracle)", "diagnostic", "field colour at the sensor's points",
+             "sensor depth", "rendered depth"]
+    always = ("gt", "flat", "pred", "sensor_depth")
+    shown = [k for k in keys if k in always or any(row.get(k) is not None for row in rows)]
+    columns = [names[keys.index(k)] for k in shown]
     fig, axes = plt.subplots(len(rows), len(columns), figsize=(2.6 * len(columns), 2.1 * len(rows)), squeeze=False)
     for r, row in enumerate(rows):
-        images = [row["gt"], row["flat"], row["pred"], row["sensor_depth"], row.get("pred_depth")][:len(columns)]
+        images = [row.get(k) for k in shown]
         for c, image in enumerate(images):
             ax = axes[r, c]
             ax.axis("off")

@@ -3,9 +3,12 @@
 Each training step draws the clips and rays ``train_autoencoder`` draws (:func:`rnr.training.autoencoder.draw_clip`),
 builds the clip's map from its context frames as :func:`band_colours.oracle_latents` (per cell and height band: mean
 colour and occupancy share, ``oracle_bands`` x 4 = D channels) instead of the encoder's latents, and trains a fresh
-renderer of ``model.renderer`` with the autoencoder's loss and optimiser settings.  The test scenes are then rendered
-from their map frames' oracle latents on Table I's Full frames.  Set beside the trained autoencoders, it tells
-whether the renderer can decode a map that holds the scene exactly (renderer failure) or not (encoder failure)."""
+renderer of ``model.renderer`` with the autoencoder's loss and optimiser settings, once for each of the study's
+``surface_colour_weights`` (``train_autoencoder.surface_colour_weight``: the field's colour supervised at the sensor's
+surface points).  The test scenes are then rendered from their map frames' oracle latents on Table I's Full frames.
+Set beside the trained autoencoders, it tells whether the renderer can decode a map that holds the scene exactly
+(renderer failure) or not (encoder failure); the field's colour at each pixel's true point, beside the band table's
+colour there, tells whether the colour field or the geometry (where the compositing puts the colour) fails."""
 
 from __future__ import annotations
 
@@ -20,34 +23,37 @@ from rnr.config import Config
 from rnr.data.store import load_split
 from rnr.evaluation.recon import depth_errors, evaluation_sets, image_metrics, mean_colour_image
 from rnr.io.atomic import atomic_write_json
-from rnr.mapping.registration import grid_for_scene
+from rnr.mapping.registration import backproject_frames, grid_for_scene
 from rnr.rendering import MapRenderer
-from rnr.training.autoencoder import draw_clip, reconstruction_loss
+from rnr.training.autoencoder import draw_clip, reconstruction_loss, surface_colour_l1
 from rnr.training.schedule import warmup_cosine
 from studies.common import paths, run_study_stage, study_file
-from studies.recon_diagnostics.band_colours import band_table, latent_gain, oracle_latents
+from studies.recon_diagnostics.band_colours import band_table, latent_gain, oracle_latents, pixel_keys
 from studies.recon_diagnostics.figures import example_grid
 
 ARGUMENTS = paths("resized", "metrics", "figure")
 
 
-def main(cfg: Config, resized: Path, metrics: Path, figure: Path) -> str:
-    own = study_file("recon_diagnostics")
-    bands, steps, mc, tcfg = int(own["oracle_bands"]), int(own["renderer_steps"]), cfg.model.map, cfg.train_autoencoder
-    dim = 4 * bands
-    gain = latent_gain(cfg.model.renderer.latent_rms, dim)
+def train_renderer(cfg: Config, train: list, bands: int, steps: int,
+                   surface_weight: float) -> tuple[MapRenderer, list, float]:
+    """A fresh renderer trained ``steps`` steps on oracle latents: (renderer, history, seconds)."""
+    mc, tcfg = cfg.model.map, cfg.train_autoencoder
+    gain = latent_gain(cfg.model.renderer.latent_rms, 4 * bands)
     torch.manual_seed(cfg.train_seed)
-    renderer = MapRenderer(cfg.model.renderer, dim)
+    renderer = MapRenderer(cfg.model.renderer, 4 * bands)
     optimizer = torch.optim.Adam(renderer.parameters(), lr=tcfg.lr)
-    train = load_split(resized, "train")
     history, t0 = [], time.perf_counter()
-    for step in tqdm(range(steps), desc="oracle-latent renderer", unit="step"):
+    for step in tqdm(range(steps), desc=f"oracle-latent renderer, surface weight {surface_weight}", unit="step"):
         draw = draw_clip(train, tcfg, cfg.model, cfg.train_seed, step)
         M = oracle_latents(band_table(draw.scene, draw.context, draw.grid, mc, bands), gain)
         rays = draw.rays
         pred = renderer.render_rays(M, draw.grid.origin_xy, draw.grid.cell_size, rays["origins"], rays["dirs"],
                                     rays["z_scale"], stratified=True, generator=draw.generator, chunk=len(rays["rgb"]))
         loss, stats = reconstruction_loss(pred, rays, tcfg.depth_weight)
+        if surface_weight > 0:
+            surface = surface_colour_l1(renderer, M, draw.grid, rays, int((rays["depth"] > 0).sum()))
+            loss = loss + surface_weight * surface
+            stats["l1_surface"] = float(surface.detach())
         for group in optimizer.param_groups:
             group["lr"] = tcfg.lr * warmup_cosine(step, steps, tcfg.warmup_steps, tcfg.lr_final_ratio)
         optimizer.zero_grad(set_to_none=True)
@@ -56,12 +62,46 @@ def main(cfg: Config, resized: Path, metrics: Path, figure: Path) -> str:
             torch.nn.utils.clip_grad_norm_(renderer.parameters(), tcfg.grad_clip)
         optimizer.step()
         history.append({"step": step, **stats})
-    seconds = time.perf_counter() - t0
-    rows, examples = [], []
     renderer.eval()
+    return renderer, history, time.perf_counter() - t0
+
+
+def psnr_of(pred: torch.Tensor, target: torch.Tensor) -> float:
+    """PSNR [dB] of colours in [0, 1]: ``pred``, ``target`` [N, 3]."""
+    return float(-10.0 * torch.log10(((pred.clamp(0, 1) - target) ** 2).mean().clamp_min(1e-10)))
+
+
+@torch.no_grad()
+def at_surface(renderer: MapRenderer, M: torch.Tensor, table, scene, i: int, cfg: Config) -> tuple[dict, np.ndarray]:
+    """Frame ``i`` at its true points (sensor depth), over its registered pixels whose (cell, band) the table holds:
+    PSNR of the field's colour, of the table's colour and of the frame's mean colour there; and the field's colour
+    image (uint8 [H, W, 3], the truth elsewhere)."""
+    colour, mask, key = pixel_keys(scene, np.array([i]), table.grid, cfg.model.map, table.bands)
+    colour, mask, key = colour[0].reshape(-1, 3), mask[0].reshape(-1), key[0].reshape(-1)
+    held = mask & (table.count[key] > 0)
+    K = torch.from_numpy(scene.K.astype(np.float32))
+    depth = torch.from_numpy(scene.depth[i].astype(np.float32) / 1000.0)
+    points = backproject_frames(depth[None], K, torch.from_numpy(scene.poses[i].astype(np.float32))[None])[0]
+    field = renderer.colour_at(M, table.grid.origin_xy, table.grid.cell_size, points.reshape(-1, 3)[held])
+    target = colour[held]
+    image = colour.clone()
+    image[held] = field.clamp(0, 1)
+    h, w = scene.depth.shape[1:]
+    return ({"field_at_surface_psnr": psnr_of(field, target),
+             "table_at_surface_psnr": psnr_of(table.mean[key[held]], target),
+             "oracle_at_surface_psnr": psnr_of(target.mean(0, keepdim=True).expand_as(target), target),
+             "surface_share": float(held.float().mean())},
+            (image.reshape(h, w, 3).numpy() * 255.0 + 0.5).astype(np.uint8))
+
+
+def evaluate(renderer: MapRenderer, cfg: Config, resized: Path, bands: int, label: str) -> tuple[dict, list]:
+    """Table I's Full frames rendered from oracle latents: mean metrics and the figure's example rows."""
+    mc, gain = cfg.model.map, latent_gain(cfg.model.renderer.latent_rms, 4 * bands)
+    rows, examples = [], []
     for s, scene in enumerate(load_split(resized, "test")):
         grid = grid_for_scene(scene.poses, mc)
-        M = oracle_latents(band_table(scene, np.asarray(scene.map_frames), grid, mc, bands), gain)
+        table = band_table(scene, np.asarray(scene.map_frames), grid, mc, bands)
+        M = oracle_latents(table, gain)
         K = torch.from_numpy(scene.K.astype(np.float32))
         h, w = scene.depth.shape[1:]
         for i in evaluation_sets(scene, cfg.eval_recon.full_stride, 0)["full"]:
@@ -69,24 +109,43 @@ def main(cfg: Config, resized: Path, metrics: Path, figure: Path) -> str:
                                                torch.from_numpy(scene.poses[i].astype(np.float32)), h, w)
             pred = (rgb.clamp(0, 1) * 255.0 + 0.5).to(torch.uint8).numpy()
             flat = mean_colour_image(scene.rgb[i])
+            surface, surface_image = at_surface(renderer, M, table, scene, int(i), cfg)
             rows.append({"psnr": image_metrics(pred, scene.rgb[i])["psnr"],
                          "oracle_psnr": image_metrics(flat, scene.rgb[i])["psnr"],
-                         **depth_errors(depth.numpy(), scene.depth[i])})
+                         **depth_errors(depth.numpy(), scene.depth[i]), **surface})
             if s < 3 and i == 40:
-                examples.append({"label": scene.name, "gt": scene.rgb[i], "flat": flat, "pred": pred,
-                                 "sensor_depth": scene.depth[i] / 1000.0, "pred_depth": depth.numpy()})
+                examples.append({"label": f"{scene.name}, {label}", "gt": scene.rgb[i], "flat": flat, "pred": pred,
+                                 "surface": surface_image, "sensor_depth": scene.depth[i] / 1000.0,
+                                 "pred_depth": depth.numpy()})
     full = {k: float(np.nanmean([r[k] for r in rows])) for k in rows[0]}
     full["psnr_over_oracle"] = full["psnr"] - full["oracle_psnr"]
     full["frames"] = len(rows)
-    tail = history[-max(1, len(history) // 10):]
-    out = {"bands": bands, "steps": steps, "seconds": round(seconds, 1), "full": full,
-           "final_batch": {k: float(np.mean([h[k] for h in tail])) for k in ("l1_rgb", "l1_depth", "psnr")},
-           "history": history}
-    atomic_write_json(metrics, out)
-    example_grid(examples, figure,
-                 f"Renderer trained {steps} steps on oracle latents ({bands} height bands), test scenes")
-    return (f"{steps} steps in {seconds:.0f} s; test Full {full['psnr']:.2f} dB ({full['psnr_over_oracle']:+.2f} over "
-            f"the mean colour), depth error {full['depth_abs_m']:.3f} m on {len(rows)} frames")
+    return full, examples
+
+
+def main(cfg: Config, resized: Path, metrics: Path, figure: Path) -> str:
+    own = study_file("recon_diagnostics")
+    bands, steps = int(own["oracle_bands"]), int(own["renderer_steps"])
+    weights = [float(w) for w in own["surface_colour_weights"]]
+    train = load_split(resized, "train")
+    runs, examples, lines = {}, [], []
+    for weight in weights:
+        renderer, history, seconds = train_renderer(cfg, train, bands, steps, weight)
+        full, rows = evaluate(renderer, cfg, resized, bands, f"surface weight {weight:g}")
+        tail = history[-max(1, len(history) // 10):]
+        runs[f"{weight:g}"] = {"surface_colour_weight": weight, "seconds": round(seconds, 1), "full": full,
+                               "final_batch": {k: float(np.mean([h[k] for h in tail]))
+                                               for k in ("l1_rgb", "l1_depth", "psnr")},
+                               "history": history}
+        examples += rows
+        lines.append(f"surface weight {weight:g}: Full {full['psnr']:.2f} dB ({full['psnr_over_oracle']:+.2f} over "
+                     f"the mean colour), field at the sensor's points {full['field_at_surface_psnr']:.2f} dB (table "
+                     f"{full['table_at_surface_psnr']:.2f}), depth error {full['depth_abs_m']:.3f} m")
+    atomic_write_json(metrics, {"bands": bands, "steps": steps, "renderers": runs})
+    example_grid(sorted(examples, key=lambda row: row["label"]), figure,
+                 f"Renderers trained {steps} steps on oracle latents ({bands} height bands), test scenes")
+    frames = int(next(iter(runs.values()))["full"]["frames"])
+    return f"{steps} steps each, {frames} Full frames; " + "; ".join(lines)
 
 
 if __name__ == "__main__":

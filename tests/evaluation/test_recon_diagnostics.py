@@ -56,3 +56,27 @@ def test_oracle_latents_hold_each_band_s_colour_and_occupancy_share(scene):
     assert torch.allclose(shares[observed], torch.ones(int(observed.sum())), atol=1e-5)
     assert torch.all(shares[~observed] == 0)
     assert feats[..., :3].min() >= 0 and feats[..., :3].max() <= 1
+
+
+def test_at_surface_scores_the_field_table_and_mean_colour_on_the_same_pixels(scene):
+    """The table of a frame's own pixels scores above that frame's mean colour at its true points; the field image
+    keeps the truth where the table holds nothing; a fresh renderer's colour is scored on those same pixels."""
+    from rnr.config import Config
+    from rnr.rendering import MapRenderer
+    from studies.recon_diagnostics.oracle_renderer import at_surface
+    cfg = Config()
+    grid = grid_for_scene(scene.poses, cfg.model.map)
+    bands = 8
+    table = band_table(scene, np.array([0]), grid, cfg.model.map, bands)
+    M = oracle_latents(table, latent_gain(cfg.model.renderer.latent_rms, 4 * bands))
+    depth = scene.depth.copy()
+    depth[0, :, : depth.shape[2] // 2] = 0  # the left half of frame 0 has no depth: nothing to score there
+    half = type(scene)(**{**scene.__dict__, "depth": depth})
+    torch.manual_seed(0)
+    scores, image = at_surface(MapRenderer(cfg.model.renderer, 4 * bands), M, table, half, 0, cfg)
+    assert 0.3 < scores["surface_share"] <= 0.5
+    assert scores["table_at_surface_psnr"] > scores["oracle_at_surface_psnr"] > scores["field_at_surface_psnr"]
+    assert image.shape == scene.rgb[0].shape and image.dtype == np.uint8
+    left = np.s_[:, : depth.shape[2] // 2]
+    assert np.array_equal(image[left], scene.rgb[0][left])
+    assert not np.array_equal(image, scene.rgb[0])

@@ -52,3 +52,19 @@ def test_float32_pose_gives_float32_rays():
     origins, dirs, z_scale = camera_rays(K, torch.eye(4), 24, 32)
     assert origins.dtype == dirs.dtype == z_scale.dtype == torch.float32
     assert dirs.shape == (24 * 32, 3) and z_scale.shape == (24 * 32,)
+
+
+def test_surface_points_are_the_back_projected_depth_of_each_pixel():
+    """A ray's surface point at the sensor's z-depth is the pixel back-projected (rnr.mapping.registration)."""
+    from rnr.mapping.registration import backproject_frames
+    from rnr.rendering import surface_points
+    g = torch.Generator().manual_seed(3)
+    K = torch.tensor([[32.0, 0, 19.5], [0, 32.0, 14.5], [0, 0, 1]])
+    T = torch.eye(4)
+    T[:3, :3] = torch.linalg.qr(torch.randn(3, 3, generator=g))[0]
+    T[:3, 3] = torch.tensor([1.0, -2.0, 1.4])
+    depth = 0.5 + 3 * torch.rand(30, 40, generator=g)
+    origins, dirs, z_scale = camera_rays(K, T, 30, 40)
+    points = surface_points(origins, dirs, z_scale, depth.reshape(-1))
+    expected = backproject_frames(depth[None], K, T[None])[0].reshape(-1, 3)
+    torch.testing.assert_close(points, expected, atol=1e-5, rtol=0)

@@ -142,3 +142,17 @@ def test_latent_rms_scales_the_latent_that_reaches_the_film_layers():
     field.layers[0].film.register_forward_hook(lambda _m, args, _out: film_input.append(args[0]))
     field(latent, cell_xy, z)
     assert film_input[0].pow(2).mean().sqrt().item() == pytest.approx(1.0, rel=1e-4)
+
+
+def test_colour_at_is_the_field_colour_at_the_reference_lookups_latent():
+    """colour_at = the field's colour at the bilinear latent of the per-point reference lookup."""
+    from rnr.rendering import lookup_latents_reference
+    torch.manual_seed(1)
+    renderer = MapRenderer(CFG, D)
+    latents = torch.randn(D, 16, 16) * 0.2
+    points = torch.cat([torch.rand(40, 2) * 4.0, torch.rand(40, 1) * 2.5], dim=1)
+    colour = renderer.colour_at(latents, ORIGIN, S, points)
+    latent = lookup_latents_reference(latents, ORIGIN, S, points[:, :2])
+    expected = renderer.field(latent, (points[:, :2] - torch.tensor(ORIGIN)) / S, points[:, 2])[1]
+    torch.testing.assert_close(colour, expected, atol=1e-6, rtol=0)
+    assert colour.shape == (40, 3) and float(colour.std()) > 0

@@ -12,6 +12,7 @@ from rnr.errors import DataError
 from rnr.mapping import height_r2
 from rnr.mapping.colour_probe import colour_r2, colour_share
 from rnr.model import RNRMapModel, Variant, frames_to_tensors, load_model, save_model
+from rnr.rendering import lookup_latents, surface_points
 from rnr.training.autoencoder import (
     COLOUR_RIDGE,
     ClipPieces,
@@ -276,3 +277,54 @@ def test_a_decaying_schedule_sets_each_groups_lr_and_resumes_to_the_same_result(
     assert resumed["history"] == full["history"]
     constant = train_autoencoder(from_dict(TINY), variant, [tiny_scene], tmp_path / "c.pt", tmp_path / "c.ckpt")
     assert constant["history"] != full["history"]
+
+
+def test_a_step_with_surface_colour_weight_adds_the_fields_l1_at_the_sensor_surface(tiny_scene):
+    """The step's loss grows by surface_colour_weight x the mean L1 of the field's colour at every ray's
+    back-projected sensor depth against its pixel, computed here from the map and the field directly."""
+    def config(w):
+        return from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "surface_colour_weight": w,
+                                                        "colour_retention": 0.0}})
+    model = RNRMapModel(config(0).model, Variant(True, True))
+    plain, _ = training_step(model, [tiny_scene], config(0.0).train_autoencoder, 0, 5)
+    penalised, stats = training_step(model, [tiny_scene], config(0.5).train_autoencoder, 0, 5)
+    draw = draw_clip([tiny_scene], config(0.5).train_autoencoder, model.cfg, 0, 5, 0)
+    rgb, depth, poses = frames_to_tensors(draw.scene, draw.context)
+    rays = draw.rays
+    valid = rays["depth"] > 0
+    assert valid.float().mean() > 0.5
+    with torch.no_grad():
+        M = model.build_map(rgb, depth, torch.from_numpy(draw.scene.K.astype(np.float32)), poses, draw.grid)[0]
+        point = rays["origins"] + rays["dirs"] * (rays["depth"] / rays["z_scale"])[:, None]
+        origin = torch.tensor(draw.grid.origin_xy, dtype=torch.float32)
+        latent = lookup_latents(M, origin, draw.grid.cell_size, point[:, :2])
+        _, colour = model.renderer.field(latent, (point[:, :2] - origin) / draw.grid.cell_size, point[:, 2])
+        expected = float((colour - rays["rgb"]).abs().mean(dim=1)[valid].mean())
+    assert expected > 0.01
+    assert float((penalised - plain).detach()) == pytest.approx(0.5 * expected, rel=1e-4)
+    assert stats["loss"] == pytest.approx(float(plain.detach()), rel=1e-5)  # the statistics: reconstruction only
+
+
+def test_surface_colour_weight_trains_the_field_colour_at_the_surface(tiny_scene, tmp_path):
+    """30 steps: with the surface term the field's colour at the sensor's surface points ends closer to the pixels."""
+    def surface_error(weight: float) -> float:
+        cfg = from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "steps": 30, "lr": 3e-3,
+                                                        "checkpoint_every": 30, "surface_colour_weight": weight}})
+        train_autoencoder(cfg, Variant(True, True), [tiny_scene], tmp_path / f"s{weight}.pt",
+                          tmp_path / f"s{weight}.ckpt")
+        model = load_model(tmp_path / f"s{weight}.pt", cfg.model, Variant(True, True))
+        errors = []
+        for step in range(40, 44):  # clips the run never drew
+            draw = draw_clip([tiny_scene], cfg.train_autoencoder, model.cfg, 1, step, 0)
+            rgb, depth, poses = frames_to_tensors(draw.scene, draw.context)
+            with torch.no_grad():
+                M = model.build_map(rgb, depth, torch.from_numpy(draw.scene.K.astype(np.float32)), poses, draw.grid)[0]
+                r = draw.rays
+                valid = r["depth"] > 0
+                point = surface_points(r["origins"][valid], r["dirs"][valid], r["z_scale"][valid], r["depth"][valid])
+                colour = model.renderer.colour_at(M, draw.grid.origin_xy, draw.grid.cell_size, point)
+                errors.append(float((colour - r["rgb"][valid]).abs().mean()))
+        return float(np.mean(errors))
+    plain, supervised = surface_error(0.0), surface_error(1.0)
+    print(f"field colour L1 at the surface after 30 steps: plain {plain:.4f}, surface term {supervised:.4f}")
+    assert supervised < 0.8 * plain
