@@ -46,8 +46,8 @@ def main(cfg: Config, resized: Path, maps: Path, autoencoders: Path, localizers:
     per_frame = {f"{res.name}/{m}": arrays for res in results for m, arrays in res.tracks.items()}
     with atomic_open(tracks, "wb") as fh:
         np.savez_compressed(fh, **{f"{k}/{a}": v for k, arrs in per_frame.items() for a, v in arrs.items()})
-    plot_error_cdfs({LABELS[m]: pooled_errors(results, m) for m in METHODS}, cfg.eval_localization.success_m,
-                    figures / "loc_error_cdf.png")
+    plot_error_cdfs({LABELS[m]: pooled_errors(results, m, common_to=METHODS) for m in METHODS},
+                    cfg.eval_localization.success_m, figures / "loc_error_cdf.png")
     plot_trajectories(per_frame, {res.name: res.observed for res in results}, ("rnr_map_pf", "rnr_map_pp_pf"),
                       LABELS, figures / "loc_trajectories.png")
     plot_heatmaps([res.example for res in results if res.example is not None], figures / "loc_heatmaps.png")

@@ -17,6 +17,7 @@ way, odometry does not see the jump).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import partial
 from typing import Any
@@ -26,7 +27,7 @@ import numpy as np
 from rnr.baselines import LocNerf, OptimTracking, RenderMap
 from rnr.config import Config
 from rnr.data.store import SceneFrames
-from rnr.evaluation.common_frames import common_frames_block
+from rnr.evaluation.common_frames import common_frames, common_frames_block, on_frames
 from rnr.evaluation.error_breakdown import method_breakdowns
 from rnr.evaluation.localization import (
     CORRELATION_METHODS,
@@ -177,6 +178,10 @@ def assemble(cfg: Config, results: list[SceneResult]) -> dict[str, Any]:
     return out
 
 
-def pooled_errors(results: list[SceneResult], method: str) -> list[float]:
-    """Distance errors of ``method`` over every scene's frames (for the CDF figure)."""
-    return [r.e_dist for res in results for r in res.records[method]]
+def pooled_errors(results: list[SceneResult], method: str, common_to: Sequence[str] = ()) -> list[float]:
+    """Distance errors of ``method`` over every scene's frames (for the CDF figure); with ``common_to`` (methods,
+    ``method`` among them), only the frames every one of them ran on, so the figure's lines share one frame set."""
+    if not common_to:
+        return [r.e_dist for res in results for r in res.records[method]]
+    return [r.e_dist for res in results
+            for r in on_frames(res.records[method], common_frames(res.records, tuple(common_to)))]

@@ -14,7 +14,8 @@ METHOD_COLOURS = {"rnr_map": "#7f7f7f", "rnr_map_pf": "#1f77b4", "rnr_map_pp": "
 
 
 def plot_error_cdfs(errors: dict[str, list[float]], threshold: float, path: Path) -> None:
-    """Cumulative share of frames against the distance error (m), one line per method label."""
+    """Cumulative share of frames against the distance error (m), one line per method label; the title gives the
+    frames per line (the stage passes every method's errors on the frames all of them ran on)."""
     fig, ax = plt.subplots(figsize=(5.5, 3.6))
     colours = list(METHOD_COLOURS.values())
     for k, (label, e) in enumerate(errors.items()):
@@ -28,7 +29,9 @@ def plot_error_cdfs(errors: dict[str, list[float]], threshold: float, path: Path
     ax.set_ylim(0, 1.01)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=7, loc="lower right")
-    ax.set_title("Localization error CDF (test scenes)", fontsize=10)
+    counts = sorted({len(e) for e in errors.values()})
+    frames = f"{counts[0]} frames each" if len(counts) == 1 else "frames per line: " + ", ".join(map(str, counts))
+    ax.set_title(f"Localization error CDF (test scenes; {frames})", fontsize=10)
     save_figure(fig, path)
 
 

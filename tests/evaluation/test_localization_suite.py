@@ -140,3 +140,20 @@ def test_the_cluster_row_reads_out_the_same_filter_as_the_mean_row(setup):
         np.testing.assert_allclose(pose, cluster_rec.estimate, atol=1e-9)
     out = assemble(cfg, [res])
     assert set(out["localization"]["rnr_map_pp_pf_cluster"]) == {"e_dist", "e_ori", "rr", "ms"}
+
+
+def test_pooled_errors_common_to_keeps_only_the_frames_every_listed_method_ran_on():
+    """The CDF figure's lines share one frame set: a method run on every frame is cut to the frames a partial
+    method (Loc-NeRF's share) also ran on, scene by scene; without common_to every frame is pooled."""
+    from rnr.evaluation.localization import FrameRecord
+    from rnr.evaluation.localization_suite import SceneResult, pooled_errors
+
+    def records(frames, offset):
+        return [FrameRecord(frame=f, estimate=np.zeros(3), truth=np.zeros(3), e_dist=offset + f, e_ori=0.0, ms=1.0,
+                            predict_only=False, converged=True) for f in frames]
+    scenes = [SceneResult(name=f"s{k}", records={"full": records(range(6), 10 * k), "part": records([1, 3], 10 * k)},
+                          baseline_frames=2, kidnap={}, tracks={}, observed=(np.zeros((1, 1), bool), (0.0, 0.0), 1.0))
+              for k in range(2)]
+    assert pooled_errors(scenes, "full") == [0, 1, 2, 3, 4, 5, 10, 11, 12, 13, 14, 15]
+    assert pooled_errors(scenes, "full", common_to=("full", "part")) == [1, 3, 11, 13]
+    assert pooled_errors(scenes, "part", common_to=("full", "part")) == [1, 3, 11, 13]
