@@ -155,4 +155,4 @@ def test_colour_at_is_the_field_colour_at_the_reference_lookups_latent():
     latent = lookup_latents_reference(latents, ORIGIN, S, points[:, :2])
     expected = renderer.field(latent, (points[:, :2] - torch.tensor(ORIGIN)) / S, points[:, 2])[1]
     torch.testing.assert_close(colour, expected, atol=1e-6, rtol=0)
-    assert colour.shape == (40, 3) and float(colour.std()) > 0
+    assert colour.shape == (40, 3) and float(colour.detach().std()) > 0
