@@ -237,8 +237,8 @@ def surface_colour_l1(renderer: MapRenderer, map_latents: torch.Tensor, grid: Ma
     ``map_latents`` [D, U, V] on ``grid``; ``rays``: origins, dirs [R, 3], z_scale, depth [R] (metres), rgb [R, 3].
     Departure from the paper (which trains on rendered pixels only): volume rendering spreads a ray's colour
     error over every sample in proportion to its weight, so while the geometry is blurred the field's colour
-    at the surface is barely trained; on oracle latents this term lifts it by +2.7 dB
-    (docs/studies/recon-diagnostics.md)."""
+    at the surface is barely trained; on oracle latents this term lifts it from 19.86 to 21.75 dB on Table I's
+    Full frames, though the render itself does not follow (docs/studies/recon-diagnostics.md, section 5)."""
     valid = rays["depth"] > 0
     if not n_valid or not bool(valid.any()):
         return map_latents.sum() * 0
