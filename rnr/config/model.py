@@ -47,6 +47,13 @@ class RendererConfig:
     far: float = param(6.0, "farthest sample along a ray, metres", gt=0)
     latent_rms: float = param(1.0, "map latents are rescaled to this RMS per dimension before the FiLM layers "
                                    "(the encoder's unit-norm latents have 1/sqrt(D))", gt=0)
+    composite: Literal["rgb", "feature"] = param("rgb", "what is alpha-composited along a ray: rgb = each sample's colour "
+                                                 "(NeRF); feature = each sample's feature_dim-vector, decoded to colour "
+                                                 "after compositing by a small MLP (the original RNR-Map and GSN's decoder)")
+    lookup: Literal["bilinear", "normalised"] = param("bilinear", "map latent at a sample: bilinear = GSN's zero-padded "
+                                                      "bilinear interpolation; normalised = interpolated over observed cells "
+                                                      "only, their weight as one more field input (rnr/rendering/lookup.py)")
+    feature_dim: int = param(32, "size of the composited feature when composite = feature (the original RNR-Map: 128)", ge=3)
 
 
 @dataclass

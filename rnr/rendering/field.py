@@ -67,6 +67,11 @@ class RadianceField(nn.Module):
     ``cfg.layers`` FiLM layers of ``cfg.width`` (leaky ReLU), the encoded input concatenated
     again before layer ``layers // 2`` when ``layers >= 4``; density head softplus(. + DENSITY_BIAS),
     colour head sigmoid. No view dependence.
+
+    ``cfg.composite == "feature"``: the head gives a ``cfg.feature_dim`` feature per point instead of a
+    colour, the renderer composites the features and :meth:`decode` turns the result into a colour
+    (linear -> leaky ReLU -> linear -> sigmoid, width 64), as the original RNR-Map composites its NeRF's
+    128-d features and decodes them by a 128 -> 64 -> 3 MLP. With ``"rgb"`` :meth:`decode` is the identity.
     """
 
     def __init__(self, cfg: RendererConfig, latent_dim: int):
@@ -78,7 +83,10 @@ class RadianceField(nn.Module):
         ins = [enc] + [cfg.width + (enc if i == self.skip else 0) for i in range(1, cfg.layers)]
         self.layers = nn.ModuleList(FiLMLinear(i, cfg.width, latent_dim) for i in ins)
         self.density = nn.Linear(cfg.width, 1)
-        self.color = nn.Linear(cfg.width, 3)
+        self.feature = cfg.composite == "feature"
+        self.color = nn.Linear(cfg.width, cfg.feature_dim if self.feature else 3)
+        self.decoder = (nn.Sequential(nn.Linear(cfg.feature_dim, 64), nn.LeakyReLU(0.2), nn.Linear(64, 3))
+                        if self.feature else None)
 
     def encode(self, cell_xy: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
         """Positional encoding of continuous cell coordinates ``cell_xy`` [N, 2] and heights ``z`` [N] -> [N, E]."""
@@ -90,7 +98,8 @@ class RadianceField(nn.Module):
                 z: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """``latent`` [N, D] map latents (norm <= 1), ``cell_xy`` [N, 2] = (xy - origin) / cell_size, ``z`` [N] m.
 
-        Returns (``sigma`` [N] density per metre, ``rgb`` [N, 3] in [0, 1]).
+        Returns (``sigma`` [N] density per metre, ``rgb`` [N, 3] in [0, 1]); with ``composite = feature``
+        the second is the raw feature [N, feature_dim] (colour: :meth:`decode`).
         """
         latent = latent * self.latent_gain
         x = self.encode(cell_xy, z)
@@ -100,4 +109,11 @@ class RadianceField(nn.Module):
                 h = torch.cat([h, x], dim=-1)
             h = F.leaky_relu(layer(h, latent), 0.2)
         sigma = F.softplus(self.density(h)[:, 0] + DENSITY_BIAS)
-        return sigma, torch.sigmoid(self.color(h))
+        out = self.color(h)
+        return sigma, out if self.feature else torch.sigmoid(out)
+
+    def decode(self, radiance: torch.Tensor) -> torch.Tensor:
+        """Composited (or per-point) field output [..., C] -> colour [..., 3] in [0, 1] (identity for ``rgb``)."""
+        if self.decoder is None:
+            return radiance
+        return torch.sigmoid(self.decoder(radiance))

@@ -6,6 +6,13 @@ and ``v`` along world y. Values are interpolated bilinearly between cell *centre
 ``(x0 + (u + 0.5) s, y0 + (v + 0.5) s)``. Neighbours beyond the grid count as zero latents (the map
 is padded with empty cells, like unobserved ones), and any point outside the map itself gets an
 exact zero latent. Height is ignored. Differentiable w.r.t. the latents and the points.
+
+:func:`lookup_latents_normalised` (``model.renderer.lookup: normalised``, a departure from GSN's plain
+bilinear lookup) interpolates over the *observed* neighbours only and returns their interpolation
+weight as one more channel: with the zero-padded lookup a point half a cell in front of a wall gets
+half the wall's latent, so the field has to undo that scale before it can decode the wall's colour.
+A cell counts as observed when any of its latent channels is non-zero (registration leaves
+unobserved cells exactly 0).
 """
 
 from __future__ import annotations
@@ -40,6 +47,36 @@ def lookup_latents(latents: torch.Tensor, origin_xy, cell_size: float, xy: torch
     """Latents of one map at world points: ``latents`` [D, U, V], ``origin_xy`` (x0, y0), ``xy`` [N, 2] -> [N, D]."""
     origin = _origin(origin_xy, xy)[None]
     return lookup_latents_batched(latents[None], origin, cell_size, xy[None])[0]
+
+
+MIN_MASS = 1e-3
+"""Observed-neighbour weight below which :func:`lookup_latents_normalised` stops dividing (its latent -> 0)."""
+
+
+def observed_cells(latents: torch.Tensor) -> torch.Tensor:
+    """``latents`` [D, U, V] -> [1, U, V]: 1 where any channel is non-zero (an observed cell), else 0."""
+    return (latents != 0).any(dim=0, keepdim=True).to(latents.dtype)
+
+
+def lookup_latents_normalised(latents: torch.Tensor, origin_xy, cell_size: float, xy: torch.Tensor) -> torch.Tensor:
+    """Bilinear lookup over observed cells: ``latents`` [D, U, V], ``xy`` [N, 2] -> [N, D + 1].
+
+    With bilinear weights ``w_k`` of the four neighbours and ``o_k`` = 1 for observed ones, returns
+    ``(sum_k w_k o_k l_k / m, m)`` where ``m = sum_k w_k o_k`` (the division stops below ``MIN_MASS``).
+    One ``grid_sample`` call over the latents and the observed mask together.
+    """
+    D = latents.shape[0]
+    both = lookup_latents(torch.cat([latents, observed_cells(latents)]), origin_xy, cell_size, xy)
+    latent, mass = both[:, :D], both[:, D:]
+    return torch.cat([latent / mass.clamp_min(MIN_MASS), mass], dim=-1)
+
+
+def lookup_latents_normalised_reference(latents: torch.Tensor, origin_xy, cell_size: float,
+                                        xy: torch.Tensor) -> torch.Tensor:
+    """The per-point loop that :func:`lookup_latents_normalised` must equal (tests only)."""
+    latent = lookup_latents_reference(latents, origin_xy, cell_size, xy)
+    mass = lookup_latents_reference(observed_cells(latents), origin_xy, cell_size, xy)
+    return torch.cat([latent / mass.clamp_min(MIN_MASS), mass], dim=-1)
 
 
 def lookup_latents_reference(latents: torch.Tensor, origin_xy, cell_size: float, xy: torch.Tensor) -> torch.Tensor:

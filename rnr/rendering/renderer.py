@@ -7,7 +7,7 @@ from torch import nn
 
 from rnr.config import RendererConfig
 from rnr.rendering.field import RadianceField
-from rnr.rendering.lookup import lookup_latents
+from rnr.rendering.lookup import lookup_latents, lookup_latents_normalised
 from rnr.rendering.rays import camera_rays
 from rnr.rendering.volume import composite, sample_depths
 
@@ -20,12 +20,24 @@ class MapRenderer(nn.Module):
     """Renders colour and depth of rays from one map ``[D, U, V]``; differentiable w.r.t. the map latents.
 
     Samples: ``cfg.samples`` uniform bins of distance ``[cfg.near, cfg.far]`` along each unit ray.
+    ``cfg.lookup == "normalised"``: the field gets ``latent_dim + 1`` inputs (the latent over observed
+    neighbours and their weight, :func:`rnr.rendering.lookup.lookup_latents_normalised`).
     """
 
     def __init__(self, cfg: RendererConfig, latent_dim: int):
         super().__init__()
         self.cfg = cfg
-        self.field = RadianceField(cfg, latent_dim)
+        self.normalised = cfg.lookup == "normalised"
+        self.field = RadianceField(cfg, latent_dim + (1 if self.normalised else 0))
+
+    def field_latent(self, map_latents: torch.Tensor, origin: torch.Tensor, cell_size: float,
+                     xy: torch.Tensor) -> torch.Tensor:
+        """The field's conditioning at ground points ``xy`` [N, 2] -> [N, D] (bilinear) or [N, D + 1] (normalised;
+        the observed weight divided by the field's latent gain, so the FiLM layers see it in [0, 1])."""
+        if not self.normalised:
+            return lookup_latents(map_latents, origin, cell_size, xy)
+        latent = lookup_latents_normalised(map_latents, origin, cell_size, xy)
+        return torch.cat([latent[:, :-1], latent[:, -1:] / self.field.latent_gain], dim=-1)
 
     def render_rays(self, map_latents: torch.Tensor, origin_xy, cell_size: float, origins: torch.Tensor,
                     dirs: torch.Tensor, z_scale: torch.Tensor | None = None, stratified: bool = False,
@@ -55,18 +67,18 @@ class MapRenderer(nn.Module):
         R, n = origins.shape[0], cfg.samples
         t = sample_depths(cfg.near, cfg.far, n, R, stratified, generator, device=origins.device).to(origins.dtype)
         pts = (origins[:, None, :] + t[..., None] * dirs[:, None, :]).reshape(R * n, 3)
-        latent = lookup_latents(map_latents, origin, cell_size, pts[:, :2])
-        sigma, rgb = self.field(latent, (pts[:, :2] - origin) / cell_size, pts[:, 2])
-        rgb, depth, acc, _ = composite(sigma.view(R, n), rgb.view(R, n, 3), t, cfg.far)
-        return {"rgb": rgb, "depth": depth, "acc": acc}
+        latent = self.field_latent(map_latents, origin, cell_size, pts[:, :2])
+        sigma, radiance = self.field(latent, (pts[:, :2] - origin) / cell_size, pts[:, 2])
+        radiance, depth, acc, _ = composite(sigma.view(R, n), radiance.view(R, n, -1), t, cfg.far)
+        return {"rgb": self.field.decode(radiance), "depth": depth, "acc": acc}
 
     def colour_at(self, map_latents: torch.Tensor, origin_xy, cell_size: float, points: torch.Tensor) -> torch.Tensor:
         """The field's colour at world ``points`` [N, 3] (no compositing) -> rgb [N, 3]; differentiable.
 
         Training supervises it at the sensor's surface points (``train_autoencoder.surface_colour_weight``)."""
         origin = torch.as_tensor(origin_xy, dtype=points.dtype, device=points.device)
-        latent = lookup_latents(map_latents, origin, cell_size, points[:, :2])
-        return self.field(latent, (points[:, :2] - origin) / cell_size, points[:, 2])[1]
+        latent = self.field_latent(map_latents, origin, cell_size, points[:, :2])
+        return self.field.decode(self.field(latent, (points[:, :2] - origin) / cell_size, points[:, 2])[1])
 
     @torch.no_grad()
     def render_image(self, map_latents: torch.Tensor, origin_xy, cell_size: float, K: torch.Tensor,

@@ -24,8 +24,9 @@ def composite(sigma: torch.Tensor, rgb: torch.Tensor, t: torch.Tensor,
               far: float) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
     """Alpha-composite samples front to back.
 
-    ``sigma`` [R, n] densities (1/m), ``rgb`` [R, n, 3], ``t`` [R, n] increasing distances, ``far`` the end
-    of the ray's range -> (``rgb`` [R, 3], ``depth`` [R], ``acc`` [R], ``weights`` [R, n]).
+    ``sigma`` [R, n] densities (1/m), ``rgb`` [R, n, C] (colour, C = 3, or a feature to decode afterwards),
+    ``t`` [R, n] increasing distances, ``far`` the end of the ray's range -> (``rgb`` [R, C], ``depth`` [R],
+    ``acc`` [R], ``weights`` [R, n]).
     Sample i stands for ``[t_i, t_{i+1})``, the last one for ``[t_{n-1}, far]``. ``alpha_i = 1 - exp(-sigma_i
     delta_i)``, ``w_i = alpha_i prod_{j<i} (1 - alpha_j)``; ``acc = sum w <= 1``. The background is black
     (colour weighted by ``1 - acc`` is zero) and ``depth = sum w t`` is *not* normalised by ``acc`` (as GSN):

@@ -1,6 +1,12 @@
 import torch
 
-from rnr.rendering import lookup_latents, lookup_latents_batched, lookup_latents_reference
+from rnr.rendering import (
+    lookup_latents,
+    lookup_latents_batched,
+    lookup_latents_normalised,
+    lookup_latents_normalised_reference,
+    lookup_latents_reference,
+)
 
 ORIGIN, S = (-1.5, 2.25), 0.25
 
@@ -56,3 +62,33 @@ def test_batched_lookup_matches_single_maps_and_has_gradients():
         assert torch.allclose(out[b], lookup_latents(maps[b], origins[b], S, xy[b]))
     out.sum().backward()
     assert maps.grad.abs().sum() > 0
+
+
+def _half_observed_map():
+    latents = _map()
+    latents[:, :3] = 0.0  # cells u < 3 unobserved
+    return latents
+
+
+def test_normalised_lookup_equals_its_reference_and_carries_the_observed_weight():
+    latents, xy = _half_observed_map(), _points(400)
+    fast = lookup_latents_normalised(latents, ORIGIN, S, xy)
+    assert fast.shape == (400, 6)
+    torch.testing.assert_close(fast, lookup_latents_normalised_reference(latents, ORIGIN, S, xy), atol=1e-12, rtol=0)
+    mass = fast[:, -1]
+    assert (mass >= 0).all() and (mass <= 1 + 1e-12).all() and (mass == 0).any() and (mass == 1).any()
+
+
+def test_normalised_lookup_between_an_observed_and_an_empty_cell_is_the_observed_latent():
+    """Between the centres of cells u = 2 (empty) and u = 3 (observed) the plain lookup fades the latent
+    linearly, the normalised one keeps cell 3's latent and reports the fading as its weight."""
+    latents = _half_observed_map()
+    for share in (0.25, 0.5, 0.9):
+        xy = torch.tensor([[ORIGIN[0] + (2.5 + share) * S, ORIGIN[1] + 1.5 * S]], dtype=torch.float64)
+        plain = lookup_latents(latents, ORIGIN, S, xy)[0]
+        out = lookup_latents_normalised(latents, ORIGIN, S, xy)[0]
+        torch.testing.assert_close(plain, share * latents[:, 3, 1], atol=1e-12, rtol=0)
+        torch.testing.assert_close(out[:-1], latents[:, 3, 1], atol=1e-12, rtol=0)
+        assert abs(float(out[-1]) - share) < 1e-12
+    far = torch.tensor([[ORIGIN[0] + 0.5 * S, ORIGIN[1] + 1.5 * S]], dtype=torch.float64)  # centre of empty cell 0
+    assert torch.equal(lookup_latents_normalised(latents, ORIGIN, S, far), torch.zeros(1, 6, dtype=torch.float64))

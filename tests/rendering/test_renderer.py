@@ -7,6 +7,7 @@ import torch
 from rnr.config import RendererConfig
 from rnr.rendering import MapRenderer, camera_rays
 from rnr.rendering.field import RadianceField
+from rnr.rendering.lookup import lookup_latents_reference
 
 # the synthetic ground truth: the inside of a box (floor, four walls, ceiling) in a 4 m x 4 m map
 LO, HI = torch.tensor([0.5, 0.5, 0.0]), torch.tensor([3.5, 3.5, 2.5])
@@ -61,9 +62,9 @@ def _evaluate(renderer, latents, scene) -> tuple[float, float]:
     return psnr, (out["depth"] - depth).abs().mean().item()
 
 
-def _train(steps: int, scene, rays_per_step: int = 256):
+def _train(steps: int, scene, rays_per_step: int = 256, cfg: RendererConfig = CFG):
     torch.manual_seed(0)
-    renderer = MapRenderer(CFG, D)
+    renderer = MapRenderer(cfg, D)
     latents = torch.nn.Parameter(torch.randn(D, 16, 16))
     optimiser = torch.optim.Adam([*renderer.parameters(), latents], lr=1e-2)
     gen = torch.Generator().manual_seed(0)
@@ -92,6 +93,65 @@ def test_overfitting_a_box_raises_psnr_and_lowers_depth_error():
     assert err1 < 0.25 * err0 and err1 < 0.15
     # deterministic on the CPU: the same seed gives the same losses
     assert _train(10, scene)[2] == losses[:10]
+
+
+def test_feature_compositing_overfits_the_box_too():
+    """composite = feature (the original RNR-Map's decoder after compositing) learns the box as well."""
+    scene = _scene()
+    cfg = replace(CFG, composite="feature", feature_dim=16)
+    torch.manual_seed(0)
+    psnr0, err0 = _evaluate(MapRenderer(cfg, D), torch.randn(D, 16, 16), scene)
+    renderer, latents, _ = _train(200, scene, cfg=cfg)
+    psnr1, err1 = _evaluate(renderer, latents, scene)
+    print(f"feature compositing: PSNR {psnr0:.2f} -> {psnr1:.2f} dB, depth L1 {err0:.3f} -> {err1:.3f} m")
+    assert psnr1 > psnr0 + 8.0 and psnr1 > 20.0
+    assert err1 < 0.25 * err0 and err1 < 0.15
+
+
+def test_feature_compositing_decodes_the_weighted_sum_of_the_sample_features():
+    """rgb = decode(sum_i w_i f_i) with the weights of the plain loop, and colour_at = decode(f(point))."""
+    from rnr.rendering.volume import sample_depths
+    torch.manual_seed(2)
+    cfg = replace(CFG, composite="feature", feature_dim=12)
+    renderer = MapRenderer(cfg, D)
+    latents = torch.randn(D, 16, 16) * 0.3
+    origins, dirs, z_scale = camera_rays(K, _pose(0.7, 0.2, [2.0, 2.0, 1.2]), H, W, pixels=torch.arange(0, H * W, 37))
+    with torch.no_grad():
+        out = renderer.render_rays(latents, ORIGIN, S, origins, dirs)
+        t = sample_depths(cfg.near, cfg.far, cfg.samples, 1, stratified=False)[0]
+        for r in range(origins.shape[0]):
+            pts = origins[r] + t[:, None] * dirs[r]
+            lat = lookup_latents_reference(latents, ORIGIN, S, pts[:, :2])
+            sigma, feat = renderer.field(lat, (pts[:, :2] - torch.tensor(ORIGIN)) / S, pts[:, 2])
+            assert feat.shape == (cfg.samples, 12)
+            transmitted, acc_feat = 1.0, torch.zeros(12)
+            for i in range(cfg.samples):
+                delta = (t[i + 1] - t[i]) if i + 1 < cfg.samples else (cfg.far - t[i])
+                alpha = 1.0 - math.exp(-float(sigma[i]) * float(delta))
+                acc_feat += transmitted * alpha * feat[i]
+                transmitted *= 1.0 - alpha
+            torch.testing.assert_close(out["rgb"][r], renderer.field.decode(acc_feat), atol=1e-5, rtol=0)
+        colour = renderer.colour_at(latents, ORIGIN, S, pts)
+        torch.testing.assert_close(colour, renderer.field.decode(feat), atol=1e-6, rtol=0)
+    assert ((out["rgb"] >= 0) & (out["rgb"] <= 1)).all()
+
+
+def test_normalised_lookup_conditions_the_field_on_the_observed_latent_and_its_weight():
+    """lookup = normalised: the field has D + 1 inputs, the latent over observed cells and their weight / gain."""
+    from rnr.rendering import lookup_latents_normalised_reference
+    torch.manual_seed(3)
+    renderer = MapRenderer(replace(CFG, lookup="normalised"), D)
+    assert renderer.field.layers[0].film.in_features == D + 1
+    latents = torch.randn(D, 16, 16)
+    latents[:, :6] = 0.0  # an unobserved band of cells
+    points = torch.cat([torch.rand(60, 2) * 4.0, torch.rand(60, 1) * 2.5], dim=1)
+    got = renderer.field_latent(latents, torch.tensor(ORIGIN), S, points[:, :2])
+    want = lookup_latents_normalised_reference(latents, ORIGIN, S, points[:, :2])
+    torch.testing.assert_close(got[:, :-1], want[:, :-1], atol=1e-5, rtol=0)
+    torch.testing.assert_close(got[:, -1] * renderer.field.latent_gain, want[:, -1], atol=1e-6, rtol=0)
+    origins, dirs, z_scale = camera_rays(K, _pose(0.3, 0.2, [2.0, 2.0, 1.2]), H, W)
+    out = renderer.render_rays(latents, ORIGIN, S, origins, dirs, z_scale)
+    assert out["rgb"].shape == (H * W, 3) and torch.isfinite(out["depth"]).all()
 
 
 def test_gradients_reach_the_map_latents_under_the_rays_only():
@@ -146,7 +206,6 @@ def test_latent_rms_scales_the_latent_that_reaches_the_film_layers():
 
 def test_colour_at_is_the_field_colour_at_the_reference_lookups_latent():
     """colour_at = the field's colour at the bilinear latent of the per-point reference lookup."""
-    from rnr.rendering import lookup_latents_reference
     torch.manual_seed(1)
     renderer = MapRenderer(CFG, D)
     latents = torch.randn(D, 16, 16) * 0.2
