@@ -62,6 +62,7 @@ stages:
     cmd: >-
       python -m studies.recon_diagnostics.oracle_renderer --resized data/resized
       --metrics studies/recon_diagnostics/results/oracle_renderer.json
+      --table studies/recon_diagnostics/results/oracle_renderer.md
       --figure studies/recon_diagnostics/results/oracle_renderer.png
     deps:
       - data/resized
@@ -102,9 +103,12 @@ stages:
       - studies/recon_diagnostics/params.yaml:
           - oracle_bands
           - renderer_steps
-          - surface_colour_weights
+          - renderer_variants
     metrics:
       - studies/recon_diagnostics/results/oracle_renderer.json:
+          cache: false
+    outs:
+      - studies/recon_diagnostics/results/oracle_renderer.md:
           cache: false
     plots:
       - studies/recon_diagnostics/results/oracle_renderer.png:

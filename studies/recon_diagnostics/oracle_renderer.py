@@ -4,8 +4,9 @@ Each training step draws the clips and rays ``train_autoencoder`` draws (:func:`
 builds the clip's map from its context frames as :func:`band_colours.oracle_latents` (per cell and height band: mean
 colour and occupancy share, ``oracle_bands`` x 4 = D channels) instead of the encoder's latents, and trains a fresh
 renderer of ``model.renderer`` with the autoencoder's loss and optimiser settings, once for each of the study's
-``surface_colour_weights`` (``train_autoencoder.surface_colour_weight``: the field's colour supervised at the sensor's
-surface points).  The test scenes are then rendered from their map frames' oracle latents on Table I's Full frames.
+``renderer_variants`` (a name -> dotted param changes, e.g. ``train_autoencoder.surface_colour_weight: 1`` (the
+field's colour supervised at the sensor's surface points) or ``model.renderer.composite: feature``).  The test
+scenes are then rendered from their map frames' oracle latents on Table I's Full frames.
 Set beside the trained autoencoders, it tells whether the renderer can decode a map that holds the scene exactly
 (renderer failure) or not (encoder failure); the field's colour at each pixel's true point, beside the band table's
 colour there, tells whether the colour field or the geometry (where the compositing puts the colour) fails."""
@@ -19,31 +20,32 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from rnr.config import Config
+from rnr.config import Config, ConfigError
 from rnr.data.store import load_split
 from rnr.evaluation.recon import depth_errors, evaluation_sets, image_metrics, mean_colour_image
-from rnr.io.atomic import atomic_write_json
+from rnr.io.atomic import atomic_write_json, atomic_write_text
 from rnr.mapping.registration import backproject_frames, grid_for_scene
 from rnr.rendering import MapRenderer
 from rnr.training.autoencoder import draw_clip, reconstruction_loss, surface_colour_l1
 from rnr.training.schedule import warmup_cosine
-from studies.common import paths, run_study_stage, study_file
+from studies.common import paths, run_study_stage, study_file, with_changes
 from studies.recon_diagnostics.band_colours import band_table, latent_gain, oracle_latents, pixel_keys
 from studies.recon_diagnostics.figures import example_grid
 
-ARGUMENTS = paths("resized", "metrics", "figure")
+ARGUMENTS = paths("resized", "metrics", "table", "figure")
 
 
-def train_renderer(cfg: Config, train: list, bands: int, steps: int,
-                   surface_weight: float) -> tuple[MapRenderer, list, float]:
-    """A fresh renderer trained ``steps`` steps on oracle latents: (renderer, history, seconds)."""
+def train_renderer(cfg: Config, train: list, bands: int, steps: int, label: str) -> tuple[MapRenderer, list, float]:
+    """A fresh renderer of ``cfg.model.renderer`` trained ``steps`` steps on oracle latents with
+    ``cfg.train_autoencoder``'s loss (its ``surface_colour_weight`` included): (renderer, history, seconds)."""
     mc, tcfg = cfg.model.map, cfg.train_autoencoder
+    surface_weight = tcfg.surface_colour_weight
     gain = latent_gain(cfg.model.renderer.latent_rms, 4 * bands)
     torch.manual_seed(cfg.train_seed)
     renderer = MapRenderer(cfg.model.renderer, 4 * bands)
     optimizer = torch.optim.Adam(renderer.parameters(), lr=tcfg.lr)
     history, t0 = [], time.perf_counter()
-    for step in tqdm(range(steps), desc=f"oracle-latent renderer, surface weight {surface_weight}", unit="step"):
+    for step in tqdm(range(steps), desc=f"oracle-latent renderer {label}", unit="step"):
         draw = draw_clip(train, tcfg, cfg.model, cfg.train_seed, step)
         M = oracle_latents(band_table(draw.scene, draw.context, draw.grid, mc, bands), gain)
         rays = draw.rays
@@ -123,25 +125,50 @@ def evaluate(renderer: MapRenderer, cfg: Config, resized: Path, bands: int, labe
     return full, examples
 
 
-def main(cfg: Config, resized: Path, metrics: Path, figure: Path) -> str:
+def renderer_variants(own: dict) -> dict[str, dict]:
+    """The study's ``renderer_variants``: a non-empty mapping name -> mapping of dotted param changes."""
+    variants = own.get("renderer_variants")
+    if not isinstance(variants, dict) or not variants or not all(
+            isinstance(v, dict) or v is None for v in variants.values()):
+        raise ConfigError("studies/recon_diagnostics/params.yaml: renderer_variants must map names to mappings "
+                          "of dotted param changes (e.g. {feature: {model.renderer.composite: feature}})")
+    return {str(name): dict(changes or {}) for name, changes in variants.items()}
+
+
+def results_table(runs: dict) -> str:
+    """The markdown table of the variants' Full-frame results (written beside the metrics)."""
+    lines = ["| renderer on oracle latents | changes | render | over mean colour | depth abs | field at true points "
+             "| band table there | mean colour there | train s |", "|---|---|--:|--:|--:|--:|--:|--:|--:|"]
+    for name, run in runs.items():
+        f = run["full"]
+        changes = ", ".join(f"`{k}: {v}`" for k, v in run["changes"].items()) or "the paper's (defaults)"
+        lines.append(f"| {name} | {changes} | {f['psnr']:.2f} dB | {f['psnr_over_oracle']:+.2f} | "
+                     f"{f['depth_abs_m']:.3f} m | {f['field_at_surface_psnr']:.2f} dB | "
+                     f"{f['table_at_surface_psnr']:.2f} dB | {f['oracle_at_surface_psnr']:.2f} dB | "
+                     f"{run['seconds']:.0f} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(cfg: Config, resized: Path, metrics: Path, table: Path, figure: Path) -> str:
     own = study_file("recon_diagnostics")
     bands, steps = int(own["oracle_bands"]), int(own["renderer_steps"])
-    weights = [float(w) for w in own["surface_colour_weights"]]
+    variants = renderer_variants(own)
     train = load_split(resized, "train")
     runs, examples, lines = {}, [], []
-    for weight in weights:
-        renderer, history, seconds = train_renderer(cfg, train, bands, steps, weight)
-        full, rows = evaluate(renderer, cfg, resized, bands, f"surface weight {weight:g}")
+    for name, changes in variants.items():
+        vcfg = with_changes(cfg, changes)
+        renderer, history, seconds = train_renderer(vcfg, train, bands, steps, name)
+        full, rows = evaluate(renderer, vcfg, resized, bands, name)
         tail = history[-max(1, len(history) // 10):]
-        runs[f"{weight:g}"] = {"surface_colour_weight": weight, "seconds": round(seconds, 1), "full": full,
-                               "final_batch": {k: float(np.mean([h[k] for h in tail]))
-                                               for k in ("l1_rgb", "l1_depth", "psnr")},
-                               "history": history}
+        runs[name] = {"changes": changes, "seconds": round(seconds, 1), "full": full,
+                      "final_batch": {k: float(np.mean([h[k] for h in tail])) for k in ("l1_rgb", "l1_depth", "psnr")},
+                      "history": history}
         examples += rows
-        lines.append(f"surface weight {weight:g}: Full {full['psnr']:.2f} dB ({full['psnr_over_oracle']:+.2f} over "
-                     f"the mean colour), field at the sensor's points {full['field_at_surface_psnr']:.2f} dB (table "
-                     f"{full['table_at_surface_psnr']:.2f}), depth error {full['depth_abs_m']:.3f} m")
+        lines.append(f"{name}: Full {full['psnr']:.2f} dB ({full['psnr_over_oracle']:+.2f} over the mean colour), "
+                     f"field at the sensor's points {full['field_at_surface_psnr']:.2f} dB, "
+                     f"depth {full['depth_abs_m']:.3f} m")
     atomic_write_json(metrics, {"bands": bands, "steps": steps, "renderers": runs})
+    atomic_write_text(table, results_table(runs))
     example_grid(sorted(examples, key=lambda row: row["label"]), figure,
                  f"Renderers trained {steps} steps on oracle latents ({bands} height bands), test scenes")
     frames = int(next(iter(runs.values()))["full"]["frames"])

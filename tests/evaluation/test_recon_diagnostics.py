@@ -80,3 +80,21 @@ def test_at_surface_scores_the_field_table_and_mean_colour_on_the_same_pixels(sc
     left = np.s_[:, : depth.shape[2] // 2]
     assert np.array_equal(image[left], scene.rgb[0][left])
     assert not np.array_equal(image, scene.rgb[0])
+
+
+def test_renderer_variants_are_named_mappings_of_param_changes_and_fill_the_table():
+    from rnr.config import ConfigError
+    from studies.recon_diagnostics.oracle_renderer import renderer_variants, results_table
+    got = renderer_variants({"renderer_variants": {"paper": None, "feature": {"model.renderer.composite": "feature"}}})
+    assert got == {"paper": {}, "feature": {"model.renderer.composite": "feature"}}
+    for bad in ({}, {"renderer_variants": []}, {"renderer_variants": {"x": [1]}}):
+        with pytest.raises(ConfigError, match="renderer_variants"):
+            renderer_variants(bad)
+    full = {"psnr": 20.0, "psnr_over_oracle": -1.0, "depth_abs_m": 0.3, "field_at_surface_psnr": 19.0,
+            "table_at_surface_psnr": 25.0, "oracle_at_surface_psnr": 21.0}
+    table = results_table({"paper": {"changes": {}, "full": full, "seconds": 12.3},
+                           "feature": {"changes": {"model.renderer.composite": "feature"}, "full": full, "seconds": 4}})
+    lines = table.strip().splitlines()
+    assert len(lines) == 4 and "the paper's (defaults)" in lines[2]
+    assert "`model.renderer.composite: feature`" in lines[3]
+    assert "| 20.00 dB | -1.00 | 0.300 m | 19.00 dB | 25.00 dB | 21.00 dB | 12 |" in lines[2]
