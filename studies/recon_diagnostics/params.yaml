@@ -6,8 +6,7 @@ renderer_steps: 1500         # oracle latents: steps of the renderer trained on 
 renderer_variants:           # oracle latents: one renderer per entry, each a mapping of dotted param changes
   paper: {}                                                  # the defaults: RGB per sample, GSN's bilinear lookup
   surface_colour: {train_autoencoder.surface_colour_weight: 1.0}  # + the field's colour supervised at the true points
-  feature: {model.renderer.composite: feature}               # features composited, decoded afterwards (original RNR-Map)
-  normalised: {model.renderer.lookup: normalised}           # latents interpolated over observed cells only
-  feature_normalised: {model.renderer.composite: feature, model.renderer.lookup: normalised}  # + lookup over observed cells
+  feature_normalised: {model.renderer.composite: feature, model.renderer.lookup: normalised}  # features composited and
+                                                             # decoded afterwards (original RNR-Map), latents over observed cells
 overfit_scene: 0             # overfit: the training scene (its index in data/resized/train)
 overfit_steps: 400           # overfit: autoencoder steps on that one scene
