@@ -25,7 +25,7 @@ from rnr.data.store import load_split
 from rnr.evaluation.recon import depth_errors, evaluation_sets, image_metrics, mean_colour_image
 from rnr.io.atomic import atomic_write_json, atomic_write_text
 from rnr.mapping.registration import backproject_frames, grid_for_scene
-from rnr.rendering import MapRenderer
+from rnr.rendering import MapRenderer, camera_rays
 from rnr.training.autoencoder import draw_clip, reconstruction_loss, surface_colour_l1
 from rnr.training.schedule import warmup_cosine
 from studies.common import paths, run_study_stage, study_file, with_changes
@@ -96,10 +96,36 @@ def at_surface(renderer: MapRenderer, M: torch.Tensor, table, scene, i: int, cfg
             (image.reshape(h, w, 3).numpy() * 255.0 + 0.5).astype(np.uint8))
 
 
+PROFILE_OFFSETS_M = np.round(np.linspace(-0.6, 0.4, 26), 3)
+"""Distances along a ray from the sensor's surface point (negative: in front of it) at which the density is probed."""
+PROFILE_RAYS = 400
+"""Rays per frame (valid pixels, drawn with the frame index as seed) of the density profile."""
+
+
+@torch.no_grad()
+def density_profile(renderer: MapRenderer, M: torch.Tensor, grid, scene, i: int) -> np.ndarray:
+    """The field's density [PROFILE_RAYS', len(PROFILE_OFFSETS_M)] (1 / m) on rays through up to ``PROFILE_RAYS``
+    valid pixels of frame ``i``, at ``PROFILE_OFFSETS_M`` from each pixel's true surface point along its ray: where
+    the field puts the wall against where the sensor saw it."""
+    K = torch.from_numpy(scene.K.astype(np.float32))
+    h, w = scene.depth.shape[1:]
+    origins, dirs, z_scale = camera_rays(K, torch.from_numpy(scene.poses[i].astype(np.float32)), h, w)
+    depth = torch.from_numpy(scene.depth[i].reshape(-1).astype(np.float32) / 1000.0)
+    valid = torch.nonzero(depth > 0)[:, 0]
+    pick = valid[torch.randperm(len(valid), generator=torch.Generator().manual_seed(i))[:PROFILE_RAYS]]
+    distance = depth[pick] / z_scale[pick]
+    t = distance[:, None] + torch.from_numpy(PROFILE_OFFSETS_M.astype(np.float32))[None]
+    points = (origins[pick, None] + t[..., None] * dirs[pick, None]).reshape(-1, 3)
+    origin = torch.as_tensor(grid.origin_xy, dtype=points.dtype)
+    latent = renderer.field_latent(M, origin, grid.cell_size, points[:, :2])
+    sigma = renderer.field(latent, (points[:, :2] - origin) / grid.cell_size, points[:, 2])[0]
+    return sigma.view(len(pick), -1).numpy()
+
+
 def evaluate(renderer: MapRenderer, cfg: Config, resized: Path, bands: int, label: str) -> tuple[dict, list]:
     """Table I's Full frames rendered from oracle latents: mean metrics and the figure's example rows."""
     mc, gain = cfg.model.map, latent_gain(cfg.model.renderer.latent_rms, 4 * bands)
-    rows, examples = [], []
+    rows, examples, profiles, signed = [], [], [], []
     for s, scene in enumerate(load_split(resized, "test")):
         grid = grid_for_scene(scene.poses, mc)
         table = band_table(scene, np.asarray(scene.map_frames), grid, mc, bands)
@@ -112,6 +138,9 @@ def evaluate(renderer: MapRenderer, cfg: Config, resized: Path, bands: int, labe
             pred = (rgb.clamp(0, 1) * 255.0 + 0.5).to(torch.uint8).numpy()
             flat = mean_colour_image(scene.rgb[i])
             surface, surface_image = at_surface(renderer, M, table, scene, int(i), cfg)
+            profiles.append(density_profile(renderer, M, grid, scene, int(i)))
+            valid = scene.depth[i] > 0
+            signed.append(depth.numpy()[valid] - scene.depth[i][valid] / 1000.0)
             rows.append({"psnr": image_metrics(pred, scene.rgb[i])["psnr"],
                          "oracle_psnr": image_metrics(flat, scene.rgb[i])["psnr"],
                          **depth_errors(depth.numpy(), scene.depth[i]), **surface})
@@ -122,6 +151,9 @@ def evaluate(renderer: MapRenderer, cfg: Config, resized: Path, bands: int, labe
     full = {k: float(np.nanmean([r[k] for r in rows])) for k in rows[0]}
     full["psnr_over_oracle"] = full["psnr"] - full["oracle_psnr"]
     full["frames"] = len(rows)
+    full["depth_signed_median_m"] = float(np.median(np.concatenate(signed)))
+    full["density_profile"] = {"offsets_m": PROFILE_OFFSETS_M.tolist(),
+                               "median_per_m": np.round(np.median(np.concatenate(profiles), axis=0), 3).tolist()}
     return full, examples
 
 
@@ -135,15 +167,25 @@ def renderer_variants(own: dict) -> dict[str, dict]:
     return {str(name): dict(changes or {}) for name, changes in variants.items()}
 
 
+def rising_edge(profile: dict, share: float = 0.1) -> float:
+    """The first offset (m from the true surface) at which the median density exceeds ``share`` of its peak."""
+    density = np.asarray(profile["median_per_m"])
+    return float(np.asarray(profile["offsets_m"])[int(np.argmax(density > share * density.max()))])
+
+
 def results_table(runs: dict) -> str:
     """The markdown table of the variants' Full-frame results (written beside the metrics)."""
-    lines = ["| renderer on oracle latents | changes | render | over mean colour | depth abs | field at true points "
-             "| band table there | mean colour there | train s |", "|---|---|--:|--:|--:|--:|--:|--:|--:|"]
+    lines = ["| renderer on oracle latents | changes | render | over mean colour | depth abs | depth signed median "
+             "| density above 10 % of its peak from | field at true points | band table there | mean colour there "
+             "| train s |", "|---|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|"]
     for name, run in runs.items():
         f = run["full"]
         changes = ", ".join(f"`{k}: {v}`" for k, v in run["changes"].items()) or "the paper's (defaults)"
+        profile = f.get("density_profile")
+        onset = "" if profile is None else f"{rising_edge(profile):+.2f} m"
+        signed = "" if "depth_signed_median_m" not in f else f"{f['depth_signed_median_m']:+.3f} m"
         lines.append(f"| {name} | {changes} | {f['psnr']:.2f} dB | {f['psnr_over_oracle']:+.2f} | "
-                     f"{f['depth_abs_m']:.3f} m | {f['field_at_surface_psnr']:.2f} dB | "
+                     f"{f['depth_abs_m']:.3f} m | {signed} | {onset} | {f['field_at_surface_psnr']:.2f} dB | "
                      f"{f['table_at_surface_psnr']:.2f} dB | {f['oracle_at_surface_psnr']:.2f} dB | "
                      f"{run['seconds']:.0f} |")
     return "\n".join(lines) + "\n"

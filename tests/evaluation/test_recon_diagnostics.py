@@ -91,10 +91,27 @@ def test_renderer_variants_are_named_mappings_of_param_changes_and_fill_the_tabl
         with pytest.raises(ConfigError, match="renderer_variants"):
             renderer_variants(bad)
     full = {"psnr": 20.0, "psnr_over_oracle": -1.0, "depth_abs_m": 0.3, "field_at_surface_psnr": 19.0,
-            "table_at_surface_psnr": 25.0, "oracle_at_surface_psnr": 21.0}
+            "table_at_surface_psnr": 25.0, "oracle_at_surface_psnr": 21.0, "depth_signed_median_m": -0.12,
+            "density_profile": {"offsets_m": [-0.3, -0.2, -0.1, 0.0, 0.1], "median_per_m": [0.0, 1.0, 12.0, 20.0, 9.0]}}
     table = results_table({"paper": {"changes": {}, "full": full, "seconds": 12.3},
                            "feature": {"changes": {"model.renderer.composite": "feature"}, "full": full, "seconds": 4}})
     lines = table.strip().splitlines()
     assert len(lines) == 4 and "the paper's (defaults)" in lines[2]
     assert "`model.renderer.composite: feature`" in lines[3]
-    assert "| 20.00 dB | -1.00 | 0.300 m | 19.00 dB | 25.00 dB | 21.00 dB | 12 |" in lines[2]
+    assert "| 20.00 dB | -1.00 | 0.300 m | -0.120 m | -0.10 m | 19.00 dB | 25.00 dB | 21.00 dB | 12 |" in lines[2]
+
+
+def test_density_profile_probes_the_field_around_each_true_surface_point(scene):
+    """One row per probed valid pixel, one column per offset; the same frame gives the same rays (seeded)."""
+    from rnr.config import Config
+    from rnr.rendering import MapRenderer
+    from studies.recon_diagnostics.oracle_renderer import PROFILE_OFFSETS_M, PROFILE_RAYS, density_profile
+    cfg = Config()
+    grid = grid_for_scene(scene.poses, cfg.model.map)
+    table = band_table(scene, np.array([0]), grid, cfg.model.map, 8)
+    M = oracle_latents(table, latent_gain(cfg.model.renderer.latent_rms, 32))
+    torch.manual_seed(0)
+    renderer = MapRenderer(cfg.model.renderer, 32)
+    got = density_profile(renderer, M, grid, scene, 0)
+    assert got.shape == (min(PROFILE_RAYS, int((scene.depth[0] > 0).sum())), len(PROFILE_OFFSETS_M))
+    assert (got >= 0).all() and np.array_equal(got, density_profile(renderer, M, grid, scene, 0))
