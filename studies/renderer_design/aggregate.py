@@ -15,11 +15,24 @@ ARGUMENTS = paths("results", "summary", "table")
 KEYS = ("psnr", "ssim", "oracle_psnr", "psnr_over_oracle", "depth_abs_m", "depth_abs_rel", "map_gain_db")
 
 
-def summarise(results: Path, names: list[str], tags: list[str], baseline: str) -> dict:
+def baseline_of(name: str, found: dict[str, dict], baseline: str) -> str:
+    """The compared design that ``name`` is measured against: the baseline design's changes with ``name``'s own
+    ``train_seed`` (if it sets one), so a design repeated on another seed meets the baseline on that seed."""
+    want = dict(found[baseline])
+    if "train_seed" in found[name]:
+        want["train_seed"] = found[name]["train_seed"]
+    for other, changes in found.items():
+        if changes == want:
+            return other
+    raise ConfigError(f"studies/{STUDY}/params.yaml: design {name!r} has no baseline to meet: compare a design with "
+                      f"the changes {want}")
+
+
+def summarise(results: Path, found: dict[str, dict], tags: list[str], baseline: str) -> dict:
     """Read ``results/<design>/eval_recon_<variant>.json`` -> {"runs": {design: {variant: {full, seen_minus_full}}},
-    "vs_baseline": {design: {variant: {key: difference}}}} (a ConfigError naming a missing file)."""
+    "vs_baseline": {design: {"against": design, variant: {key: difference}}}} (a ConfigError naming a missing file)."""
     runs: dict = {}
-    for name in names:
+    for name in found:
         for tag in tags:
             path = results / name / f"eval_recon_{tag}.json"
             if not path.is_file():
@@ -28,36 +41,41 @@ def summarise(results: Path, names: list[str], tags: list[str], baseline: str) -
             full = {k: data["full"][k] for k in KEYS if k in data["full"]}
             runs.setdefault(name, {})[tag] = {"full": full, "frames": data["full"]["frames"],
                                               "seen_minus_full": data["seen"]["psnr"] - data["full"]["psnr"]}
-    vs = {name: {tag: {k: runs[name][tag]["full"][k] - runs[baseline][tag]["full"][k]
-                       for k in ("psnr", "psnr_over_oracle", "ssim", "depth_abs_m") if k in runs[name][tag]["full"]}
-                 for tag in tags} for name in names if name != baseline}
+    vs = {}
+    for name in found:
+        against = baseline_of(name, found, baseline)
+        if against == name:
+            continue
+        vs[name] = {"against": against, **{tag: {k: runs[name][tag]["full"][k] - runs[against][tag]["full"][k]
+                                                 for k in ("psnr", "psnr_over_oracle", "ssim", "depth_abs_m")}
+                                           for tag in tags}}
     return {"baseline": baseline, "runs": runs, "vs_baseline": vs}
 
 
 def markdown(out: dict, changes: dict) -> str:
     """The summary as a Markdown table, one row per (design, variant)."""
     lines = ["| design | changes | variant | Full PSNR | over mean colour | SSIM | depth abs | Seen - Full | "
-             f"PSNR vs {out['baseline']} |", "|---|---|---|--:|--:|--:|--:|--:|--:|"]
+             "PSNR vs baseline |", "|---|---|---|--:|--:|--:|--:|--:|--:|"]
     for name, per_variant in out["runs"].items():
         text = ", ".join(f"`{k}: {v}`" for k, v in changes[name].items()) or "defaults"
         for tag, run in per_variant.items():
             f = run["full"]
-            delta = out["vs_baseline"].get(name, {}).get(tag, {}).get("psnr")
+            pair = out["vs_baseline"].get(name)
             lines.append(f"| {name} | {text} | {tag} | {f['psnr']:.2f} dB | {f['psnr_over_oracle']:+.2f} | "
                          f"{f['ssim']:.3f} | {f['depth_abs_m']:.3f} m | {run['seen_minus_full']:+.2f} | "
-                         + ("" if delta is None else f"{delta:+.2f} dB") + " |")
+                         + ("" if pair is None else f"{pair[tag]['psnr']:+.2f} dB ({pair['against']})") + " |")
     return "\n".join(lines) + "\n"
 
 
 def main(cfg: Config, results: Path, summary: Path, table: Path) -> str:
     found, tags = designs(), variants()
-    out = summarise(results, list(found), tags, str(study_file(STUDY)["baseline"]))
+    out = summarise(results, found, tags, str(study_file(STUDY)["baseline"]))
     out["train_autoencoder_steps"] = cfg.train_autoencoder.steps
     atomic_write_json(summary, out)
     atomic_write_text(table, markdown(out, found))
-    lines = [f"{name} {tag}: {d['psnr']:+.2f} dB, depth {d['depth_abs_m']:+.3f} m"
-             for name, per in out["vs_baseline"].items() for tag, d in per.items()]
-    return f"vs {out['baseline']}: " + ("; ".join(lines) or "no other design")
+    lines = [f"{name} {tag}: {per[tag]['psnr']:+.2f} dB, depth {per[tag]['depth_abs_m']:+.3f} m vs {per['against']}"
+             for name, per in out["vs_baseline"].items() for tag in tags]
+    return "; ".join(lines) or "no design besides the baseline"
 
 
 if __name__ == "__main__":
