@@ -5,7 +5,6 @@ oracle_bands: 8              # oracle latents: 8 bands x (mean RGB, occupancy sh
 renderer_steps: 1500         # oracle latents: steps of the renderer trained on them alone
 renderer_variants:           # oracle latents: one renderer per entry, each a mapping of dotted param changes
   paper: {}                                                  # the defaults: RGB per sample, GSN's bilinear lookup
-  surface_colour: {train_autoencoder.surface_colour_weight: 1.0}  # + the field's colour supervised at the true points
   feature_normalised: {model.renderer.composite: feature, model.renderer.lookup: normalised}  # features composited and
                                                              # decoded afterwards (original RNR-Map), latents over observed cells
 overfit_scene: 0             # overfit: the training scene (its index in data/resized/train)

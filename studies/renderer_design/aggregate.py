@@ -28,6 +28,12 @@ def baseline_of(name: str, found: dict[str, dict], baseline: str) -> str:
                       f"the changes {want}")
 
 
+def scenes_ahead(run: dict, base: dict) -> dict:
+    """How many of the scenes both runs evaluated the run renders at a higher Full PSNR than ``base``."""
+    common = sorted(set(run["scene_psnr"]) & set(base["scene_psnr"]))
+    return {"scenes_ahead": sum(run["scene_psnr"][s] > base["scene_psnr"][s] for s in common), "scenes": len(common)}
+
+
 def summarise(results: Path, found: dict[str, dict], tags: list[str], baseline: str) -> dict:
     """Read ``results/<design>/eval_recon_<variant>.json`` -> {"runs": {design: {variant: {full, seen_minus_full}}},
     "vs_baseline": {design: {"against": design, variant: {key: difference}}}} (a ConfigError naming a missing file)."""
@@ -40,14 +46,17 @@ def summarise(results: Path, found: dict[str, dict], tags: list[str], baseline: 
             data = json.loads(path.read_text())
             full = {k: data["full"][k] for k in KEYS if k in data["full"]}
             runs.setdefault(name, {})[tag] = {"full": full, "frames": data["full"]["frames"],
-                                              "seen_minus_full": data["seen"]["psnr"] - data["full"]["psnr"]}
+                                              "seen_minus_full": data["seen"]["psnr"] - data["full"]["psnr"],
+                                              "scene_psnr": {scene: row["full"]["psnr"]
+                                                             for scene, row in data.get("scenes", {}).items()}}
     vs = {}
     for name in found:
         against = baseline_of(name, found, baseline)
         if against == name:
             continue
-        vs[name] = {"against": against, **{tag: {k: runs[name][tag]["full"][k] - runs[against][tag]["full"][k]
-                                                 for k in ("psnr", "psnr_over_oracle", "ssim", "depth_abs_m")}
+        vs[name] = {"against": against, **{tag: {**{k: runs[name][tag]["full"][k] - runs[against][tag]["full"][k]
+                                                    for k in ("psnr", "psnr_over_oracle", "ssim", "depth_abs_m")},
+                                                 **scenes_ahead(runs[name][tag], runs[against][tag])}
                                            for tag in tags}}
     return {"baseline": baseline, "runs": runs, "vs_baseline": vs}
 
@@ -55,7 +64,7 @@ def summarise(results: Path, found: dict[str, dict], tags: list[str], baseline: 
 def markdown(out: dict, changes: dict) -> str:
     """The summary as a Markdown table, one row per (design, variant)."""
     lines = ["| design | changes | variant | Full PSNR | over mean colour | SSIM | depth abs | Seen - Full | "
-             "PSNR vs baseline |", "|---|---|---|--:|--:|--:|--:|--:|--:|"]
+             "PSNR vs baseline | scenes ahead |", "|---|---|---|--:|--:|--:|--:|--:|--:|--:|"]
     for name, per_variant in out["runs"].items():
         text = ", ".join(f"`{k}: {v}`" for k, v in changes[name].items()) or "defaults"
         for tag, run in per_variant.items():
@@ -63,7 +72,8 @@ def markdown(out: dict, changes: dict) -> str:
             pair = out["vs_baseline"].get(name)
             lines.append(f"| {name} | {text} | {tag} | {f['psnr']:.2f} dB | {f['psnr_over_oracle']:+.2f} | "
                          f"{f['ssim']:.3f} | {f['depth_abs_m']:.3f} m | {run['seen_minus_full']:+.2f} | "
-                         + ("" if pair is None else f"{pair[tag]['psnr']:+.2f} dB ({pair['against']})") + " |")
+                         + ("" if pair is None else f"{pair[tag]['psnr']:+.2f} dB ({pair['against']})") + " | "
+                         + ("" if pair is None else f"{pair[tag]['scenes_ahead']} of {pair[tag]['scenes']}") + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -42,7 +42,7 @@ stages:
           - model
           - train_autoencoder
       - studies/renderer_design/params.yaml:
-          - designs
+          - designs.${item.design}
     outs:
       - studies/renderer_design/models/${item.design}/${item.variant}.pt
       - studies/renderer_design/checkpoints/${item.design}/${item.variant}.ckpt:
@@ -88,7 +88,7 @@ stages:
           - inference
           - eval_recon
       - studies/renderer_design/params.yaml:
-          - designs
+          - designs.${item.design}
     metrics:
       - studies/renderer_design/results/${item.design}/eval_recon_${item.variant}.json:
           cache: false

@@ -1,9 +1,12 @@
 # The renderer-design study's own axes (studies/README.md); every other param is the main params.yaml's.
 designs:                             # name -> dotted param changes
-  paper: {}                          # the defaults: RGB per sample, GSN's zero-padded bilinear lookup
+  paper: {model.renderer.composite: rgb, model.renderer.lookup: bilinear}  # the defaults: RGB per sample, GSN's lookup
   feature: {model.renderer.composite: feature}
   normalised: {model.renderer.lookup: normalised}
   feature_normalised: {model.renderer.composite: feature, model.renderer.lookup: normalised}
-compare: [paper, feature_normalised] # the designs trained (each for every variant) and compared
+  paper_seed1: {train_seed: 1, model.renderer.composite: rgb, model.renderer.lookup: bilinear}  # the same two on another
+                                     # training seed (a design meets the baseline with its own train_seed)
+  feature_normalised_seed1: {train_seed: 1, model.renderer.composite: feature, model.renderer.lookup: normalised}
+compare: [paper, feature_normalised, paper_seed1, feature_normalised_seed1]  # the designs trained, each for every variant
 variants: [false_false, true_true]   # RNR-Map and RNR-Map++
 baseline: paper                      # the design of compare every other one is measured against, variant by variant

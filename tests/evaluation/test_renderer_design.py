@@ -53,19 +53,22 @@ def test_summary_and_table_from_the_evaluations(tmp_path):
         (tmp_path / name).mkdir()
         full = {"psnr": psnr, "ssim": 0.5, "oracle_psnr": 21.0, "psnr_over_oracle": psnr - 21.0, "depth_abs_m": 0.3,
                 "frames": 120}
+        scenes = {"a": {"full": {"psnr": psnr}}, "b": {"full": {"psnr": 20.0 if "seed1" in name else psnr - 1.0}}}
         (tmp_path / name / "eval_recon_true_true.json").write_text(
-            json.dumps({"full": full, "seen": {**full, "psnr": psnr + 0.2}}))
+            json.dumps({"full": full, "seen": {**full, "psnr": psnr + 0.2}, "scenes": scenes}))
     out = aggregate.summarise(tmp_path, FOUND, ["true_true"], "paper")
     assert out["vs_baseline"]["feature"]["true_true"]["psnr"] == pytest.approx(1.0)
     assert out["vs_baseline"]["feature_seed1"]["against"] == "paper_seed1"
     assert out["vs_baseline"]["feature_seed1"]["true_true"]["psnr"] == pytest.approx(0.5)
+    assert out["vs_baseline"]["feature"]["true_true"]["scenes_ahead"] == 2
+    assert out["vs_baseline"]["feature_seed1"]["true_true"]["scenes_ahead"] == 1
     assert set(out["vs_baseline"]) == {"feature", "feature_seed1"}
     assert out["runs"]["paper"]["true_true"]["seen_minus_full"] == pytest.approx(0.2)
     table = aggregate.markdown(out, FOUND).splitlines()
     assert len(table) == 6
     changes = "`model.renderer.composite: feature`, `train_seed: 1`"
     assert f"| feature_seed1 | {changes} | true_true | 19.00 dB | -2.00 |" in table[5]
-    assert table[5].endswith("| +0.50 dB (paper_seed1) |") and table[2].endswith("|  |")
+    assert table[5].endswith("| +0.50 dB (paper_seed1) | 1 of 2 |") and table[2].endswith("|  |  |")
     (tmp_path / "paper" / "eval_recon_true_true.json").unlink()
     with pytest.raises(ConfigError, match="eval_recon@paper-true_true"):
         aggregate.summarise(tmp_path, FOUND, ["true_true"], "paper")
