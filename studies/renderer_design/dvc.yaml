@@ -20,6 +20,7 @@ stages:
       - studies/renderer_design/__init__.py
       - studies/renderer_design/design.py
       - studies/renderer_design/train.py
+      - studies/training.py
       - rnr/__init__.py
       - rnr/determinism.py
       - rnr/errors.py

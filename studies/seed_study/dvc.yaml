@@ -19,6 +19,7 @@ stages:
       - studies/common.py
       - studies/seed_study/__init__.py
       - studies/seed_study/train.py
+      - studies/training.py
       - rnr/__init__.py
       - rnr/determinism.py
       - rnr/errors.py

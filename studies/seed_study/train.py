@@ -7,12 +7,9 @@ the CPU (training uses every core)."""
 from pathlib import Path
 
 from rnr.config import Config
-from rnr.data.store import load_split
-from rnr.io.atomic import atomic_write_json
 from rnr.model import Variant
-from rnr.training.autoencoder import train_autoencoder
-from rnr.training.distributed import distributed
 from studies.common import SEED_AND_VARIANT, paths, run_study_stage, with_changes
+from studies.training import train_study_model
 
 ARGUMENTS = (*SEED_AND_VARIANT, *paths("resized", "model", "checkpoint", "metrics"))
 
@@ -20,13 +17,9 @@ ARGUMENTS = (*SEED_AND_VARIANT, *paths("resized", "model", "checkpoint", "metric
 def main(params: Config, train_seed: int, variant: Variant, resized: Path, model: Path, checkpoint: Path,
          metrics: Path) -> str:
     cfg = with_changes(params, {"train_seed": train_seed})
-    with distributed(cfg.device) as ctx:
-        scenes = load_split(resized, "train", cfg.runtime.scene_cache)
-        summary = train_autoencoder(cfg, variant, scenes, model, checkpoint, ctx=ctx)
-    if not ctx.is_main:
-        return f"rank {ctx.rank} of {ctx.world_size} done"
-    summary.pop("history")
-    atomic_write_json(metrics, {"train_seed": train_seed, "variant": variant.tag, **summary})
+    summary = train_study_model(cfg, variant, resized, model, checkpoint, metrics, {"train_seed": train_seed})
+    if isinstance(summary, str):
+        return summary
     return (f"{variant.label} ({variant.tag}), train_seed {train_seed}: {summary['steps']} steps in "
             f"{summary['seconds']} s, final loss {summary['final_loss']}, batch PSNR {summary['final_psnr']} dB")
 
