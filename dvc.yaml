@@ -116,6 +116,7 @@ stages:
       - rnr/training/autoencoder.py
       - rnr/training/checkpoint.py
       - rnr/training/distributed.py
+      - rnr/training/photometric.py
       - rnr/training/schedule.py
       - stages/__init__.py
       - stages/_common.py
@@ -825,6 +826,8 @@ stages:
       - rnr/mapping/weights.py
       - rnr/navigation/__init__.py
       - rnr/navigation/actions.py
+      - rnr/navigation/goal_check.py
+      - rnr/navigation/keyframes.py
       - rnr/navigation/navigator.py
       - rnr/navigation/occupancy.py
       - rnr/navigation/planner.py

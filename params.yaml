@@ -8,7 +8,7 @@ pe: true       # proposed model: positional encoding (eq. 5)
 device: auto   # auto: a GPU when one is present, else the CPU
 
 data:
-  train:
+  train:                 # one source, or a list of sources trained on together (README: Your own data)
     source: synthetic    # synthetic | scannet
     root: ''             # ScanNet root (<scene>/<scene>.sens or <scene>/color ...); unused for synthetic
     scenes: 24           # a count, or a list of ScanNet scene names
@@ -107,6 +107,13 @@ train_autoencoder:
   surface_colour_weight: 0.0 # L1 of the field's colour at each ray's sensor surface point; 0 = the paper's loss (docs/studies/recon-diagnostics.md)
   diagnostics: false      # true: height and colour R² of the latents every step (the report's height_r2*, colour_r2*; ~10 % of a step)
   colour_retention: 0.1   # penalty 1 - R² of a linear colour read-out of the context pixels' latents (docs/studies/colour-retention.md)
+  photometric:             # sim-to-real augmentation of the clips; all 0 = off, the paper's training (studies/sim_to_real)
+    exposure_stops: 0.0    # every channel x 2^u, u in +-this (clip frames alike, input and targets)
+    white_balance: 0.0     # each channel x 2^u, u in +-this
+    gamma: 0.0             # colour^(2^u), u in +-this
+    blur_sigma_px: 0.0     # encoder input only: Gaussian blur, sigma in [0, this]
+    noise_std: 0.0         # encoder input only: sensor noise, std in [0, this]
+    jpeg_quality_min: 0    # encoder input only: JPEG at a quality in [this, 95]; 0 = off
   checkpoint_every: 100
   clips_per_step: 1      # torchrun processes share a step's clips and rays
 
@@ -269,7 +276,9 @@ bags:                          # name a real Jackal's topics here to replay its 
   depth_topic: /camera/depth/image_raw
   camera_info_topic: /camera/rgb/camera_info
   depth_camera_info_topic: ''   # '' = depth registered to colour at its size
-  odom_topic: /odometry/filtered
+  odom_topic: /odometry/filtered  # nav_msgs/Odometry, or /tf (TFMessage) when the robot publishes odometry only as TF
+  odom_frame: odom               # odometry from TF: odom_frame -> base_frame
+  base_frame: base_link
   pose_topic: /orb_slam3/camera_pose
   tf_static_topic: /tf_static
   max_sync_s: 0.02
@@ -281,7 +290,9 @@ real_bag:                      # a real scene as a robot's ROS 2 bag (record_rea
     depth_topic: /camera/depth/image_rect_raw       # sensor_msgs/Image 16UC1 mm or 32FC1 m
     camera_info_topic: /camera/color/camera_info
     depth_camera_info_topic: /camera/depth/camera_info  # depth at its own size; '' = registered to colour at its size
-    odom_topic: /odom
+    odom_topic: /odom                              # nav_msgs/Odometry, or /tf (TFMessage: odom_frame -> base_frame)
+    odom_frame: odom
+    base_frame: base_link
     pose_topic: /slam/camera_pose                  # reference poses (the ground truth of the replay)
     tf_static_topic: /tf_static
     max_sync_s: 0.02

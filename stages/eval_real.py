@@ -18,13 +18,12 @@ from rnr.errors import DataError
 from rnr.evaluation.localization import records_to_arrays, summarise
 from rnr.evaluation.real_scenes import (
     REAL_METHODS,
-    full_stride,
     localize_real_scene,
     recon_on_real_scene,
     sample_frames,
     travel_m,
 )
-from rnr.evaluation.recon import LpipsMetric, sample_renders
+from rnr.evaluation.recon import LpipsMetric, full_frames_stride, sample_renders
 from rnr.io.atomic import atomic_write_json
 from rnr.localization.net import load_localization_nets
 from rnr.model import Variant, load_variants
@@ -80,7 +79,7 @@ def main(cfg: Config, scene: str, scene_dir: Path, manifest: Path, autoencoders:
     result = {"scene": scene, "folder": str(scene_folder(real)), "up": real.up, "frames": len(frames),
               "source_frames": frames.info["source_frames"], "dropped": frames.info["dropped"],
               "map_frames": int(len(frames.map_frames)),
-              "full_stride": full_stride(len(frames), cfg.eval_real.full_frames),
+              "full_stride": full_frames_stride(len(frames), cfg.eval_real.full_frames),
               "gravity": frames.info["gravity"], "travel_m": round(travel_m(frames), 3),
               "lpips_reason": lpips_metric.reason, "recon": recon_metrics(results)["recon"],
               "maps": {t: r["map"] for t, r in results.items()}, "proposed": proposed, "localization": table2,

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -122,3 +123,18 @@ def study_params(name: str, keys: dict[str, type]) -> dict[str, Any]:
                               f"{kind.__name__} values, got {values!r}")
         out[key] = values
     return out
+
+
+def check_real_scene_dirs(cfg: Config, scene_dirs: Sequence[Path], stage: str) -> None:
+    """ConfigError unless ``scene_dirs`` are ``data.real``'s scene folders (``<root>/<scene>``) in its order: a study
+    stage over the real scenes lists them in its dvc.yaml (``--scene-dir``, once per scene, and as deps), so that its
+    deps are what it reads."""
+    want = [os.path.normpath(Path(r.root) / r.scene) for r in cfg.data.real]
+    if [os.path.normpath(p) for p in scene_dirs] != want:
+        raise ConfigError(f"{stage}: --scene-dir {', '.join(map(str, scene_dirs))} are not data.real's folders "
+                          f"({', '.join(want)}); list the same in the study's dvc.yaml (cmd and deps)")
+
+
+SCENE_DIRS = ("--scene-dir", {"type": Path, "action": "append", "required": True, "dest": "scene_dirs",
+                              "metavar": "PATH", "help": "a data.real scene folder, once per scene, in its order"})
+"""The repeated ``--scene-dir`` option of a study stage over the real scenes (:func:`check_real_scene_dirs`)."""

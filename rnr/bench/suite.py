@@ -21,6 +21,7 @@ from rnr.bench.scaling import scaling_curves
 from rnr.bench.timing import process_max_rss_mb
 from rnr.bench.tracking import (
     CPU,
+    goal_check,
     gsn_renderer_config,
     loc_nerf_step,
     localization_step,
@@ -101,6 +102,7 @@ def run_bench(cfg: Config, device: torch.device | str | None = None,
         add(loc_nerf_step(gsn, cpu_case, suffix="_gsn"))
         add(optim_step(gsn, cpu_case, suffix="_gsn"))
     add(navigation_decision(cfg, cpu_case))
+    add(goal_check(cfg, cpu_case))
     widths = sorted({*cfg.bench.encoder_widths, cfg.model.encoder.width})
     width_results = encoder_widths(cfg, dev, widths)
     add(width_results)
@@ -141,7 +143,8 @@ def run_bench(cfg: Config, device: torch.device | str | None = None,
                       "8 layers x 128, 64 samples; bench.gsn_renderer): their cost is their renderer's, ours renders "
                       "nothing",
                       "navigation: nav_decide* time Navigator.decide (the localizer excluded), nav_act_plan "
-                      "Navigator.act (RNR-Nav's localizer step with the particle filter included)"],
+                      "Navigator.act (RNR-Nav's localizer step with the particle filter included); goal_check* "
+                      "locate one goal image after its heatmap (RNR-Nav + goal check)"],
             "profile": {"warmup": cfg.bench.warmup, "repeats": cfg.bench.repeats,
                         "max_seconds": cfg.bench.max_seconds, "min_repeats": cfg.bench.min_repeats},
             "seconds": round(time.perf_counter() - t0, 2)}

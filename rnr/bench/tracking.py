@@ -26,6 +26,8 @@ from rnr.config import Config
 from rnr.localization.api import Estimate
 from rnr.localization.localizer import CorrelationLocalizer
 from rnr.localization.pose import body_delta, planar_pose
+from rnr.navigation import goal_check as gc
+from rnr.navigation.keyframes import KeyframeAppearance, goal_points
 from rnr.navigation.navigator import GoalNotFound, Navigator
 from rnr.navigation.occupancy import FREE, OCCUPIED, OccupancyMap
 from rnr.rendering import MapRenderer
@@ -122,6 +124,14 @@ def optim_step(cfg: Config, case: LocalizationCase | None = None, suffix: str = 
                           "photometric + depth L1 pose optimisation through the renderer (autograd)")
 
 
+def true_occupancy(cfg: Config, scene: Any) -> OccupancyMap:
+    """The benchmark scene's true occupancy grid at ``navigation.occupancy.occupancy_resolution``: the benchmark
+    walk's cameras (1-1.7 m high) see too little floor for ``OccupancyMap.from_frames``."""
+    resolution = cfg.navigation.occupancy.occupancy_resolution
+    occupied, origin = scene.occupancy_grid(resolution)
+    return OccupancyMap(np.where(occupied, OCCUPIED, FREE).astype(np.uint8), origin, resolution)
+
+
 def navigation_decision(cfg: Config, case: LocalizationCase | None = None) -> list[ComponentResult]:
     """Navigation decisions on the benchmark scene's true occupancy grid: ``Navigator.decide`` (the
     navigation module alone, the localizer excluded) with a fresh plan (A*, shortcuts, local goal) and on a
@@ -130,10 +140,7 @@ def navigation_decision(cfg: Config, case: LocalizationCase | None = None) -> li
     case = case or localization_case(cfg, CPU)
     step = tracking_step(case)
     inputs = case.inputs
-    # the scene's true occupancy: the benchmark walk's cameras (1-1.7 m high) see too little floor for from_frames
-    occupied, origin = inputs.scene.occupancy_grid(cfg.navigation.occupancy.occupancy_resolution)
-    occupancy = OccupancyMap(np.where(occupied, OCCUPIED, FREE).astype(np.uint8), origin,
-                             cfg.navigation.occupancy.occupancy_resolution)
+    occupancy = true_occupancy(cfg, inputs.scene)
     localizer = CorrelationLocalizer(case.encoder, case.net, case.gmap, step.K, cfg.localizer, cfg.particle_filter,
                                      seed=cfg.data_seed, tilt=step.tilt)
     goals = planar_pose(inputs.poses[::-1])
@@ -163,6 +170,49 @@ def navigation_decision(cfg: Config, case: LocalizationCase | None = None) -> li
             ComponentResult("nav_decide", follow, "cpu", sizes, f"{note}; following the kept path"),
             ComponentResult("nav_act_plan", act, "cpu", sizes, "Navigator.act: the localizer included (RNR-Nav's "
                             f"step with the particle filter, then decide with a fresh A* plan); {UNTRAINED_NOTE}")]
+
+
+GOAL_KEYFRAME_STRIDE = 3
+"""Every third frame of the benchmark walk is a keyframe of the goal check's photometric term."""
+
+
+def goal_check(cfg: Config, case: LocalizationCase | None = None) -> list[ComponentResult]:
+    """RNR-Nav + goal check's locating of one goal image (``CheckedGoal``'s work after the heatmap:
+    :func:`rnr.navigation.goal_check.check_goal` with the keyframes' photometric term, on the benchmark scene's true
+    occupancy grid and every third frame of its walk as keyframes), as it runs (``goal_check``: the photometric
+    shares only of the candidates that can decide) and with every candidate's share scored
+    (``goal_check_all_shares``, the plain reference; the same goal pose and margin)."""
+    case = case or localization_case(cfg, CPU)
+    step = tracking_step(case)
+    inputs, nav = case.inputs, cfg.navigation
+    occupancy = true_occupancy(cfg, inputs.scene)
+    localizer = CorrelationLocalizer(case.encoder, case.net, case.gmap, step.K, cfg.localizer, None,
+                                     seed=cfg.data_seed, tilt=step.tilt)
+    hm = localizer.heatmap(step.rgb, step.depth, step.tilt)
+    field = gc.LikelihoodField(occupancy, nav.goal_check.goal_scan_sigma_m, nav.goal_check.goal_scan_kappa)
+    scan = gc.scan_from_depth(step.depth, step.K, step.tilt, nav)
+    sel = np.arange(0, inputs.n_frames, GOAL_KEYFRAME_STRIDE)
+    keyframes = KeyframeAppearance(inputs.rgb[sel], inputs.depth[sel], inputs.poses[sel], inputs.K, nav)
+    points = goal_points(step.rgb, step.depth, inputs.K, step.tilt, nav)
+
+    def shares(poses: np.ndarray) -> np.ndarray:
+        return keyframes.share(poses, points, step.tilt)
+
+    def check(prune: bool) -> gc.GoalCheck:
+        return gc.check_goal(hm, field, scan, nav, shares, prune_photo=prune)
+
+    result = check(True)
+    sizes = {"occupancy_cells": list(occupancy.shape), "resolution": occupancy.resolution,
+             "candidates": len(result.candidates), "scored_shares": int(np.isfinite(result.photo).sum()),
+             "keyframes": len(keyframes), "scan_points": len(scan), "goal_points": len(points),
+             "search_poses": len(gc.search_grid(field, nav.goal_check.goal_search_stride_m,
+                                                nav.goal_check.goal_search_yaw_bins))}
+    note = (f"heatmap candidates + yaw sweep + scan search + refinement + keyframe shares; {UNTRAINED_NOTE} "
+            f"(the heatmap's modes, not the time, depend on them)")
+    return [ComponentResult("goal_check", time_call(cfg, lambda: check(True), memory=False), "cpu", sizes,
+                            f"{note}; shares of the candidates that can decide"),
+            ComponentResult("goal_check_all_shares", time_call(cfg, lambda: check(False), memory=False), "cpu",
+                            sizes, f"{note}; every candidate's share (the plain reference)")]
 
 
 def localization_step(cfg: Config, case: LocalizationCase | None = None, particle_filter: bool = True,

@@ -34,13 +34,13 @@ from rnr.config.navigation import BagsConfig, NavigationConfig
 from rnr.config.real_bag import RealBagConfig, RealBagRecordConfig, RealBagReplayConfig
 from rnr.config.root import Config
 from rnr.config.runtime import BenchConfig, RuntimeConfig
-from rnr.config.training import TrainAutoencoderConfig, TrainLocalizerConfig
+from rnr.config.training import PhotometricConfig, TrainAutoencoderConfig, TrainLocalizerConfig
 
 __all__ = [
     "PARAMS_FILE", "BagsConfig", "BenchConfig", "Config", "ConfigError", "DataConfig", "EncoderConfig",
     "EvalLocalizationConfig", "EvalRealConfig", "EvalReconConfig", "InferenceConfig", "LocNerfConfig",
     "LocalizerConfig", "MapConfig", "ModelConfig", "NavigationConfig", "OptimConfig", "ParticleFilterConfig",
-    "RealBagConfig", "RealBagRecordConfig", "RealBagReplayConfig", "RealSceneConfig",
+    "PhotometricConfig", "RealBagConfig", "RealBagRecordConfig", "RealBagReplayConfig", "RealSceneConfig",
     "RendererConfig", "ResizeConfig", "RuntimeConfig", "SplitConfig", "SyntheticConfig",
     "TrainAutoencoderConfig", "TrainLocalizerConfig", "apply_overlay", "deep_merge", "describe", "differing_keys",
     "from_dict", "load_params", "main", "param", "section", "section_from_dict", "to_dict",

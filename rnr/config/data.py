@@ -41,10 +41,21 @@ REAL_FIXTURES = [
 class DataConfig:
     """Scene selection for the training and test splits, and the real test scenes."""
 
-    train: SplitConfig = section(lambda: SplitConfig(scenes=24, split_list="train"), "training scenes")
+    train: SplitConfig | list[SplitConfig] = section(lambda: SplitConfig(scenes=24, split_list="train"), "training scenes: one source, or a list of sources trained on together (e.g. the synthetic scenes and a ScanNet-layout folder of your own sequences; at most one synthetic)")
     test: SplitConfig = section(lambda: SplitConfig(scenes=6, split_list="test"), "test scenes")
     real: list[RealSceneConfig] = param(REAL_FIXTURES, "real RGB-D test scenes in ScanNet's layout, each {root, scene, up}, evaluated by eval_real (Tables I and II); at least one, never one of the training scenes")
     skip_bad_frames: bool = param(False, "count and skip frames whose files are missing or corrupt instead of stopping with an error")
+
+    def sources(self, split_name: str) -> list[SplitConfig]:
+        """The sources of split ``split_name`` (``train`` or ``test``) as a list: one, or ``data.train``'s list."""
+        split = getattr(self, split_name)
+        return list(split) if isinstance(split, list) else [split]
+
+    def listed_scenes(self, split_name: str) -> list[str]:
+        """The ScanNet-layout scene names the split's sources list by name (a drawn count is known only after
+        ``prepare_data``), in order, repeats kept."""
+        return [n for s in self.sources(split_name) if s.source == "scannet" and isinstance(s.scenes, list)
+                for n in s.scenes]
 
 
 @dataclass

@@ -36,8 +36,14 @@ def _convert(value: Any, tp: Any, key: str) -> Any:
             raise ConfigError(f"{key}: {value!r} is not one of {list(choices)}")
         return value
     if origin in (typing.Union, types.UnionType):
+        options = typing.get_args(tp)
+        # a mapping or a list picks its option by shape, so its own errors (an unknown key) name the key
+        shaped = [t for t in options if (isinstance(value, dict) and dataclasses.is_dataclass(t))
+                  or (isinstance(value, list) and typing.get_origin(t) is list)]
+        if len(shaped) == 1:
+            return _convert(value, shaped[0], key)
         errors = []
-        for option in typing.get_args(tp):
+        for option in options:
             try:
                 return _convert(value, option, key)
             except ConfigError as err:
@@ -102,9 +108,12 @@ def _build(cls: type, data: Any, prefix: str) -> Any:
             kwargs[name] = getattr(defaults, name)
             continue
         tp = hints[name]
+        default = getattr(defaults, name)
+        if not dataclasses.is_dataclass(tp) and dataclasses.is_dataclass(default) and isinstance(data[name], dict):
+            tp = type(default)  # a union whose default is a section (data.train): a mapping merges onto it
         if dataclasses.is_dataclass(tp):
             # a partial section merges onto that section's own defaults
-            base = dataclasses.asdict(getattr(defaults, name))
+            base = dataclasses.asdict(default)
             if data[name] is None:
                 raise ConfigError(f"{key}: the section is empty (null); give its keys, or leave the section out "
                                   f"for all its defaults")

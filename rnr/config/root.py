@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-from rnr.config.data import DataConfig, ResizeConfig, SplitConfig, SyntheticConfig
+from rnr.config.data import DataConfig, ResizeConfig, SyntheticConfig
 from rnr.config.evaluation import EvalLocalizationConfig, EvalRealConfig, EvalReconConfig
 from rnr.config.fields import ConfigError, param, section
 from rnr.config.localization import LocalizerConfig, LocNerfConfig, OptimConfig, ParticleFilterConfig
@@ -69,17 +69,34 @@ class Config:
         if m.height_min >= m.height_max:
             raise ConfigError("model.map.height_min must be below model.map.height_max")
         for name in ("train", "test"):
-            split: SplitConfig = getattr(self.data, name)
-            if isinstance(split.scenes, int) and split.scenes < 1:
-                raise ConfigError(f"data.{name}.scenes must be at least 1, got {split.scenes}")
-            if isinstance(split.scenes, list):
-                if split.source == "synthetic":
-                    raise ConfigError(f"data.{name}.scenes: a list of names needs source: scannet; synthetic takes a count")
-                if not split.scenes:
-                    raise ConfigError(f"data.{name}.scenes: the list of scene names is empty")
-            if split.source == "scannet" and not split.root:
-                raise ConfigError(f"data.{name}.root must name a ScanNet folder when data.{name}.source is scannet")
+            check_split_sources(self.data, name)
         check_real_scenes(self.data)
+
+
+def check_split_sources(data: DataConfig, name: str) -> None:
+    """``data.<name>``: each source's scene count or names and root; a list of sources (``data.train``) holds at
+    least one, at most one synthetic (its scenes are named by split and index), and no ScanNet-layout scene twice."""
+    split = getattr(data, name)
+    sources = data.sources(name)
+    if isinstance(split, list) and not sources:
+        raise ConfigError(f"data.{name}: the list of training sources is empty")
+    for k, source in enumerate(sources):
+        key = f"data.{name}[{k}]" if isinstance(split, list) else f"data.{name}"
+        if isinstance(source.scenes, int) and source.scenes < 1:
+            raise ConfigError(f"{key}.scenes must be at least 1, got {source.scenes}")
+        if isinstance(source.scenes, list):
+            if source.source == "synthetic":
+                raise ConfigError(f"{key}.scenes: a list of names needs source: scannet; synthetic takes a count")
+            if not source.scenes:
+                raise ConfigError(f"{key}.scenes: the list of scene names is empty")
+        if source.source == "scannet" and not source.root:
+            raise ConfigError(f"{key}.root must name a ScanNet folder when {key}.source is scannet")
+    if sum(s.source == "synthetic" for s in sources) > 1:
+        raise ConfigError(f"data.{name}: more than one synthetic source; give one with the total count")
+    listed = data.listed_scenes(name)
+    twice = sorted({n for n in listed if listed.count(n) > 1})
+    if twice:
+        raise ConfigError(f"data.{name}: scene(s) {', '.join(twice)} listed by more than one source")
 
 
 def check_real_scenes(data: DataConfig) -> None:
@@ -97,9 +114,8 @@ def check_real_scenes(data: DataConfig) -> None:
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:
         raise ConfigError(f"data.real: scene name(s) {', '.join(twice)} listed more than once")
-    train = data.train
-    if train.source == "scannet" and isinstance(train.scenes, list):
-        clash = [n for n in names if n in train.scenes]
-        if clash:
-            raise ConfigError(f"data.real: {', '.join(clash)} is also in data.train.scenes; a real scene is a test "
-                              f"scene only, never train on it")
+    listed = set(data.listed_scenes("train"))
+    clash = [n for n in names if n in listed]
+    if clash:
+        raise ConfigError(f"data.real: {', '.join(clash)} is also in data.train.scenes; a real scene is a test "
+                          f"scene only, never train on it")

@@ -4,7 +4,29 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from rnr.config.fields import param
+from rnr.config.fields import param, section
+
+
+@dataclass
+class PhotometricConfig:
+    """Photometric augmentation of the training clips (sim-to-real; all 0 = off, the paper's training).
+
+    One camera response per clip, drawn from the clip's random stream: exposure, white balance and gamma change
+    every clip frame alike, the encoder's input and the rendering targets both (a different camera saw the
+    scene); blur, sensor noise and JPEG degrade only the encoder's input (the targets stay the clean frames)."""
+
+    exposure_stops: float = param(0.0, "exposure: every channel x 2^u, u uniform in +-this many stops", ge=0, le=4)
+    white_balance: float = param(0.0, "white balance: each channel x 2^u, u uniform in +-this (0.2: about +-15 %)", ge=0, le=1)
+    gamma: float = param(0.0, "gamma: colour^(2^u), u uniform in +-this", ge=0, le=1)
+    blur_sigma_px: float = param(0.0, "input only: Gaussian blur with sigma uniform in [0, this] pixels", ge=0, le=5)
+    noise_std: float = param(0.0, "input only: Gaussian sensor noise, std uniform in [0, this] (colour in [0, 1])", ge=0, le=0.2)
+    jpeg_quality_min: int = param(0, "input only: JPEG re-encoding at a quality uniform in [this, 95] (0 = off)", ge=0, le=95)
+
+    @property
+    def enabled(self) -> bool:
+        """Whether any augmentation is on."""
+        return any(v > 0 for v in (self.exposure_stops, self.white_balance, self.gamma, self.blur_sigma_px,
+                                   self.noise_std, self.jpeg_quality_min))
 
 
 @dataclass
@@ -38,6 +60,7 @@ class TrainAutoencoderConfig:
                                               "sensor surface point (depth back-projected) and the pixel's colour; beyond the "
                                               "paper's photometric loss (docs/studies/recon-diagnostics.md)", ge=0)
     diagnostics: bool = param(False, "every step, also measure how much of the latents' variance the pixels' heights explain and how much of their colour a linear read-out recovers (height_r2*, colour_r2* in the stage's report; about a tenth of a step); off: computed only where a penalty above needs it")
+    photometric: PhotometricConfig = section(PhotometricConfig, "photometric augmentation of the clips (sim-to-real; off by default)")
     checkpoint_every: int = param(100, "steps between checkpoints (a killed run resumes from the last one)", ge=1)
     clips_per_step: int = param(1, "clips per step (each rays rays); torchrun processes share them, the result does not depend on their number", ge=1)
 

@@ -10,9 +10,12 @@ A scene whose colour and depth cameras barely overlap (a wrong intrinsic) is an 
 
 The manifest (``<out>/manifest.json``)::
 
-    {"splits": {"train": {"source", "root", "up", "robot_camera_scenes": [names], "scenes": [
-        {"name", "root", "format", "frames": [ids kept], "dropped": {"invalid_pose": [...], ...},
+    {"splits": {"train": {"source" (synthetic | scannet | mixed), "robot_camera_scenes": [names], "config", "scenes": [
+        {"name", "root", "source", "up", "format", "frames": [ids kept], "dropped": {"invalid_pose": [...], ...},
          "num_frames", "intrinsics": {...}}]}}, "summary": {...}}
+
+``data.train`` may list several sources (the synthetic scenes and ScanNet-layout folders): their scenes make one
+training split, each entry with its own source and up axis.
 
 The file holds no wall times (:data:`TIMING_KEYS` go to the stage's metrics only), so generating
 the same scenes again writes the same bytes and DVC sees unchanged data.
@@ -52,27 +55,29 @@ def read_split_list(name: str) -> list[str]:
     return [line.strip() for line in path.read_text().splitlines() if line.strip()]
 
 
-def select_scannet_scenes(split: SplitConfig, seed: int, split_name: str) -> list[str]:
+def select_scannet_scenes(split: SplitConfig, seed: int, split_name: str, index: int | None = None) -> list[str]:
     """The ScanNet scene names of one split: the explicit list, or a seeded draw from the split list.
 
     A count draws from the scenes of ``split.split_list`` that exist under ``split.root``
-    (a partial ScanNet copy is fine); asking for more than exist is an error.
+    (a partial ScanNet copy is fine); asking for more than exist is an error.  ``index``: the source's place in
+    ``data.<split>``'s list (errors name it; sources after the first draw from their own stream).
     """
+    key = f"data.{split_name}" if index is None else f"data.{split_name}[{index}]"
     root = Path(split.root)
     if not root.is_dir():
-        raise DataError(f"data.{split_name}.root: {root} is not a folder")
+        raise DataError(f"{key}.root: {root} is not a folder")
     available = set(list_scenes(root))
     if isinstance(split.scenes, list):
         missing = [s for s in split.scenes if s not in available]
         if missing:
-            raise DataError(f"data.{split_name}.scenes: {', '.join(missing)} not found under {root} "
+            raise DataError(f"{key}.scenes: {', '.join(missing)} not found under {root} "
                             f"(expected <scene>/<scene>.sens or <scene>/color etc.)")
         return list(split.scenes)
     official = [s for s in read_split_list(split.split_list) if s in available]
     if len(official) < split.scenes:
-        raise DataError(f"data.{split_name}.scenes: asked for {split.scenes} scenes of the ScanNet "
+        raise DataError(f"{key}.scenes: asked for {split.scenes} scenes of the ScanNet "
                         f"{split.split_list} list but only {len(official)} are under {root}")
-    rng = random.Random(f"{seed}-{split_name}")
+    rng = random.Random(f"{seed}-{split_name}" + (f"-{index}" if index else ""))
     return sorted(rng.sample(official, split.scenes))
 
 
@@ -92,12 +97,17 @@ def synthetic_scene_names(split_name: str, count: int) -> list[str]:
     return [f"synth_{split_name}_{i:03d}" for i in range(count)]
 
 
+def synthetic_source(cfg: Config, split_name: str) -> SplitConfig | None:
+    """The synthetic source of a split (at most one; ``data.train`` may also list ScanNet-layout sources)."""
+    return next((s for s in cfg.data.sources(split_name) if s.source == "synthetic"), None)
+
+
 def robot_camera_names(cfg: Config, split_name: str) -> list[str]:
     """The synthetic scenes of a split recorded from a robot-mounted camera: the last
-    round(``synthetic.robot_camera_share`` x scenes) (halves up) of the train split; none of the test
-    split, nor of a ScanNet split."""
-    split: SplitConfig = getattr(cfg.data, split_name)
-    if split_name != "train" or split.source != "synthetic":
+    round(``synthetic.robot_camera_share`` x scenes) (halves up) of the train split's synthetic source; none of
+    the test split, nor of a ScanNet source."""
+    split = synthetic_source(cfg, split_name)
+    if split_name != "train" or split is None:
         return []
     count = int(math.floor(cfg.synthetic.robot_camera_share * split.scenes + 0.5))
     return synthetic_scene_names(split_name, split.scenes)[split.scenes - count:]
@@ -114,8 +124,9 @@ def scene_camera_config(cfg: Config, robot_camera: bool) -> SyntheticConfig:
 
 
 def generate_synthetic_split(cfg: Config, split_name: str, out_root: Path) -> tuple[list[str], list[dict]]:
-    """Generate the synthetic scenes of one split under ``out_root``; returns names and stats."""
-    split: SplitConfig = getattr(cfg.data, split_name)
+    """Generate the synthetic scenes of one split (its synthetic source) under ``out_root``; returns names and
+    stats."""
+    split = synthetic_source(cfg, split_name)
     names = synthetic_scene_names(split_name, split.scenes)
     robot = set(robot_camera_names(cfg, split_name))
     jobs = [(scene_camera_config(cfg, name in robot), synthetic_scene_seed(cfg.data_seed, split_name, i),
@@ -204,7 +215,7 @@ def check_frames(reader: SceneReader, max_frames: int, skip_bad: bool) -> tuple[
 
 
 def scene_entry(reader: SceneReader, root: Path, max_frames: int, skip_bad: bool) -> dict[str, Any]:
-    """The manifest entry of one scene read from ``root``."""
+    """The manifest entry of one scene read from ``root`` (:func:`prepare_data` adds its ``source`` and ``up``)."""
     check_registration(reader)
     kept, dropped = check_frames(reader, max_frames, skip_bad)
     if not kept:
@@ -228,29 +239,43 @@ def prepare_data(cfg: Config, out_dir: Path) -> dict[str, Any]:
     manifest: dict[str, Any] = {"splits": {}}
     gen_frames, gen_seconds = 0, 0.0
     for split_name in SPLITS:
-        split: SplitConfig = getattr(cfg.data, split_name)
-        if split.source == "synthetic":
-            root = out_dir / split_name
-            names, stats = generate_synthetic_split(cfg, split_name, root)
-            gen_frames += sum(s["frames"] for s in stats)
-            gen_seconds += sum(s["seconds"] for s in stats)
-        else:
-            root = Path(split.root)
-            names = select_scannet_scenes(split, cfg.data_seed, split_name)
-        scenes = [scene_entry(open_scene(root, name), root, split.max_frames, cfg.data.skip_bad_frames)
-                  for name in names]
+        sources = cfg.data.sources(split_name)
+        listed = isinstance(getattr(cfg.data, split_name), list)  # a list of sources: errors name the item
+        scenes: list[dict[str, Any]] = []
+        for k, split in enumerate(sources):
+            if split.source == "synthetic":
+                root = out_dir / split_name
+                names, stats = generate_synthetic_split(cfg, split_name, root)
+                gen_frames += sum(s["frames"] for s in stats)
+                gen_seconds += sum(s["seconds"] for s in stats)
+            else:
+                root = Path(split.root)
+                names = select_scannet_scenes(split, cfg.data_seed, split_name, k if listed else None)
+            scenes += [dict(scene_entry(open_scene(root, name), root, split.max_frames, cfg.data.skip_bad_frames),
+                            source=split.source, up=split.up) for name in names]
+        check_unique_scenes(split_name, scenes)
+        kinds = sorted({s.source for s in sources})
         manifest["splits"][split_name] = {
-            "source": split.source,
+            "source": kinds[0] if len(kinds) == 1 else "mixed",
             "robot_camera_scenes": robot_camera_names(cfg, split_name),
-            "up": split.up,
             "scenes": scenes,
-            "config": dataclasses.asdict(split),
+            "config": [dataclasses.asdict(s) for s in sources] if listed else dataclasses.asdict(sources[0]),
         }
     manifest["summary"] = summarize(manifest, time.perf_counter() - t0, gen_frames, gen_seconds)
     # a DVC output: the same scenes give the same bytes, so its hash (and every stage after it) holds
     timeless = {k: v for k, v in manifest["summary"].items() if k not in TIMING_KEYS}
     atomic_write_json(out_dir / "manifest.json", dict(manifest, summary=timeless))
     return manifest
+
+
+def check_unique_scenes(split_name: str, scenes: list[dict[str, Any]]) -> None:
+    """DataError naming a scene that two sources of a split both give (the resized file is named by the scene)."""
+    where: dict[str, str] = {}
+    for entry in scenes:
+        if entry["name"] in where:
+            raise DataError(f"data.{split_name}: scene {entry['name']} comes from two sources ({where[entry['name']]} "
+                            f"and {entry['root']}); give each scene once")
+        where[entry["name"]] = entry["root"]
 
 
 TIMING_KEYS = ("seconds", "synthetic_frames_per_s")

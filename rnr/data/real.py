@@ -35,9 +35,8 @@ def refuse_training_scenes(cfg: Config, manifest: dict[str, Any]) -> None:
     """DataError naming every ``data.real`` scene that the prepared training split (``manifest``, as
     ``prepare_data`` wrote it, a drawn ScanNet count included) holds: a real scene is never trained on."""
     train = manifest.get("splits", {}).get("train", {})
-    if train.get("source") != "scannet":
-        return
-    trained = {entry["name"] for entry in train.get("scenes", [])}
+    trained = {entry["name"] for entry in train.get("scenes", [])
+               if entry.get("source", train.get("source")) == "scannet"}
     clash = [real.scene for real in cfg.data.real if real.scene in trained]
     if clash:
         raise DataError(f"data.real: {', '.join(clash)} is among the training scenes (data.train, "

@@ -240,7 +240,8 @@ def resize_all(cfg: Config, manifest: dict[str, Any], out_dir: Path) -> dict[str
     jobs, where = [], []
     for split_name, split in manifest["splits"].items():
         for entry in split["scenes"]:
-            jobs.append((entry, split["up"], cfg.resize, out_dir / split_name / f"{entry['name']}.npz"))
+            up = entry.get("up", split.get("up"))  # per scene since data.train may mix sources
+            jobs.append((entry, up, cfg.resize, out_dir / split_name / f"{entry['name']}.npz"))
             where.append(split_name)
         index["splits"][split_name] = {"scenes": []}
     workers = min(cfg.resize.workers, len(jobs))

@@ -4,7 +4,7 @@ real room that no model was trained on (``data.real``, read by :func:`rnr.data.r
 * :func:`recon_on_real_scene`: each Weight x PE variant's global map from the scene's uniformly sampled map frames
   (``resize.map_fraction``; :func:`rnr.evaluation.recon.build_scene_map`) and Table I's numbers with the oracle
   and the depth columns (:func:`rnr.evaluation.recon.evaluate_scene`) on the Seen frames and a Full set strided
-  by :func:`full_stride`.
+  by :func:`~rnr.evaluation.recon.full_frames_stride`.
 * :func:`localize_real_scene`: Table II's correlation rows (RNR-Map and RNR-Map++, without and with the particle
   filter) on every frame as one sequence with noisy relative-pose odometry (the protocol of
   :mod:`rnr.evaluation.localization`), and the image-free ``map_centre`` baseline
@@ -32,7 +32,7 @@ from rnr.evaluation.localization import (
     observed_centre,
     run_sequence,
 )
-from rnr.evaluation.recon import LpipsMetric, build_scene_map, evaluate_scene
+from rnr.evaluation.recon import LpipsMetric, build_scene_map, evaluate_scene, full_frames_stride
 from rnr.localization.localizer import CorrelationLocalizer
 from rnr.localization.net import LocalizationNet
 from rnr.localization.pose import planar_pose
@@ -42,11 +42,6 @@ from rnr.model import RNRMapModel
 REAL_METHODS = (*CORRELATION_METHODS, MAP_CENTRE)
 """Table II's rows on a real scene: ``rnr_map``, ``rnr_map_pf``, ``rnr_map_pp``, ``rnr_map_pp_pf``, ``map_centre``."""
 
-
-def full_stride(frames: int, full_frames: int) -> int:
-    """The largest stride s such that every s-th of ``frames`` frames gives at least ``full_frames`` of them (1:
-    every frame, when the scene has no more than ``full_frames``)."""
-    return max(1, frames // full_frames)
 
 
 def scene_seed(name: str) -> int:
@@ -58,9 +53,9 @@ def recon_on_real_scene(models: dict[str, RNRMapModel], scene: SceneFrames, cfg:
                         ) -> tuple[dict[str, dict[str, Any]], dict[str, GlobalMap]]:
     """Table I on ``scene`` for each model (tag -> model): the results of
     :func:`~rnr.evaluation.recon.evaluate_scene` (``seen`` / ``full`` means, oracle, depth errors; Full every
-    :func:`full_stride`-th frame) with the map's ``observed_cells_median`` (its observed cells: one map) and its
-    weight head's logit spread, and each variant's map (tag -> :class:`GlobalMap`)."""
-    stride = full_stride(len(scene), cfg.eval_real.full_frames)
+    :func:`~rnr.evaluation.recon.full_frames_stride`-th frame) with the map's ``observed_cells_median`` (its observed
+    cells: one map) and its weight head's logit spread, and each variant's map (tag -> :class:`GlobalMap`)."""
+    stride = full_frames_stride(len(scene), cfg.eval_real.full_frames)
     scene_cfg = dataclasses.replace(cfg, eval_recon=dataclasses.replace(cfg.eval_recon, full_stride=stride))
     results, maps = {}, {}
     for tag, model in tqdm(models.items(), desc=f"Table I {scene.name}", unit="variant"):

@@ -127,6 +127,12 @@ class LpipsMetric:
         return float(self.model(prep(pred), prep(target)))
 
 
+def full_frames_stride(frames: int, full_frames: int) -> int:
+    """The largest stride s such that every s-th of ``frames`` frames gives at least ``full_frames`` of them (1:
+    every frame, when the scene has no more than ``full_frames``): a real scene's Full set (``eval_real``)."""
+    return max(1, frames // full_frames)
+
+
 def evaluation_sets(scene: SceneFrames, full_stride: int, max_seen: int) -> dict[str, np.ndarray]:
     """Frame indices of the Seen (map) frames and of the strided Full set."""
     seen = np.asarray(scene.map_frames)

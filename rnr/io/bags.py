@@ -7,7 +7,9 @@ Written and read with standard messages on the topics named in :class:`~rnr.conf
   (``16UC1`` millimetres or ``32FC1`` metres), ``sensor_msgs/msg/CameraInfo`` (K) of the colour camera, and
   of the depth camera where depth has its own size (``depth_camera_info_topic``: same optical centre as
   colour, another resolution or intrinsics; the frame then carries both K);
-* ``nav_msgs/msg/Odometry``: the wheel odometry's integrated planar pose of ``base_link`` in ``odom``;
+* ``nav_msgs/msg/Odometry``: the wheel odometry's integrated planar pose of ``base_link`` in ``odom``, or, where a
+  robot publishes it only as TF, the ``tf2_msgs/msg/TFMessage`` topic (``/tf``) whose ``cfg.odom_frame`` ->
+  ``cfg.base_frame`` transforms carry it (each transform's own stamp);
 * ``geometry_msgs/msg/PoseStamped``: reference camera-to-world poses (ORB-SLAM3's, in the paper);
 * ``tf2_msgs/msg/TFMessage`` on ``/tf_static``: ``base_link`` -> the camera's optical frame (the mount).
 
@@ -45,8 +47,9 @@ JPEG = "jpeg"  # the colour "encoding" that writes sensor_msgs/CompressedImage
 _JPEG_FORMAT = "rgb8; jpeg compressed bgr8"  # what image_transport's compressed plugin writes for rgb8 colour
 IMAGE, COMPRESSED = "sensor_msgs/msg/Image", "sensor_msgs/msg/CompressedImage"
 CAMERA_INFO = "sensor_msgs/msg/CameraInfo"
+ODOMETRY, TF = "nav_msgs/msg/Odometry", "tf2_msgs/msg/TFMessage"
 _TYPES = {"rgb": (IMAGE, COMPRESSED), "depth": (IMAGE,), "info": (CAMERA_INFO,), "dinfo": (CAMERA_INFO,),
-          "odom": ("nav_msgs/msg/Odometry",), "pose": ("geometry_msgs/msg/PoseStamped",)}
+          "odom": (ODOMETRY, TF), "pose": ("geometry_msgs/msg/PoseStamped",)}
 """The message types read on each topic."""
 
 
@@ -97,6 +100,15 @@ def matrix_from_quaternion(q) -> np.ndarray:
     return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
                      [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
                      [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def _planar_matrix(xya: np.ndarray) -> np.ndarray:
+    """The 4 x 4 transform of a planar pose (x, y, yaw): yaw about z, z = 0."""
+    c, s = math.cos(xya[2]), math.sin(xya[2])
+    T = np.eye(4)
+    T[:2, :2] = [[c, -s], [s, c]]
+    T[:2, 3] = xya[:2]
+    return T
 
 
 # --------------------------------------------------------------------------- writing
@@ -153,10 +165,7 @@ class _Messages:
             binning_x=0, binning_y=0, roi=roi)
 
     def odometry(self, stamp_ns: int, xya: np.ndarray):
-        c, s = math.cos(xya[2]), math.sin(xya[2])
-        T = np.eye(4)
-        T[:2, :2] = [[c, -s], [s, c]]
-        T[:2, 3] = xya[:2]
+        T = _planar_matrix(xya)
         zero = self.t["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0)
         return self.t["nav_msgs/msg/Odometry"](
             header=self.header(stamp_ns, ODOM_FRAME), child_frame_id=BASE_FRAME,
@@ -164,23 +173,29 @@ class _Messages:
             twist=self.t["geometry_msgs/msg/TwistWithCovariance"](
                 twist=self.t["geometry_msgs/msg/Twist"](linear=zero, angular=zero), covariance=np.zeros(36)))
 
+    def odometry_tf(self, stamp_ns: int, xya: np.ndarray, parent: str, child: str):
+        """The odometry pose (x, y, yaw) as a TFMessage of one ``parent`` -> ``child`` transform."""
+        return self.transforms(stamp_ns, _planar_matrix(xya), parent, child)
+
+    def transforms(self, stamp_ns: int, T: np.ndarray, parent: str, child: str):
+        tr = self.t["geometry_msgs/msg/Transform"](
+            translation=self.t["geometry_msgs/msg/Vector3"](x=float(T[0, 3]), y=float(T[1, 3]), z=float(T[2, 3])),
+            rotation=self.pose(T).orientation)
+        stamped = self.t["geometry_msgs/msg/TransformStamped"](header=self.header(stamp_ns, parent),
+                                                                child_frame_id=child, transform=tr)
+        return self.t[TF](transforms=[stamped])
+
     def pose_stamped(self, stamp_ns: int, T_wc: np.ndarray):
         return self.t["geometry_msgs/msg/PoseStamped"](header=self.header(stamp_ns, WORLD_FRAME), pose=self.pose(T_wc))
 
     def tf_static(self, stamp_ns: int, T_base_camera: np.ndarray):
-        T = T_base_camera
-        tr = self.t["geometry_msgs/msg/Transform"](
-            translation=self.t["geometry_msgs/msg/Vector3"](x=float(T[0, 3]), y=float(T[1, 3]), z=float(T[2, 3])),
-            rotation=self.pose(T).orientation)
-        stamped = self.t["geometry_msgs/msg/TransformStamped"](header=self.header(stamp_ns, BASE_FRAME),
-                                                                child_frame_id=CAMERA_FRAME, transform=tr)
-        return self.t["tf2_msgs/msg/TFMessage"](transforms=[stamped])
+        return self.transforms(stamp_ns, T_base_camera, BASE_FRAME, CAMERA_FRAME)
 
 
 def write_jackal_bag(path: Path | str, frames: Iterable[BagFrame], cfg: BagsConfig, *,
                      T_base_camera: np.ndarray | None = None, rgb_encoding: str = "rgb8",
                      depth_encoding: str = "16UC1", row_padding: int = 0, bigendian: bool = False,
-                     jpeg_quality: int = 90) -> dict:
+                     jpeg_quality: int = 90, odometry_as: str = "odometry") -> dict:
     """Write ``frames`` as a rosbag2 folder ``path`` (MCAP storage, CDR; replaced whole, atomically).
 
     Every frame gives one colour, depth and CameraInfo message (a second CameraInfo, of the depth camera, on
@@ -188,14 +203,17 @@ def write_jackal_bag(path: Path | str, frames: Iterable[BagFrame], cfg: BagsConf
     the frame has them; ``T_base_camera`` [4, 4] (the mount) goes once on the tf_static topic.
     ``rgb_encoding`` rgb8 / bgr8 (sensor_msgs/Image) or jpeg (sensor_msgs/CompressedImage at
     ``jpeg_quality``), ``depth_encoding`` 16UC1 (mm, rounded) / 32FC1 (m), ``row_padding`` bytes after each
-    image row, ``bigendian`` byte order: the variants a real driver may produce.  Returns ``{"frames",
-    "bytes", "path"}``.
+    image row, ``bigendian`` byte order, ``odometry_as`` odometry (nav_msgs/Odometry) / tf (TFMessage of
+    ``cfg.odom_frame`` -> ``cfg.base_frame`` on ``cfg.odom_topic``): the variants a real driver may produce.
+    Returns ``{"frames", "bytes", "path"}``.
     """
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 
     if rgb_encoding not in (*_COLOUR, JPEG) or depth_encoding not in ("16UC1", "32FC1"):
         raise ValueError(f"write_jackal_bag: unsupported encodings {rgb_encoding!r} / {depth_encoding!r}")
+    if odometry_as not in ("odometry", "tf"):
+        raise ValueError(f"write_jackal_bag: odometry_as is {odometry_as!r}, not odometry or tf")
     path = Path(path)
     m = _Messages()
     ts = m.ts
@@ -215,7 +233,7 @@ def write_jackal_bag(path: Path | str, frames: Iterable[BagFrame], cfg: BagsConf
             c_depth = conn(cfg.depth_topic, IMAGE)
             c_info = conn(cfg.camera_info_topic, CAMERA_INFO)
             c_dinfo = None
-            c_odom = conn(cfg.odom_topic, "nav_msgs/msg/Odometry")
+            c_odom = conn(cfg.odom_topic, ODOMETRY if odometry_as == "odometry" else TF)
             c_pose = conn(cfg.pose_topic, "geometry_msgs/msg/PoseStamped")
             c_tf = conn(cfg.tf_static_topic, "tf2_msgs/msg/TFMessage")
 
@@ -246,7 +264,9 @@ def write_jackal_bag(path: Path | str, frames: Iterable[BagFrame], cfg: BagsConf
                     c_dinfo = c_dinfo or conn(cfg.depth_camera_info_topic, CAMERA_INFO)
                     put(c_dinfo, stamp, m.camera_info(stamp, f.K_depth, (d.shape[1], d.shape[0])))
                 if f.odometry is not None:
-                    put(c_odom, stamp, m.odometry(stamp, np.asarray(f.odometry, np.float64)))
+                    xya = np.asarray(f.odometry, np.float64)
+                    put(c_odom, stamp, m.odometry(stamp, xya) if odometry_as == "odometry"
+                        else m.odometry_tf(stamp, xya, cfg.odom_frame, cfg.base_frame))
                 if f.T_wc is not None:
                     put(c_pose, stamp, m.pose_stamped(stamp, np.asarray(f.T_wc, np.float64)))
                 count += 1
@@ -429,6 +449,7 @@ def _frames(reader, path: Path, cfg: BagsConfig, require_odometry: bool, require
             raise DataError(f"{where}: cannot decode {conn.msgtype} ({type(err).__name__}: {err})") from None
 
     conns = [c for t in topics.values() for c in t.connections]
+    tf_pairs: set[tuple[str, str]] = set()  # the (parent, child) frames seen on a TF odometry topic
     for k, i, conn, raw in messages(conns):  # pass 1: stamps of the images, the small messages decoded
         where = f"{path}: topic {topics[k].name} message {i}"
         if k in ("rgb", "depth"):
@@ -436,9 +457,15 @@ def _frames(reader, path: Path, cfg: BagsConfig, require_odometry: bool, require
                 topics[k].stamps.append((_stamp_from_cdr(bytes(raw[:12])), i))
             except (ValueError, struct.error) as err:
                 raise DataError(f"{where}: {err}") from None
+        elif conn.msgtype == TF:
+            small[k].extend(_odometry_from_tf(decode(conn, raw, where), cfg, where, tf_pairs))
         else:
             msg = decode(conn, raw, where)
             small[k].append(_small(k, msg, where))
+    if require_odometry and tf_pairs and not small["odom"]:
+        raise DataError(f"{path}: topic {cfg.odom_topic} has no {cfg.odom_frame} -> {cfg.base_frame} transform (it "
+                        f"has: {', '.join(f'{a} -> {b}' for a, b in sorted(tf_pairs))}); name the odometry's frames in "
+                        f"odom_frame / base_frame (bags, or real_bag.topics)")
     for k in ("rgb", "depth"):
         topics[k].stamps.sort()
     for k in small:
@@ -521,21 +548,51 @@ def _small(kind: str, msg, where: str) -> tuple[int, np.ndarray | tuple[np.ndarr
                 raise ValueError(f"implausible K {K.tolist()}")
             return stamp, (K, (int(msg.width), int(msg.height)))
         pose = msg.pose.pose if kind == "odom" else msg.pose
-        p, o = pose.position, pose.orientation
-        q = np.array([o.x, o.y, o.z, o.w], np.float64)
-        t = np.array([p.x, p.y, p.z], np.float64)
-        with np.errstate(over="ignore"):
-            qn = float(np.linalg.norm(q))
-        if not (np.isfinite(qn) and np.isfinite(t).all() and qn > 1e-6):
-            raise ValueError("non-finite position or a zero quaternion")
-        R = matrix_from_quaternion(q)
+        t, R = _rigid(pose.position, pose.orientation, "position")
         if kind == "odom":
-            return stamp, np.array([t[0], t[1], math.atan2(R[1, 0], R[0, 0])])
+            return stamp, _planar(t, R)
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = R, t
         return stamp, T
     except (AttributeError, TypeError, ValueError) as err:
         raise DataError(f"{where}: {err}") from None
+
+
+def _rigid(position, orientation, what: str) -> tuple[np.ndarray, np.ndarray]:
+    """(t [3], R [3, 3]) of a message's point / vector and quaternion; ValueError when either is non-finite or the
+    quaternion is zero (``what`` names the translation in the message)."""
+    q = np.array([orientation.x, orientation.y, orientation.z, orientation.w], np.float64)
+    t = np.array([position.x, position.y, position.z], np.float64)
+    with np.errstate(over="ignore"):
+        qn = float(np.linalg.norm(q))
+    if not (np.isfinite(qn) and np.isfinite(t).all() and qn > 1e-6):
+        raise ValueError(f"non-finite {what} or a zero quaternion")
+    return t, matrix_from_quaternion(q)
+
+
+def _planar(t: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """The planar pose (x, y, yaw) [3] of a rigid transform (yaw of R's x axis in the xy plane)."""
+    return np.array([t[0], t[1], math.atan2(R[1, 0], R[0, 0])])
+
+
+def _odometry_from_tf(msg, cfg: BagsConfig, where: str, pairs: set[tuple[str, str]]) -> list[tuple[int, np.ndarray]]:
+    """(stamp ns, (x, y, yaw) [3]) of each ``cfg.odom_frame`` -> ``cfg.base_frame`` transform in a TFMessage; every
+    (parent, child) pair seen is added to ``pairs`` (for the error when none matches).  Frame names may carry
+    tf's leading slash."""
+    out = []
+    try:
+        for tf in msg.transforms:
+            parent, child = str(tf.header.frame_id).lstrip("/"), str(tf.child_frame_id).lstrip("/")
+            pairs.add((parent, child))
+            if parent != cfg.odom_frame.lstrip("/") or child != cfg.base_frame.lstrip("/"):
+                continue
+            stamp = int(tf.header.stamp.sec) * 1_000_000_000 + int(tf.header.stamp.nanosec)
+            what = f"transform {parent} -> {child}: translation"
+            t, R = _rigid(tf.transform.translation, tf.transform.rotation, what)
+            out.append((stamp, _planar(t, R)))
+    except (AttributeError, TypeError, ValueError) as err:
+        raise DataError(f"{where}: {err}") from None
+    return out
 
 
 def read_mount(path: Path | str, cfg: BagsConfig) -> np.ndarray | None:

@@ -104,6 +104,11 @@ class LikelihoodField:
         self._p_floor = np.where(self.free, Z_HIT + Z_RAND, Z_RAND)  # [U, V]
         """p of an obstacle / floor point in each cell of the grid (a point off the grid has ``Z_RAND``)."""
         self._log_obstacle, self._log_floor = np.log(self._p_obstacle), np.log(self._p_floor)
+        # the log tables with a border of log Z_RAND: a point off the grid is clipped onto the border, so one gather
+        # gives what the inside test and np.where give (the sums are the same numbers in the same order)
+        border = math.log(Z_RAND)
+        self._padded_obstacle = np.pad(self._log_obstacle, 1, constant_values=border).ravel()
+        self._padded_floor = np.pad(self._log_floor, 1, constant_values=border).ravel()
 
     def _cells(self, poses: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """World cells of body points ``pts`` [P, 2] at ``poses`` [N, 3] -> (u, v clipped [N, P], inside [N, P])."""
@@ -117,6 +122,17 @@ class LikelihoodField:
         inside = (u >= 0) & (u < U) & (v >= 0) & (v < V)
         return np.clip(u, 0, U - 1).astype(np.intp), np.clip(v, 0, V - 1).astype(np.intp), inside
 
+    def _padded_index(self, poses: np.ndarray, pts: np.ndarray) -> np.ndarray:
+        """Flat indices [N, P] into the border-padded tables of body points ``pts`` [P, 2] at ``poses`` [N, 3]."""
+        c, s = np.cos(poses[:, 2])[:, None], np.sin(poses[:, 2])[:, None]
+        wx = poses[:, :1] + c * pts[None, :, 0] - s * pts[None, :, 1]
+        wy = poses[:, 1:2] + s * pts[None, :, 0] + c * pts[None, :, 1]
+        occ = self.occupancy
+        (x0, y0), res, (U, V) = occ.origin_xy, occ.resolution, occ.shape
+        u = np.clip(np.floor((wx - x0) / res), -1, U).astype(np.intp) + 1  # eq. 1, the border row/column off it
+        v = np.clip(np.floor((wy - y0) / res), -1, V).astype(np.intp) + 1
+        return u * (V + 2) + v
+
     def point_probabilities(self, poses: np.ndarray, scan: Scan) -> tuple[np.ndarray, np.ndarray]:
         """(obstacle p [N, P], floor p [N, F]) of ``scan`` at ``poses`` [N, 3]."""
         poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
@@ -128,11 +144,8 @@ class LikelihoodField:
     def log_likelihood(self, poses: np.ndarray, scan: Scan) -> np.ndarray:
         """[N] ``sum log p / kappa`` of ``scan`` at each of ``poses`` [N, 3]."""
         poses = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
-        log_rand = math.log(Z_RAND)
-        u, v, inside = self._cells(poses, scan.obstacle)
-        total = np.where(inside, self._log_obstacle[u, v], log_rand).sum(1)
-        u, v, inside = self._cells(poses, scan.floor)
-        return (total + np.where(inside, self._log_floor[u, v], log_rand).sum(1)) / self.kappa
+        total = np.take(self._padded_obstacle, self._padded_index(poses, scan.obstacle)).sum(1)
+        return (total + np.take(self._padded_floor, self._padded_index(poses, scan.floor)).sum(1)) / self.kappa
 
     def inlier_share(self, pose: np.ndarray, scan: Scan) -> float:
         """Share of ``scan``'s points that fit at ``pose`` [3]: obstacle points within 2 sigma of an obstacle,
@@ -334,10 +347,11 @@ class GoalCheck:
 
 
 def check_goal(hm: Heatmap, field: LikelihoodField, scan: Scan, cfg: NavigationConfig,
-               appearance: Callable[[np.ndarray], np.ndarray] | None = None) -> GoalCheck:
+               appearance: Callable[[np.ndarray], np.ndarray] | None = None, prune_photo: bool = True) -> GoalCheck:
     """The goal pose: the heatmap candidate (refined) with the best heatmap log-probability + scan log-likelihood
     (+ ``cfg.goal_check.goal_photo_nats`` x its photometric share, when ``appearance(poses [k, 3]) -> shares [k]``
-    is given)."""
+    is given: of the candidates that can decide, :func:`photo_shares_needed`, or with ``prune_photo`` false of
+    every candidate, :func:`photo_shares_all`; the same pose and margin either way)."""
     poses, log_prob = heatmap_candidates(hm, cfg.goal_check.goal_candidates)
     if len(poses) == 0:
         raise ValueError("check_goal: the heatmap has no finite entry")
@@ -351,12 +365,60 @@ def check_goal(hm: Heatmap, field: LikelihoodField, scan: Scan, cfg: NavigationC
     total = log_prob + ll
     photo = None
     if appearance is not None:
-        photo = np.asarray(appearance(refined), dtype=np.float64).reshape(len(refined))
-        total = total + cfg.goal_check.goal_photo_nats * photo
+        photo = (photo_shares_needed(refined, total, cfg.goal_check.goal_photo_nats, cfg.goal_check.goal_margin_m,
+                                     appearance) if prune_photo else photo_shares_all(refined, appearance))
+        total = np.where(np.isnan(photo), -np.inf, total + cfg.goal_check.goal_photo_nats * np.nan_to_num(photo))
     j = int(np.argmax(total))
     far = np.hypot(*(refined[:, :2] - refined[j, :2]).T) > cfg.goal_check.goal_margin_m
     margin = float(total[j] - total[far].max()) if far.any() else math.inf
     return GoalCheck(refined[j], field.inlier_share(refined[j], scan), margin, refined, log_prob, ll, j, photo)
+
+
+_PHOTO_BATCH = 4
+"""Candidates whose photometric share :func:`photo_shares_needed` asks for at a time."""
+
+
+def photo_shares_needed(poses: np.ndarray, base: np.ndarray, nats: float, margin_m: float,
+                        appearance: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+    """The photometric shares [k] of the candidates ``poses`` [k, 3] that can decide :func:`check_goal`'s choice or
+    its margin, NaN for the others (exactly the choice and margin of scoring them all).
+
+    A candidate's total is ``base`` + ``nats`` x share with the share in [0, 1], so it is at most ``base + nats``:
+    candidates are scored in descending ``base`` until the next one's bound falls below the best total found (it
+    cannot be chosen), then the candidates farther than ``margin_m`` from the chosen one likewise until their bound
+    falls to the best far total (the margin's other end).  The shares cost a projection into every keyframe per
+    candidate, most of the goal check's time when all are scored."""
+    k = len(poses)
+    shares = np.full(k, np.nan)
+    if k == 0:
+        return shares
+    order = np.argsort(-base, kind="stable")
+
+    def score(idx: np.ndarray) -> None:
+        shares[idx] = np.asarray(appearance(poses[idx]), dtype=np.float64).reshape(len(idx))
+
+    def totals() -> np.ndarray:
+        return np.where(np.isnan(shares), -np.inf, base + nats * np.nan_to_num(shares))
+
+    def fill(candidates: np.ndarray, best_of) -> None:
+        """Score ``candidates`` (in descending base) while the next one's bound reaches ``best_of()``."""
+        todo = [i for i in candidates if np.isnan(shares[i])]
+        while todo:
+            if not base[todo[0]] + nats >= best_of():
+                return
+            score(np.array(todo[:_PHOTO_BATCH]))
+            todo = todo[_PHOTO_BATCH:]
+
+    fill(order, lambda: totals().max())
+    j = int(np.argmax(totals()))
+    far = np.hypot(*(poses[:, :2] - poses[j, :2]).T) > margin_m
+    fill(order[far[order]], lambda: totals()[far].max() if far.any() else np.inf)
+    return shares
+
+
+def photo_shares_all(poses: np.ndarray, appearance: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+    """The plain reference of :func:`photo_shares_needed`: every candidate's share [k]."""
+    return np.asarray(appearance(poses), dtype=np.float64).reshape(len(poses))
 
 
 class ParticleScanLikelihood:

@@ -104,7 +104,8 @@ class KeyframeAppearance:
         T_wc = pose_matrix(poses_xya, tilt).reshape(-1, 4, 4)
         N, H, W = self.depth.shape
         K, tau, tol = self.K, self.cfg.goal_check.goal_photo_tau, self.cfg.goal_check.goal_photo_depth_tol_m
-        frames = np.arange(N)[:, None]
+        first = (np.arange(N) * (H * W))[:, None]  # [N, 1] each keyframe's first pixel in the flat arrays
+        depth, rgb = self.depth.reshape(-1), self.rgb.reshape(-1, 3)
         out = np.empty(len(poses_xya))
         for m, T in enumerate(T_wc):
             world = transform_points(T, points.camera)  # [P, 3]
@@ -112,10 +113,14 @@ class KeyframeAppearance:
             cam = (world @ self._rotations).reshape(len(world), N, 3).transpose(1, 0, 2) + self.T_cw[:, None, :3, 3]
             uv, z = project(cam, K)
             iu, iv, inside = _pixels(uv, W, H)
-            d = self.depth[frames, iv, iu]  # [N, P]
-            seen = inside & (d > 0) & (np.abs(d - z) <= tol * (1.0 + z))
-            diff = np.abs(self.rgb[frames, iv, iu] - points.colour[None]).mean(-1)  # [N, P]
-            out[m] = (seen & (diff <= tau)).any(0).mean()
+            flat = first + iv * W + iu  # [N, P]
+            d = depth[flat]
+            n, p = np.nonzero(inside & (d > 0) & (np.abs(d - z) <= tol * (1.0 + z)))  # the (keyframe, point) seen
+            # the colour test only where the depth agrees (a few per cent of the pairs): the same comparisons
+            diff = np.abs(rgb[flat[n, p]] - points.colour[p]).mean(-1)
+            confirmed = np.zeros(len(world), dtype=bool)
+            confirmed[p[diff <= tau]] = True
+            out[m] = confirmed.mean()
         return out
 
 

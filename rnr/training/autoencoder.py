@@ -48,6 +48,7 @@ from rnr.model import RNRMapModel, Variant, frames_to_tensors, save_model
 from rnr.rendering import MapRenderer, camera_rays, surface_points
 from rnr.training.checkpoint import checkpoint_lock, restore, resumable_checkpoint, save_checkpoint, step_rng
 from rnr.training.distributed import DistContext, all_reduce_sum, barrier, shard_clips
+from rnr.training.photometric import apply_colour, camera_input, draw_response
 from rnr.training.schedule import warmup_cosine
 
 
@@ -120,6 +121,17 @@ class ClipDraw:
     grid: MapGrid
     rays: dict[str, torch.Tensor]
     generator: torch.Generator
+    context_rgb: np.ndarray | None = None
+    """The encoder's view of the context frames [B, H, W, 3] uint8 under photometric augmentation (None: the
+    scene's own frames)."""
+
+    def context_tensors(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The context frames as :func:`~rnr.model.frames_to_tensors` gives them, with ``context_rgb``'s colour
+        where the clip is augmented."""
+        rgb, depth, poses = frames_to_tensors(self.scene, self.context)
+        if self.context_rgb is not None:
+            rgb = torch.from_numpy(self.context_rgb).permute(0, 3, 1, 2).float() / 255.0
+        return rgb, depth, poses
 
 
 def draw_clip(scenes: Sequence[SceneFrames], cfg: TrainAutoencoderConfig, model_cfg: ModelConfig, seed: int,
@@ -132,7 +144,12 @@ def draw_clip(scenes: Sequence[SceneFrames], cfg: TrainAutoencoderConfig, model_
     half = cfg.rays // 2
     batches = [sample_rays(scene, context, half, rng), sample_rays(scene, unseen, cfg.rays - half, rng)]
     rays = {k: torch.cat([b[k] for b in batches]) for k in batches[0]}
-    return ClipDraw(scene, context, unseen, grid, rays, gen)
+    context_rgb = None
+    if cfg.photometric.enabled:  # drawn after everything else: the default clips stay what they always were
+        response = draw_response(cfg.photometric, rng)
+        rays["rgb"] = torch.from_numpy(apply_colour(rays["rgb"].numpy(), response))
+        context_rgb = camera_input(scene.rgb[context], response, rng)
+    return ClipDraw(scene, context, unseen, grid, rays, gen, context_rgb)
 
 
 def _piece_generator(draw: ClipDraw, first: int, samples: int, device: torch.device) -> torch.Generator:
@@ -183,7 +200,7 @@ class ClipPieces(nn.Module):
         model, preds, spreads, r2s = self.model, [], [], []
         for c, first, stop in pieces:
             draw = draws[c]
-            rgb, depth, poses = (t.to(device) for t in frames_to_tensors(draw.scene, draw.context))
+            rgb, depth, poses = (t.to(device) for t in draw.context_tensors())
             K = torch.from_numpy(draw.scene.K.astype(np.float32)).to(device)
             M, _, local = model.build_map(rgb, depth, K, poses, draw.grid)
             if local.logits is not None:

@@ -60,12 +60,19 @@ def paint_frame(table: BandTable, scene: SceneFrames, i: int, cfg: MapConfig,
     """Frame ``i`` painted from ``table`` at its true points: (uint8 [H, W, 3], share of pixels painted).
 
     Pixels that are not registered or fall into an empty (cell, band) keep ``fallback`` (uint8 [H, W, 3])."""
+    image, painted = paint_frame_masked(table, scene, i, cfg, fallback)
+    return image, float(painted.mean())
+
+
+def paint_frame_masked(table: BandTable, scene: SceneFrames, i: int, cfg: MapConfig,
+                       fallback: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`paint_frame` with the painted pixels' mask (bool [H, W]) instead of their share."""
     _, mask, key = pixel_keys(scene, np.array([i]), table.grid, cfg, table.bands)
     mask, key = mask[0], key[0]
     painted = mask & (table.count[key] > 0)
     out = fallback.astype(np.float32) / 255.0
     out[painted.numpy()] = table.mean[key[painted]].numpy()
-    return (np.clip(out, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8), float(painted.float().mean())
+    return (np.clip(out, 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8), painted.numpy()
 
 
 def oracle_latents(table: BandTable, latent_gain: float) -> torch.Tensor:

@@ -61,6 +61,11 @@ def summarise(results: Path, found: dict[str, dict], tags: list[str], baseline: 
     return {"baseline": baseline, "runs": runs, "vs_baseline": vs}
 
 
+def full_cells(f: dict) -> str:
+    """A run's Full figures as table cells: PSNR, over the mean colour, SSIM, depth error."""
+    return f"{f['psnr']:.2f} dB | {f['psnr_over_oracle']:+.2f} | {f['ssim']:.3f} | {f['depth_abs_m']:.3f} m"
+
+
 def markdown(out: dict, changes: dict) -> str:
     """The summary as a Markdown table, one row per (design, variant)."""
     lines = ["| design | changes | variant | Full PSNR | over mean colour | SSIM | depth abs | Seen - Full | "
@@ -70,8 +75,7 @@ def markdown(out: dict, changes: dict) -> str:
         for tag, run in per_variant.items():
             f = run["full"]
             pair = out["vs_baseline"].get(name)
-            lines.append(f"| {name} | {text} | {tag} | {f['psnr']:.2f} dB | {f['psnr_over_oracle']:+.2f} | "
-                         f"{f['ssim']:.3f} | {f['depth_abs_m']:.3f} m | {run['seen_minus_full']:+.2f} | "
+            lines.append(f"| {name} | {text} | {tag} | {full_cells(f)} | {run['seen_minus_full']:+.2f} | "
                          + ("" if pair is None else f"{pair[tag]['psnr']:+.2f} dB ({pair['against']})") + " | "
                          + ("" if pair is None else f"{pair[tag]['scenes_ahead']} of {pair[tag]['scenes']}") + " |")
     return "\n".join(lines) + "\n"

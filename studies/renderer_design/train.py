@@ -6,7 +6,7 @@ from pathlib import Path
 from rnr.config import Config
 from rnr.model import Variant
 from studies.common import paths, run_study_stage, variant_arg
-from studies.renderer_design.design import design_config
+from studies.renderer_design.design import STUDY, design_config
 from studies.training import train_study_model
 
 ARGUMENTS = (("design", {"type": str, "help": "a name of the study's designs"}),
@@ -15,8 +15,9 @@ ARGUMENTS = (("design", {"type": str, "help": "a name of the study's designs"}),
 
 
 def main(params: Config, design: str, variant: Variant, resized: Path, model: Path, checkpoint: Path,
-         metrics: Path) -> str:
-    summary = train_study_model(design_config(params, design), variant, resized, model, checkpoint, metrics,
+         metrics: Path, study: str = STUDY) -> str:
+    """Train ``variant`` with design ``design`` of ``studies/<study>/params.yaml`` (studies/sim_to_real reuses it)."""
+    summary = train_study_model(design_config(params, design, study), variant, resized, model, checkpoint, metrics,
                                 {"design": design})
     if isinstance(summary, str):
         return summary

@@ -32,6 +32,7 @@ stages:
         - rnr/training/autoencoder.py
         - rnr/training/checkpoint.py
         - rnr/training/distributed.py
+        - rnr/training/photometric.py
         - rnr/training/schedule.py
         - rnr/inference
         - rnr/mapping

@@ -16,6 +16,7 @@ from rnr.bench.scaling import area_log_area_ratio, fit_power_law, map_size_summa
 from rnr.bench.suite import HEADLINE, markdown_table, quick_config, run_bench
 from rnr.bench.tracking import (
     GSN_RENDERER,
+    goal_check,
     gsn_renderer_config,
     loc_nerf_step,
     localization_step,
@@ -98,6 +99,15 @@ def test_localizers_and_navigation_on_one_frame(cfg, case):
     check(plan, "nav_decide_plan")
     check(follow, "nav_decide")
     check(act, "nav_act_plan")
+
+
+def test_the_goal_check_is_timed_with_and_without_pruning_the_keyframe_shares(cfg, case):
+    pruned, every = goal_check(cfg, case)
+    check(pruned, "goal_check")
+    check(every, "goal_check_all_shares")
+    sizes = pruned.sizes
+    assert sizes["keyframes"] >= 1 and sizes["scan_points"] > 0 and sizes["search_poses"] > 0
+    assert 1 <= sizes["scored_shares"] <= sizes["candidates"]
 
 
 def test_scaling_curves_at_tiny_sizes(cfg, case):

@@ -129,3 +129,72 @@ def test_the_manifest_file_is_the_same_bytes_when_the_same_scenes_are_generated_
     written = (tmp_path / "a" / "manifest.json").read_text()
     assert "seconds" not in json.loads(written)["summary"]
     assert written.replace("/a/", "/b/") == (tmp_path / "b" / "manifest.json").read_text()
+
+
+TINY_SYNTHETIC = {"frames_per_scene": 4, "width": 80, "height": 60, "fx": 72.2, "fy": 72.2, "cx": 39.9, "cy": 30.3,
+                  "max_rooms": 1, "workers": 1}
+
+
+@pytest.fixture()
+def own_sequences(tmp_path):
+    """A user's own ScanNet-layout folder: two recorded rooms (generated here; never the shared test fixtures)."""
+    from rnr.data.synthetic import generate_scene
+
+    cfg = from_dict({"synthetic": dict(TINY_SYNTHETIC, frames_per_scene=6)}).synthetic
+    root = tmp_path / "own"
+    for i, name in enumerate(("office_a", "office_b")):
+        generate_scene(cfg, 900 + i, root / name)
+    return root
+
+
+def test_data_train_lists_several_sources_whose_scenes_make_one_training_split(tmp_path, own_sequences):
+    from rnr.data.resize import resize_all
+
+    mixed = from_dict({"data": {"train": [{"scenes": 1},
+                                          {"source": "scannet", "root": str(own_sequences),
+                                           "scenes": ["office_a", "office_b"], "up": "auto", "max_frames": 4}],
+                                "test": {"scenes": 1}},
+                       "synthetic": TINY_SYNTHETIC, "resize": {"workers": 1, "floor_range_m": 6.0}})
+    assert [s.source for s in mixed.data.sources("train")] == ["synthetic", "scannet"]
+    manifest = prepare_data(mixed, tmp_path / "mixed")
+    train = manifest["splits"]["train"]
+    assert train["source"] == "mixed" and [c["source"] for c in train["config"]] == ["synthetic", "scannet"]
+    assert [(s["name"], s["source"], s["up"]) for s in train["scenes"]] == [
+        ("synth_train_000", "synthetic", "z"), ("office_a", "scannet", "auto"), ("office_b", "scannet", "auto")]
+    assert [len(s["frames"]) <= 4 for s in train["scenes"][1:]] == [True, True]  # the source's own max_frames
+    assert manifest["summary"]["train"]["scenes"] == 3
+    # the synthetic scene is the one a single-source run generates, byte for byte
+    single = prepare_data(from_dict({"data": {"train": {"scenes": 1}, "test": {"scenes": 1}},
+                                     "synthetic": TINY_SYNTHETIC}), tmp_path / "single")
+    assert single["splits"]["train"]["source"] == "synthetic"
+    jpg = "train/synth_train_000/color/0.jpg"
+    assert (tmp_path / "mixed" / jpg).read_bytes() == (tmp_path / "single" / jpg).read_bytes()
+    # resize honours each scene's own up axis: gravity estimated for the user's rooms only
+    index = resize_all(mixed, manifest, tmp_path / "resized")
+    modes = {s["name"]: s["gravity"]["mode"] for s in index["splits"]["train"]["scenes"]}
+    assert modes == {"synth_train_000": "z", "office_a": "auto", "office_b": "auto"}
+    assert (tmp_path / "resized" / "train" / "office_b.npz").is_file()
+
+
+@pytest.mark.parametrize(("train", "message"), [
+    ([], r"data.train: the list of training sources is empty"),
+    ([{"scenes": 1}, {"scenes": 2}], r"data.train: more than one synthetic source"),
+    ([{"scenes": 1}, {"source": "scannet", "scenes": ["a"]}], r"data.train\[1\].root must name a ScanNet folder"),
+    ([{"source": "scannet", "root": "x", "scenes": ["a", "b"]}, {"source": "scannet", "root": "y", "scenes": ["b"]}],
+     r"data.train: scene\(s\) b listed by more than one source"),
+    ([{"scenes": 1}, {"source": "scannet", "root": "x", "scenes": [SCENE]}],
+     rf"data.real: {SCENE} is also in data.train.scenes"),
+    ([{"scenes": 1, "sceens": 2}], r"unknown key\(s\) data.train\[0\].sceens"),
+])
+def test_bad_training_source_lists_are_errors_naming_the_key(train, message):
+    with pytest.raises(ConfigError, match=message):
+        from_dict({"data": {"train": train}})
+
+
+def test_a_scene_two_sources_both_give_is_an_error_naming_it(tmp_path, own_sequences):
+    (own_sequences / "synth_train_000").symlink_to(own_sequences / "office_a", target_is_directory=True)
+    own = {"source": "scannet", "root": str(own_sequences), "scenes": ["synth_train_000"]}
+    cfg = from_dict({"data": {"train": [{"scenes": 1}, own],
+                              "test": {"scenes": 1}}, "synthetic": TINY_SYNTHETIC})
+    with pytest.raises(DataError, match="data.train: scene synth_train_000 comes from two sources"):
+        prepare_data(cfg, tmp_path / "prepared")

@@ -21,13 +21,12 @@ from rnr.evaluation.localization import (
 )
 from rnr.evaluation.real_scenes import (
     REAL_METHODS,
-    full_stride,
     localize_real_scene,
     recon_on_real_scene,
     sample_frames,
     scene_seed,
 )
-from rnr.evaluation.recon import LpipsMetric, evaluate_scene, sample_renders
+from rnr.evaluation.recon import LpipsMetric, evaluate_scene, full_frames_stride, sample_renders
 from rnr.localization.localizer import CorrelationLocalizer
 from rnr.localization.net import LocalizationNet
 from rnr.localization.pose import planar_pose
@@ -50,7 +49,7 @@ def real(fixture_dir):
 @pytest.mark.parametrize("frames, full_frames, stride, kept", [(373, 60, 6, 63), (50, 60, 1, 50), (60, 60, 1, 60),
                                                                (119, 60, 1, 119), (120, 60, 2, 60), (10, 4, 2, 5)])
 def test_the_full_stride_is_the_largest_that_leaves_full_frames(frames, full_frames, stride, kept):
-    assert full_stride(frames, full_frames) == stride
+    assert full_frames_stride(frames, full_frames) == stride
     assert len(range(0, frames, stride)) == kept >= min(frames, full_frames)
 
 

@@ -115,3 +115,34 @@ def test_density_profile_probes_the_field_around_each_true_surface_point(scene):
     got = density_profile(renderer, M, grid, scene, 0)
     assert got.shape == (min(PROFILE_RAYS, int((scene.depth[0] > 0).sum())), len(PROFILE_OFFSETS_M))
     assert (got >= 0).all() and np.array_equal(got, density_profile(renderer, M, grid, scene, 0))
+
+
+def test_the_ceiling_on_the_painted_pixels_only_separates_pixels_without_depth(scene):
+    from studies.recon_diagnostics.ceiling import ceiling_results
+
+    full = np.arange(len(scene))
+    (row,), _ = ceiling_results([(scene, full)], [4], [1], CFG)
+    assert row["frames"] == len(scene) and row["psnr_over_oracle"] > 0
+    # half of every frame without depth: those pixels keep the mean colour, so only the painted half gains
+    half = scene.depth.copy()
+    half[:, :, : half.shape[2] // 2] = 0
+    blind = type(scene)(**{**scene.__dict__, "depth": half})
+    (cut,), _ = ceiling_results([(blind, full)], [4], [1], CFG)
+    assert 0.4 < cut["painted_share"] < 0.6
+    assert cut["painted_pixels_over_oracle"] > cut["psnr_over_oracle"] > 0
+    # nearly every pixel painted: the two comparisons nearly agree
+    assert row["painted_share"] > 0.95
+    assert abs(row["painted_pixels_over_oracle"] - row["psnr_over_oracle"]) < 0.1
+
+
+def test_ceiling_real_refuses_scene_folders_that_are_not_data_real_s():
+    from pathlib import Path
+
+    from rnr.config import Config, ConfigError
+    from studies.common import check_real_scene_dirs
+
+    cfg = Config()
+    check_real_scene_dirs(cfg, [Path(r.root) / r.scene for r in cfg.data.real], "ceiling_real")
+    check_real_scene_dirs(cfg, [Path(r.root + "/") / r.scene for r in cfg.data.real], "ceiling_real")
+    with pytest.raises(ConfigError, match="ceiling_real: --scene-dir .* are not data.real's folders"):
+        check_real_scene_dirs(cfg, [Path(cfg.data.real[0].root) / cfg.data.real[0].scene], "ceiling_real")

@@ -292,3 +292,36 @@ def test_a_truncated_bag_with_compressed_colour_names_the_file(tmp_path):
     mcap.write_bytes(mcap.read_bytes()[:-100])
     with pytest.raises(DataError, match=rf"{mcap.parent}.*(not a readable|damaged)"):
         read_jackal_bag(tmp_path / "bag", CFG)
+
+
+TF_CFG = dataclasses.replace(CFG, odom_topic="/tf")
+
+
+def test_odometry_published_only_as_tf_is_read_from_its_transforms(tmp_path):
+    """A robot without nav_msgs/Odometry: the odom -> base_link transforms on /tf carry it (frames named in the
+    config, tf's leading slash tolerated)."""
+    frames = _frames()
+    write_jackal_bag(tmp_path / "bag", frames, TF_CFG, odometry_as="tf")
+    _check_same(frames, read_jackal_bag(tmp_path / "bag", TF_CFG))
+    slashed = dataclasses.replace(TF_CFG, odom_frame="/odom", base_frame="base_link")
+    _check_same(frames, read_jackal_bag(tmp_path / "bag", slashed))
+    # a Jackal's frames: odom -> base_footprint
+    footprint = dataclasses.replace(TF_CFG, base_frame="base_footprint")
+    write_jackal_bag(tmp_path / "jackal", frames, footprint, odometry_as="tf")
+    _check_same(frames, read_jackal_bag(tmp_path / "jackal", footprint))
+
+
+def test_a_tf_topic_without_the_odometry_transform_names_the_frames_it_has(tmp_path):
+    write_jackal_bag(tmp_path / "bag", _frames(2), TF_CFG, odometry_as="tf")
+    wrong = dataclasses.replace(TF_CFG, odom_frame="world")
+    with pytest.raises(DataError, match=r"topic /tf has no world -> base_link transform \(it has: odom -> base_link\)"):
+        read_jackal_bag(tmp_path / "bag", wrong)
+    assert len(read_jackal_bag(tmp_path / "bag", wrong, require_odometry=False)) == 2
+
+
+def test_odometry_as_tf_and_as_messages_give_the_same_frames(tmp_path):
+    frames = _frames(3, seed=4)
+    write_jackal_bag(tmp_path / "odom", frames, CFG)
+    write_jackal_bag(tmp_path / "tf", frames, TF_CFG, odometry_as="tf")
+    for a, b in zip(read_jackal_bag(tmp_path / "odom", CFG), read_jackal_bag(tmp_path / "tf", TF_CFG), strict=True):
+        assert np.array_equal(a.odometry, b.odometry) and a.stamp_ns == b.stamp_ns

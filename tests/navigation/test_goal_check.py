@@ -276,3 +276,69 @@ def test_the_search_finds_a_goal_whose_place_the_heatmap_misses():
     assert checked.inliers > 0.9
     without = check_goal(hm, field, scan, CFG)
     assert np.hypot(*(without.xya[:2] - truth[:2])) > 1.0
+
+
+def _choice(shares: np.ndarray, base: np.ndarray, poses: np.ndarray, nats: float, margin_m: float):
+    """check_goal's chosen index and margin from the candidates' shares (NaN: not scored)."""
+    total = np.where(np.isnan(shares), -np.inf, base + nats * np.nan_to_num(shares))
+    j = int(np.argmax(total))
+    far = np.hypot(*(poses[:, :2] - poses[j, :2]).T) > margin_m
+    return j, (float(total[j] - total[far].max()) if far.any() else math.inf)
+
+
+class _Shares:
+    """An appearance callback over fixed candidates: each pose's share from ``truth``, the indices asked recorded."""
+
+    def __init__(self, poses: np.ndarray, truth: np.ndarray):
+        self.poses, self.truth, self.asked = poses, truth, []
+
+    def __call__(self, p: np.ndarray) -> np.ndarray:
+        idx = [int(np.flatnonzero((self.poses == q).all(1))[0]) for q in p]
+        self.asked.extend(idx)
+        return self.truth[idx]
+
+
+def test_scoring_only_the_photometric_shares_that_can_decide_gives_the_choice_and_margin_of_scoring_all():
+    """photo_shares_needed against photo_shares_all: random candidates, bases and shares; the same chosen index and
+    margin as check_goal computes them, with far fewer shares asked for when the bases spread."""
+    from rnr.navigation.goal_check import photo_shares_all, photo_shares_needed
+
+    rng = np.random.default_rng(0)
+    asked_total, all_total = 0, 0
+    nats, margin_m = 50.0, 1.0
+    for trial in range(200):
+        k = int(rng.integers(1, 40))
+        poses = np.column_stack([rng.uniform(0, 6, k), rng.uniform(0, 6, k), rng.uniform(-3, 3, k)])
+        base = -rng.uniform(0, [0.5, 5.0, 50.0, 500.0][trial % 4], k)
+        if trial % 7 == 0:
+            base[:] = base[0]  # ties everywhere
+        truth = rng.uniform(0, 1, k)
+        if trial % 5 == 0:
+            truth = np.round(truth)  # shares at the bounds 0 and 1
+        shares = _Shares(poses, truth)
+        needed = photo_shares_needed(poses, base, nats, margin_m, shares)
+        full = photo_shares_all(poses, _Shares(poses, truth))
+        assert np.array_equal(full, truth)
+        scored = ~np.isnan(needed)
+        assert np.array_equal(needed[scored], truth[scored]) and len(set(shares.asked)) == len(shares.asked)
+        assert _choice(needed, base, poses, nats, margin_m) == _choice(full, base, poses, nats, margin_m)
+        asked_total, all_total = asked_total + len(shares.asked), all_total + k
+    assert asked_total < 0.7 * all_total
+
+
+def test_check_goal_with_keyframe_shares_chooses_as_scoring_every_candidate_does():
+    """check_goal's pruned photometric term against the same check with every candidate's share scored."""
+    field, scan, truth, lp = box_corner_case()
+    lp[4, 14, 11] = -3.0
+    hm = Heatmap(lp, (0.0, 0.0), 0.25)
+
+    def appearance(p):  # a share that varies over the poses, highest near the truth
+        return np.exp(-np.hypot(p[:, 0] - truth[0], p[:, 1] - truth[1]))
+
+    for nats in (50.0, 5.0):  # the default, and a weight below the candidates' spread
+        cfg = nav_config(look_around_steps=0, goal_search=True, goal_search_modes=16, goal_photo_nats=nats)
+        pruned = check_goal(hm, field, scan, cfg, appearance)
+        every = check_goal(hm, field, scan, cfg, appearance, prune_photo=False)
+        assert pruned.chosen == every.chosen and pruned.margin == every.margin
+        np.testing.assert_array_equal(pruned.xya, every.xya)
+        assert pruned.photo[pruned.chosen] == every.photo[every.chosen] and not np.isnan(every.photo).any()

@@ -126,7 +126,7 @@ def test_a_checked_goal_with_keyframes_picks_the_box_it_saw_and_refuses_a_foreig
     xya, share = locate(rgb, depth, TILT)
     assert abs(xya[0] - 1.5) < 0.3 and abs(xya[1] - 0.5) < 0.6 and share > 0.9
     assert locate.last.margin >= CFG.goal_check.goal_min_margin
-    assert locate.last.photo[locate.last.chosen] == share and locate.last.photo.min() < 0.1
+    assert locate.last.photo[locate.last.chosen] == share and np.nanmin(locate.last.photo) < 0.1
     # a green box the mapping drive never saw: refused, naming the param, instead of driven to
     rgb_g, depth_g = render(room((GREEN, GREEN)), (1.5, 0.5, math.pi / 2))
     depth_g = np.where((rgb_g == GREEN).all(-1), depth_g, 0.0)

@@ -1,0 +1,59 @@
+"""One-off diagnostic (docs/studies/sim-to-real.md): does a trained autoencoder render the colours in its map, or the
+training world's? Table I's Full PSNR of the sim_to_real study's models on synthetic test scenes as recorded and
+under a fixed camera response neither was trained with (the maps built from the shifted frames).
+
+    dvc repro studies/sim_to_real/dvc.yaml   # the models (DVC outputs)
+    PYTHONPATH=. .venv/bin/python scripts/colour_shift_probe.py [--scenes 3] [--stride 20]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from rnr.config import load_params
+from rnr.data.store import load_split
+from rnr.evaluation.recon import LpipsMetric, build_scene_map, evaluate_scene
+from rnr.inference.fast_encoder import with_inference_precision
+from rnr.model import Variant, load_model
+from rnr.training.photometric import CameraResponse, apply_colour
+from studies.renderer_design.design import design_config
+
+WARM = CameraResponse((1.35, 0.95, 0.7), 1.0)
+"""A warm light: red up, blue down (each channel's gain; gamma 1)."""
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--scenes", type=int, default=3, help="the first this many test scenes")
+    parser.add_argument("--stride", type=int, default=20, help="Full set: every stride-th frame")
+    args = parser.parse_args()
+    torch.set_num_threads(2)
+    params = load_params()
+    scenes = load_split(Path("data/resized"), "test")[:args.scenes]
+    for design in ("baseline", "photometric"):
+        cfg = design_config(params, design, "sim_to_real")
+        recon = dataclasses.replace(cfg.eval_recon, full_stride=args.stride, max_seen=1)
+        cfg = dataclasses.replace(cfg, eval_recon=recon)
+        path = Path(f"studies/sim_to_real/models/{design}/true_true.pt")
+        model = with_inference_precision(load_model(path, cfg.model, Variant(True, True)), cfg.inference)
+        for label, response in (("recorded", None), ("warm", WARM)):
+            rows = []
+            for scene in scenes:
+                if response is not None:
+                    rgb = (apply_colour(scene.rgb / 255.0, response) * 255 + 0.5).astype(np.uint8)
+                    scene = dataclasses.replace(scene, rgb=rgb)
+                gmap, _ = build_scene_map(model, scene, cfg)
+                full = evaluate_scene(model, gmap, scene, cfg, LpipsMetric(False))["full"]
+                rows.append((full["psnr"], full["oracle_psnr"], full["frames"]))
+            r = np.array(rows)
+            print(f"{design:<12} {label:<9} Full {r[:, 0].mean():.2f} dB, mean colour {r[:, 1].mean():.2f} dB, "
+                  f"over it {r[:, 0].mean() - r[:, 1].mean():+.2f} dB ({int(r[:, 2].sum())} frames)", flush=True)
+
+
+if __name__ == "__main__":
+    main()

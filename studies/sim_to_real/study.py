@@ -1,0 +1,3 @@
+"""The sim-to-real study's name."""
+
+STUDY = "sim_to_real"
