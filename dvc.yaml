@@ -91,12 +91,13 @@ stages:
       weight: [true, false]
       pe: [true, false]
     cmd: >-
-      python -m stages.train_autoencoder ${item.weight} ${item.pe} --resized data/resized
+      python -m stages.train_autoencoder ${item.weight} ${item.pe} --resized data/resized --released released/autoencoder
       --model models/autoencoder/${item.weight}_${item.pe}.pt --checkpoint checkpoints/autoencoder/${item.weight}_${item.pe}.ckpt
       --metrics reports/stages/train_autoencoder_${item.weight}_${item.pe}.json --figure reports/figures/loss_${item.weight}_${item.pe}.png
     deps:
       - reports/stages/check_params.json
       - data/resized
+      - released/autoencoder
       - rnr/__init__.py
       - rnr/determinism.py
       - rnr/errors.py
@@ -117,6 +118,7 @@ stages:
       - rnr/training/checkpoint.py
       - rnr/training/distributed.py
       - rnr/training/photometric.py
+      - rnr/training/released.py
       - rnr/training/schedule.py
       - stages/__init__.py
       - stages/_common.py

@@ -87,10 +87,11 @@ model:
     far: 6.0
     latent_rms: 1.0      # latents x latent_rms sqrt(D) before FiLM (unit-norm latents are 1/sqrt(D) per dimension)
     composite: rgb       # rgb: colour per sample (NeRF); feature: features composited, decoded after (the original RNR-Map; studies/renderer_design)
-    lookup: bilinear     # bilinear: GSN's zero-padded lookup; normalised: over observed cells only, their weight as an input (studies/renderer_design)
+    lookup: bilinear     # bilinear: GSN's zero-padded lookup; normalised: over observed cells only, their weight as an input; nearest: the containing cell's latent (studies/renderer_design)
     feature_dim: 32      # composited feature size when composite = feature (the original: 128)
 
 train_autoencoder:
+  init: scratch          # scratch: train here; released: install released/autoencoder/ (refused unless trained with these params; README "Released weights")
   steps: 600
   lr: 0.001
   warmup_steps: 0

@@ -1,9 +1,10 @@
 """One-off diagnostic (docs/studies/sim-to-real.md): does a trained autoencoder render the colours in its map, or the
-training world's? Table I's Full PSNR of the sim_to_real study's models on synthetic test scenes as recorded and
-under a fixed camera response neither was trained with (the maps built from the shifted frames).
+training world's? Table I's Full PSNR of a study's models on synthetic test scenes as recorded and under a fixed camera
+response none was trained with (the maps built from the shifted frames).
 
     dvc repro studies/sim_to_real/dvc.yaml   # the models (DVC outputs)
     PYTHONPATH=. .venv/bin/python scripts/colour_shift_probe.py [--scenes 3] [--stride 20]
+    PYTHONPATH=. .venv/bin/python scripts/colour_shift_probe.py --study renderer_design --designs paper nearest
 """
 
 from __future__ import annotations
@@ -31,16 +32,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--scenes", type=int, default=3, help="the first this many test scenes")
     parser.add_argument("--stride", type=int, default=20, help="Full set: every stride-th frame")
+    parser.add_argument("--study", default="sim_to_real", help="the study whose models/<design>/<variant>.pt are read")
+    parser.add_argument("--designs", nargs="+", default=["baseline", "photometric"], help="designs of that study")
+    parser.add_argument("--variant", default="true_true", help="<weight>_<pe> (true_true: RNR-Map++)")
     args = parser.parse_args()
+    weight, pe = (part == "true" for part in args.variant.split("_"))
     torch.set_num_threads(2)
     params = load_params()
     scenes = load_split(Path("data/resized"), "test")[:args.scenes]
-    for design in ("baseline", "photometric"):
-        cfg = design_config(params, design, "sim_to_real")
+    for design in args.designs:
+        cfg = design_config(params, design, args.study)
         recon = dataclasses.replace(cfg.eval_recon, full_stride=args.stride, max_seen=1)
         cfg = dataclasses.replace(cfg, eval_recon=recon)
-        path = Path(f"studies/sim_to_real/models/{design}/true_true.pt")
-        model = with_inference_precision(load_model(path, cfg.model, Variant(True, True)), cfg.inference)
+        path = Path(f"studies/{args.study}/models/{design}/{args.variant}.pt")
+        model = with_inference_precision(load_model(path, cfg.model, Variant(weight, pe)), cfg.inference)
         for label, response in (("recorded", None), ("warm", WARM)):
             rows = []
             for scene in scenes:
@@ -51,7 +56,7 @@ def main() -> None:
                 full = evaluate_scene(model, gmap, scene, cfg, LpipsMetric(False))["full"]
                 rows.append((full["psnr"], full["oracle_psnr"], full["frames"]))
             r = np.array(rows)
-            print(f"{design:<12} {label:<9} Full {r[:, 0].mean():.2f} dB, mean colour {r[:, 1].mean():.2f} dB, "
+            print(f"{design:<18} {label:<9} Full {r[:, 0].mean():.2f} dB, mean colour {r[:, 1].mean():.2f} dB, "
                   f"over it {r[:, 0].mean() - r[:, 1].mean():+.2f} dB ({int(r[:, 2].sum())} frames)", flush=True)
 
 

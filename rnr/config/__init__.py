@@ -25,6 +25,7 @@ from rnr.config.loader import (
     differing_keys,
     from_dict,
     load_params,
+    params_with_overlay,
     section_from_dict,
     to_dict,
 )
@@ -43,5 +44,5 @@ __all__ = [
     "PhotometricConfig", "RealBagConfig", "RealBagRecordConfig", "RealBagReplayConfig", "RealSceneConfig",
     "RendererConfig", "ResizeConfig", "RuntimeConfig", "SplitConfig", "SyntheticConfig",
     "TrainAutoencoderConfig", "TrainLocalizerConfig", "apply_overlay", "deep_merge", "describe", "differing_keys",
-    "from_dict", "load_params", "main", "param", "section", "section_from_dict", "to_dict",
+    "from_dict", "load_params", "main", "param", "params_with_overlay", "section", "section_from_dict", "to_dict",
 ]

@@ -222,9 +222,8 @@ def _merge_into(node: Any, overlay: dict[str, Any]) -> None:
             node[key] = value
 
 
-def apply_overlay(overlay_path: Path | str, params_path: Path | str = PARAMS_FILE) -> Config:
-    """Deep-merge a partial overlay into ``params_path`` (validated first, written atomically)."""
-    overlay_path, params_path = Path(overlay_path), Path(params_path)
+def _overlay_and_merge(overlay_path: Path, params_path: Path) -> tuple[dict[str, Any], Any, Config]:
+    """(overlay, params document, the validated merged configuration)."""
     overlay = _plain(_read_yaml(overlay_path))
     if not isinstance(overlay, dict):
         raise ConfigError(f"{overlay_path}: expected a mapping at the top level")
@@ -233,6 +232,18 @@ def apply_overlay(overlay_path: Path | str, params_path: Path | str = PARAMS_FIL
         cfg = from_dict(deep_merge(_plain(doc) or {}, overlay))
     except ConfigError as err:
         raise ConfigError(f"{overlay_path} merged into {params_path}: {err}") from None
+    return overlay, doc, cfg
+
+
+def params_with_overlay(overlay_path: Path | str, params_path: Path | str = PARAMS_FILE) -> Config:
+    """The configuration of ``params_path`` with a partial overlay (a profile) deep-merged, in memory only."""
+    return _overlay_and_merge(Path(overlay_path), Path(params_path))[2]
+
+
+def apply_overlay(overlay_path: Path | str, params_path: Path | str = PARAMS_FILE) -> Config:
+    """Deep-merge a partial overlay into ``params_path`` (validated first, written atomically)."""
+    overlay_path, params_path = Path(overlay_path), Path(params_path)
+    overlay, doc, cfg = _overlay_and_merge(overlay_path, params_path)
     _merge_into(doc, overlay)
     buf = io.StringIO()
     _yaml().dump(doc, buf)

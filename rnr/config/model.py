@@ -50,9 +50,10 @@ class RendererConfig:
     composite: Literal["rgb", "feature"] = param("rgb", "what is alpha-composited along a ray: rgb = each sample's colour "
                                                  "(NeRF); feature = each sample's feature_dim-vector, decoded to colour "
                                                  "after compositing by a small MLP (the original RNR-Map and GSN's decoder)")
-    lookup: Literal["bilinear", "normalised"] = param("bilinear", "map latent at a sample: bilinear = GSN's zero-padded "
-                                                      "bilinear interpolation; normalised = interpolated over observed cells "
-                                                      "only, their weight as one more field input (rnr/rendering/lookup.py)")
+    lookup: Literal["bilinear", "normalised", "nearest"] = param(
+        "bilinear", "map latent at a sample: bilinear = GSN's zero-padded bilinear interpolation; normalised = "
+        "interpolated over observed cells only, their weight as one more field input; nearest = the latent of the "
+        "cell that contains the sample, matching the in-cell encoding (rnr/rendering/lookup.py)")
     feature_dim: int = param(32, "size of the composited feature when composite = feature (the original RNR-Map: 128)", ge=3)
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 from rnr.config.fields import param, section
 
@@ -33,6 +34,11 @@ class PhotometricConfig:
 class TrainAutoencoderConfig:
     """Autoencoder training of encoder + renderer on clips of the training scenes."""
 
+    init: Literal["scratch", "released"] = param("scratch", "scratch: train the autoencoders (this section says how); "
+                                                 "released: install the committed weights of released/autoencoder/ "
+                                                 "instead, refused unless this section, model, train_seed, data_seed, "
+                                                 "data.train and synthetic are the ones they were trained with "
+                                                 "(rnr/training/released.py)")
     steps: int = param(600, "optimisation steps per Weight x PE variant", ge=1)
     lr: float = param(1e-3, "Adam learning rate (the peak of the schedule)", gt=0, le=1)
     warmup_steps: int = param(0, "linear learning-rate warm-up over the first steps (0 = none)", ge=0)

@@ -1,9 +1,11 @@
-"""Rendering RNR-Maps: camera rays, bilinear latent lookup, the conditioned radiance field, volume compositing."""
+"""Rendering RNR-Maps: camera rays, latent lookup, the conditioned radiance field, volume compositing."""
 
 from rnr.rendering.field import RadianceField, positional_encoding
 from rnr.rendering.lookup import (
     lookup_latents,
     lookup_latents_batched,
+    lookup_latents_nearest,
+    lookup_latents_nearest_reference,
     lookup_latents_normalised,
     lookup_latents_normalised_reference,
     lookup_latents_reference,
@@ -19,6 +21,8 @@ __all__ = [
     "composite",
     "lookup_latents",
     "lookup_latents_batched",
+    "lookup_latents_nearest",
+    "lookup_latents_nearest_reference",
     "lookup_latents_normalised",
     "lookup_latents_normalised_reference",
     "lookup_latents_reference",

@@ -1,4 +1,4 @@
-"""Bilinear lookup of map latents at ground-plane points.
+"""Lookup of map latents at ground-plane points (bilinear, as GSN; or normalised, or nearest-cell).
 
 A map is ``latents`` [D, U, V] with origin corner ``(x0, y0)`` and cell size ``s``: cell ``(u, v)``
 covers ``[x0 + u s, x0 + (u+1) s) x [y0 + v s, y0 + (v+1) s)`` (eq. 1), so ``u`` runs along world x
@@ -13,6 +13,14 @@ weight as one more channel: with the zero-padded lookup a point half a cell in f
 half the wall's latent, so the field has to undo that scale before it can decode the wall's colour.
 A cell counts as observed when any of its latent channels is non-zero (registration leaves
 unobserved cells exactly 0).
+
+:func:`lookup_latents_nearest` (``model.renderer.lookup: nearest``, also a departure from GSN) gives a
+point the latent of the cell that contains it, no interpolation. RNR-Map++'s in-cell positional encoding
+describes a pixel relative to *its* cell (eq. 5's gamma of the in-cell fraction), and the renderer's encoding of a sample is relative to the
+cell that contains the sample (:meth:`rnr.rendering.field.RadianceField.encode`); with bilinear
+interpolation the latent a sample gets is centred on a cell corner, not on that cell, so the field has to
+undo a position-dependent mixture of four cells (docs/studies/recon-diagnostics.md, sections 2 and 4:
+on oracle latents the nearest-cell lookup was the one change that helped, +0.77 dB).
 """
 
 from __future__ import annotations
@@ -47,6 +55,33 @@ def lookup_latents(latents: torch.Tensor, origin_xy, cell_size: float, xy: torch
     """Latents of one map at world points: ``latents`` [D, U, V], ``origin_xy`` (x0, y0), ``xy`` [N, 2] -> [N, D]."""
     origin = _origin(origin_xy, xy)[None]
     return lookup_latents_batched(latents[None], origin, cell_size, xy[None])[0]
+
+
+def lookup_latents_nearest(latents: torch.Tensor, origin_xy, cell_size: float, xy: torch.Tensor) -> torch.Tensor:
+    """Latent of the cell that contains each point: ``latents`` [D, U, V], ``xy`` [N, 2] -> [N, D].
+
+    Points outside the map get exact zeros. Differentiable w.r.t. the latents (not the points: the
+    field's in-cell encoding carries the position inside a cell).
+    """
+    D, U, V = latents.shape
+    g = torch.floor((xy - _origin(origin_xy, xy)) / cell_size).long()  # [N, 2] cell indices (u, v)
+    inside = (g[:, 0] >= 0) & (g[:, 0] < U) & (g[:, 1] >= 0) & (g[:, 1] < V)
+    flat = (g[:, 0].clamp(0, U - 1) * V + g[:, 1].clamp(0, V - 1))  # [N]
+    out = latents.reshape(D, U * V).index_select(1, flat).t()  # [N, D]
+    return out * inside[:, None].to(out.dtype)
+
+
+def lookup_latents_nearest_reference(latents: torch.Tensor, origin_xy, cell_size: float,
+                                     xy: torch.Tensor) -> torch.Tensor:
+    """The plain per-point loop that :func:`lookup_latents_nearest` must equal (tests only)."""
+    D, U, V = latents.shape
+    x0, y0 = (float(o) for o in origin_xy)
+    out = latents.new_zeros(xy.shape[0], D)
+    for n, (x, y) in enumerate(xy.tolist()):
+        u, v = math.floor((x - x0) / cell_size), math.floor((y - y0) / cell_size)
+        if 0 <= u < U and 0 <= v < V:
+            out[n] = latents[:, u, v]
+    return out
 
 
 MIN_MASS = 1e-3

@@ -7,7 +7,7 @@ from torch import nn
 
 from rnr.config import RendererConfig
 from rnr.rendering.field import RadianceField
-from rnr.rendering.lookup import lookup_latents, lookup_latents_normalised
+from rnr.rendering.lookup import lookup_latents, lookup_latents_nearest, lookup_latents_normalised
 from rnr.rendering.rays import camera_rays
 from rnr.rendering.volume import composite, sample_depths
 
@@ -21,7 +21,8 @@ class MapRenderer(nn.Module):
 
     Samples: ``cfg.samples`` uniform bins of distance ``[cfg.near, cfg.far]`` along each unit ray.
     ``cfg.lookup == "normalised"``: the field gets ``latent_dim + 1`` inputs (the latent over observed
-    neighbours and their weight, :func:`rnr.rendering.lookup.lookup_latents_normalised`).
+    neighbours and their weight, :func:`rnr.rendering.lookup.lookup_latents_normalised`); ``"nearest"``: the latent of
+    the cell that contains the sample (:func:`rnr.rendering.lookup.lookup_latents_nearest`).
     """
 
     def __init__(self, cfg: RendererConfig, latent_dim: int):
@@ -32,8 +33,10 @@ class MapRenderer(nn.Module):
 
     def field_latent(self, map_latents: torch.Tensor, origin: torch.Tensor, cell_size: float,
                      xy: torch.Tensor) -> torch.Tensor:
-        """The field's conditioning at ground points ``xy`` [N, 2] -> [N, D] (bilinear) or [N, D + 1] (normalised;
+        """The field's conditioning at ground points ``xy`` [N, 2] -> [N, D] (bilinear, nearest) or [N, D + 1] (normalised;
         the observed weight divided by the field's latent gain, so the FiLM layers see it in [0, 1])."""
+        if self.cfg.lookup == "nearest":
+            return lookup_latents_nearest(map_latents, origin, cell_size, xy)
         if not self.normalised:
             return lookup_latents(map_latents, origin, cell_size, xy)
         latent = lookup_latents_normalised(map_latents, origin, cell_size, xy)

@@ -7,6 +7,8 @@ designs:                             # name -> dotted param changes
   paper_seed1: {train_seed: 1, model.renderer.composite: rgb, model.renderer.lookup: bilinear}  # the same two on another
                                      # training seed (a design meets the baseline with its own train_seed)
   feature_normalised_seed1: {train_seed: 1, model.renderer.composite: feature, model.renderer.lookup: normalised}
-compare: [paper, feature_normalised, paper_seed1, feature_normalised_seed1]  # the designs trained, each for every variant
+  nearest: {model.renderer.composite: rgb, model.renderer.lookup: nearest}  # the containing cell's latent (2026-12-24)
+  feature_nearest: {model.renderer.composite: feature, model.renderer.lookup: nearest}
+compare: [paper, feature_normalised, paper_seed1, feature_normalised_seed1, nearest, feature_nearest]  # the designs trained, each for every variant
 variants: [false_false, true_true]   # RNR-Map and RNR-Map++
 baseline: paper                      # the design of compare every other one is measured against, variant by variant

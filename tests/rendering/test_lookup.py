@@ -3,6 +3,8 @@ import torch
 from rnr.rendering import (
     lookup_latents,
     lookup_latents_batched,
+    lookup_latents_nearest,
+    lookup_latents_nearest_reference,
     lookup_latents_normalised,
     lookup_latents_normalised_reference,
     lookup_latents_reference,
@@ -92,3 +94,22 @@ def test_normalised_lookup_between_an_observed_and_an_empty_cell_is_the_observed
         assert abs(float(out[-1]) - share) < 1e-12
     far = torch.tensor([[ORIGIN[0] + 0.5 * S, ORIGIN[1] + 1.5 * S]], dtype=torch.float64)  # centre of empty cell 0
     assert torch.equal(lookup_latents_normalised(latents, ORIGIN, S, far), torch.zeros(1, 6, dtype=torch.float64))
+
+
+def test_nearest_lookup_equals_its_reference_and_is_the_containing_cell():
+    latents, xy = _map(), _points(400)
+    fast = lookup_latents_nearest(latents, ORIGIN, S, xy)
+    torch.testing.assert_close(fast, lookup_latents_nearest_reference(latents, ORIGIN, S, xy), atol=0, rtol=0)
+    # a point just inside cell (u, v) = (2, 1)'s far corner still reads that cell, not its neighbour's
+    corner = torch.tensor([[ORIGIN[0] + 3 * S - 1e-6, ORIGIN[1] + 2 * S - 1e-6]], dtype=torch.float64)
+    torch.testing.assert_close(lookup_latents_nearest(latents, ORIGIN, S, corner)[0], latents[:, 2, 1])
+    outside = torch.tensor([[ORIGIN[0] - 1e-6, ORIGIN[1]], [ORIGIN[0], ORIGIN[1] + 4 * S]], dtype=torch.float64)
+    assert torch.equal(lookup_latents_nearest(latents, ORIGIN, S, outside), torch.zeros(2, 5, dtype=torch.float64))
+
+
+def test_nearest_lookup_passes_gradients_to_the_cells_it_reads():
+    latents = _map().requires_grad_(True)
+    xy = torch.tensor([[ORIGIN[0] + 0.6 * S, ORIGIN[1] + 1.5 * S]], dtype=torch.float64)
+    lookup_latents_nearest(latents, ORIGIN, S, xy).sum().backward()
+    grad = latents.grad.abs().sum(dim=0)
+    assert grad[0, 1] == 5 and grad.sum() == 5  # only cell (0, 1), once per channel

@@ -154,6 +154,26 @@ def test_normalised_lookup_conditions_the_field_on_the_observed_latent_and_its_w
     assert out["rgb"].shape == (H * W, 3) and torch.isfinite(out["depth"]).all()
 
 
+def test_nearest_lookup_conditions_the_field_on_the_containing_cell_and_overfits_the_box():
+    """lookup = nearest: the field sees the latent of the sample's own cell (D inputs), and it still learns the box."""
+    from rnr.rendering import lookup_latents_nearest_reference
+    cfg = replace(CFG, lookup="nearest")
+    renderer = MapRenderer(cfg, D)
+    assert renderer.field.layers[0].film.in_features == D
+    latents = torch.randn(D, 16, 16)
+    points = torch.rand(60, 2) * 4.0
+    torch.testing.assert_close(renderer.field_latent(latents, torch.tensor(ORIGIN), S, points),
+                               lookup_latents_nearest_reference(latents, ORIGIN, S, points), atol=0, rtol=0)
+    scene = _scene()
+    torch.manual_seed(0)
+    psnr0, err0 = _evaluate(MapRenderer(cfg, D), torch.randn(D, 16, 16), scene)
+    renderer, latents, _ = _train(200, scene, cfg=cfg)
+    psnr1, err1 = _evaluate(renderer, latents, scene)
+    print(f"nearest lookup: PSNR {psnr0:.2f} -> {psnr1:.2f} dB, depth L1 {err0:.3f} -> {err1:.3f} m")
+    assert psnr1 > psnr0 + 8.0 and psnr1 > 20.0
+    assert err1 < 0.25 * err0 and err1 < 0.15
+
+
 def test_gradients_reach_the_map_latents_under_the_rays_only():
     torch.manual_seed(0)
     renderer = MapRenderer(CFG, D)
