@@ -9,6 +9,9 @@ designs:                             # name -> dotted param changes
   feature_normalised_seed1: {train_seed: 1, model.renderer.composite: feature, model.renderer.lookup: normalised}
   nearest: {model.renderer.composite: rgb, model.renderer.lookup: nearest}  # the containing cell's latent (2026-12-24)
   feature_nearest: {model.renderer.composite: feature, model.renderer.lookup: nearest}
-compare: [paper, feature_normalised, paper_seed1, feature_normalised_seed1, nearest, feature_nearest]  # the designs trained, each for every variant
+  feature_normalised_2400: {model.renderer.composite: feature, model.renderer.lookup: normalised,
+                            train_autoencoder.steps: 2400}  # 4x the default steps (constant lr), the best design at 600
+compare: [paper, feature_normalised, paper_seed1, feature_normalised_seed1, nearest, feature_nearest,
+          feature_normalised_2400]  # the designs trained, each for every variant
 variants: [false_false, true_true]   # RNR-Map and RNR-Map++
 baseline: paper                      # the design of compare every other one is measured against, variant by variant

@@ -7,7 +7,7 @@ import torch
 from rnr.config import RendererConfig
 from rnr.rendering import MapRenderer, camera_rays
 from rnr.rendering.field import RadianceField
-from rnr.rendering.lookup import lookup_latents_reference
+from rnr.rendering.lookup import lookup_latents_nearest_reference, lookup_latents_reference
 
 # the synthetic ground truth: the inside of a box (floor, four walls, ceiling) in a 4 m x 4 m map
 LO, HI = torch.tensor([0.5, 0.5, 0.0]), torch.tensor([3.5, 3.5, 2.5])
@@ -95,17 +95,21 @@ def test_overfitting_a_box_raises_psnr_and_lowers_depth_error():
     assert _train(10, scene)[2] == losses[:10]
 
 
-def test_feature_compositing_overfits_the_box_too():
-    """composite = feature (the original RNR-Map's decoder after compositing) learns the box as well."""
+def _assert_overfits_the_box(cfg: RendererConfig, label: str) -> None:
+    """200 steps on the box raise PSNR by 8 dB (to over 20 dB) and cut the depth error to a quarter (under 0.15 m)."""
     scene = _scene()
-    cfg = replace(CFG, composite="feature", feature_dim=16)
     torch.manual_seed(0)
     psnr0, err0 = _evaluate(MapRenderer(cfg, D), torch.randn(D, 16, 16), scene)
     renderer, latents, _ = _train(200, scene, cfg=cfg)
     psnr1, err1 = _evaluate(renderer, latents, scene)
-    print(f"feature compositing: PSNR {psnr0:.2f} -> {psnr1:.2f} dB, depth L1 {err0:.3f} -> {err1:.3f} m")
+    print(f"{label}: PSNR {psnr0:.2f} -> {psnr1:.2f} dB, depth L1 {err0:.3f} -> {err1:.3f} m")
     assert psnr1 > psnr0 + 8.0 and psnr1 > 20.0
     assert err1 < 0.25 * err0 and err1 < 0.15
+
+
+def test_feature_compositing_overfits_the_box_too():
+    """composite = feature (the original RNR-Map's decoder after compositing) learns the box as well."""
+    _assert_overfits_the_box(replace(CFG, composite="feature", feature_dim=16), "feature compositing")
 
 
 def test_feature_compositing_decodes_the_weighted_sum_of_the_sample_features():
@@ -156,7 +160,6 @@ def test_normalised_lookup_conditions_the_field_on_the_observed_latent_and_its_w
 
 def test_nearest_lookup_conditions_the_field_on_the_containing_cell_and_overfits_the_box():
     """lookup = nearest: the field sees the latent of the sample's own cell (D inputs), and it still learns the box."""
-    from rnr.rendering import lookup_latents_nearest_reference
     cfg = replace(CFG, lookup="nearest")
     renderer = MapRenderer(cfg, D)
     assert renderer.field.layers[0].film.in_features == D
@@ -164,14 +167,7 @@ def test_nearest_lookup_conditions_the_field_on_the_containing_cell_and_overfits
     points = torch.rand(60, 2) * 4.0
     torch.testing.assert_close(renderer.field_latent(latents, torch.tensor(ORIGIN), S, points),
                                lookup_latents_nearest_reference(latents, ORIGIN, S, points), atol=0, rtol=0)
-    scene = _scene()
-    torch.manual_seed(0)
-    psnr0, err0 = _evaluate(MapRenderer(cfg, D), torch.randn(D, 16, 16), scene)
-    renderer, latents, _ = _train(200, scene, cfg=cfg)
-    psnr1, err1 = _evaluate(renderer, latents, scene)
-    print(f"nearest lookup: PSNR {psnr0:.2f} -> {psnr1:.2f} dB, depth L1 {err0:.3f} -> {err1:.3f} m")
-    assert psnr1 > psnr0 + 8.0 and psnr1 > 20.0
-    assert err1 < 0.25 * err0 and err1 < 0.15
+    _assert_overfits_the_box(cfg, "nearest lookup")
 
 
 def test_gradients_reach_the_map_latents_under_the_rays_only():
