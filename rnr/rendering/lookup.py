@@ -16,11 +16,12 @@ unobserved cells exactly 0).
 
 :func:`lookup_latents_nearest` (``model.renderer.lookup: nearest``, also a departure from GSN) gives a
 point the latent of the cell that contains it, no interpolation. RNR-Map++'s in-cell positional encoding
-describes a pixel relative to *its* cell (eq. 5's gamma of the in-cell fraction), and the renderer's encoding of a sample is relative to the
-cell that contains the sample (:meth:`rnr.rendering.field.RadianceField.encode`); with bilinear
-interpolation the latent a sample gets is centred on a cell corner, not on that cell, so the field has to
-undo a position-dependent mixture of four cells (docs/studies/recon-diagnostics.md, sections 2 and 4:
-on oracle latents the nearest-cell lookup was the one change that helped, +0.77 dB).
+describes a pixel relative to *its* cell (eq. 5's gamma of the in-cell fraction), and the renderer's encoding
+of a sample is relative to the cell that contains the sample (:meth:`rnr.rendering.field.RadianceField.encode`);
+with bilinear interpolation the latent a sample gets is centred on a cell corner, not on that cell, so the field
+has to undo a position-dependent mixture of four cells (docs/studies/recon-diagnostics.md, sections 2 and 4: on
+oracle latents the nearest-cell lookup was the one change that helped, +0.77 dB). In the trained autoencoders it
+lost in every design and variant (section 8), so it is off by default.
 """
 
 from __future__ import annotations

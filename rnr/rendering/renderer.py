@@ -33,8 +33,8 @@ class MapRenderer(nn.Module):
 
     def field_latent(self, map_latents: torch.Tensor, origin: torch.Tensor, cell_size: float,
                      xy: torch.Tensor) -> torch.Tensor:
-        """The field's conditioning at ground points ``xy`` [N, 2] -> [N, D] (bilinear, nearest) or [N, D + 1] (normalised;
-        the observed weight divided by the field's latent gain, so the FiLM layers see it in [0, 1])."""
+        """The field's conditioning at ground points ``xy`` [N, 2] -> [N, D] (bilinear, nearest) or [N, D + 1]
+        (normalised; the observed weight divided by the field's latent gain, so the FiLM layers see it in [0, 1])."""
         if self.cfg.lookup == "nearest":
             return lookup_latents_nearest(map_latents, origin, cell_size, xy)
         if not self.normalised:
