@@ -133,6 +133,8 @@ def read_release(directory: Path, variant: Variant, cfg: Config) -> dict[str, An
         raise DataError(f"{meta}: not a release provenance file (no params)")
     if record.get("variant") != variant.tag:
         raise DataError(f"{meta}: provenance of variant {record.get('variant')}, expected {variant.tag}")
+    if not isinstance(record.get("summary"), dict) or "steps" not in record["summary"]:
+        raise DataError(f"{meta}: no training summary recorded")
     if file_sha256(pt) != record.get("model_sha256"):
         raise DataError(f"{pt}: its sha256 does not match the one {meta} records (a damaged or replaced file)")
     ours = release_params(cfg)
@@ -168,16 +170,14 @@ def install_release(directory: Path, variant: Variant, cfg: Config, model_out: P
     ``checkpoint`` (the training stage's persisted checkpoint): left as it is when it exists (a scratch run's
     progress); otherwise it records the installed weights under ``init: released``, a configuration a scratch run
     never resumes from (it starts afresh, as ``-S train_autoencoder.init=scratch`` promises)."""
-    record = read_release(directory, variant, cfg)
-    pt, meta = release_paths(directory, variant)
+    record = read_release(directory, variant, cfg)  # every check before anything is written
+    pt, _ = release_paths(directory, variant)
     atomic_write_bytes(model_out, pt.read_bytes())
     if not checkpoint.exists():
         model = load_model(pt, cfg.model, variant)
         optimizer = torch.optim.Adam(model.parameters())
         save_checkpoint(checkpoint, int(record.get("steps", 0)), {"model": model}, optimizer, [],
                         checkpoint_config(cfg, variant))
-    if not isinstance(record.get("summary"), dict) or "steps" not in record["summary"]:
-        raise DataError(f"{meta}: no training summary recorded")
     summary = {**record["summary"], "history": record.get("history", [])}
     summary["init"] = "released"
     summary["release"] = {k: record.get(k) for k in ("profile", "steps", "train_seed", "commit", "seconds", "created",
