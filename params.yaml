@@ -89,6 +89,7 @@ model:
     composite: rgb       # rgb: colour per sample (NeRF); feature: features composited, decoded after (the original RNR-Map; studies/renderer_design)
     lookup: bilinear     # bilinear: GSN's zero-padded lookup; normalised: over observed cells only, their weight as an input; nearest: the containing cell's latent (studies/renderer_design)
     feature_dim: 32      # composited feature size when composite = feature (the original: 128)
+    colour_bands: 0      # B > 0: + a linear colour read-out of the latent per height band (B hats over 0-3 m; studies/renderer_design)
 
 train_autoencoder:
   init: scratch          # scratch: train here; released: install released/autoencoder/ (refused unless trained with these params; README "Released weights")
@@ -108,6 +109,7 @@ train_autoencoder:
   surface_colour_weight: 0.0 # L1 of the field's colour at each ray's sensor surface point; 0 = the paper's loss (docs/studies/recon-diagnostics.md)
   diagnostics: false      # true: height and colour R² of the latents every step (the report's height_r2*, colour_r2*; ~10 % of a step)
   colour_retention: 0.1   # penalty 1 - R² of a linear colour read-out of the context pixels' latents (docs/studies/colour-retention.md)
+  colour_retention_level: pixel # pixel: each pixel's latent; cell: each map cell's mean latent (docs/studies/recon-diagnostics.md 10)
   photometric:             # sim-to-real augmentation of the clips; all 0 = off, the paper's training (studies/sim_to_real)
     exposure_stops: 0.0    # every channel x 2^u, u in +-this (clip frames alike, input and targets)
     white_balance: 0.0     # each channel x 2^u, u in +-this

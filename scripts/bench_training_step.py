@@ -48,7 +48,7 @@ def main() -> None:
     scenes = load_split(Path("data/resized"), "train")  # the resize stage's output, as train_autoencoder reads it
     settings = {"params.yaml": base, args.set: other}
     forwards = {label: ClipPieces(model, c.logit_l2, c.height_decorrelation, c.colour_retention, c.diagnostics,
-                                  c.surface_colour_weight)
+                                  c.surface_colour_weight, c.colour_retention_level == "cell")
                 for label, c in settings.items()}
     times: dict[str, list[float]] = {label: [] for label in settings}
     for step in range(args.steps + 1):  # step 0 of each: warm-up, not timed

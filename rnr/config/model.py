@@ -55,6 +55,10 @@ class RendererConfig:
         "interpolated over observed cells only, their weight as one more field input; nearest = the latent of the "
         "cell that contains the sample, matching the in-cell encoding (rnr/rendering/lookup.py)")
     feature_dim: int = param(32, "size of the composited feature when composite = feature (the original RNR-Map: 128)", ge=3)
+    colour_bands: int = param(0, "0 = off (GSN's MLP alone); B > 0: the colour (or feature) head also adds a linear "
+                                 "read-out of the latent per height band, blended by hat functions of the height over "
+                                 "B bands of [0, 3] m (a departure, rnr/rendering/field.py; studies/renderer_design)",
+                              ge=0, le=32)
 
 
 @dataclass

@@ -62,6 +62,11 @@ class TrainAutoencoderConfig:
     colour_retention: float = param(0.1, "weight of a penalty 1 - R^2 of a linear read-out of the context pixels' colour "
                                          "from their latents (rnr.mapping.colour_probe, a ridge fit; docs/studies/"
                                          "colour-retention.md)", ge=0)
+    colour_retention_level: Literal["pixel", "cell"] = param(
+        "pixel", "where colour_retention fits its read-out: pixel = each context pixel's latent to its colour; cell = "
+                 "each map cell's mean latent to its pixels' mean colour (what a cell of the map holds: with the "
+                 "encoder's PE the pixels keep colour that their cell's average loses, docs/studies/recon-diagnostics.md "
+                 "section 10)")
     surface_colour_weight: float = param(0.0, "weight of an L1 loss between the radiance field's colour at each ray's "
                                               "sensor surface point (depth back-projected) and the pixel's colour; beyond the "
                                               "paper's photometric loss (docs/studies/recon-diagnostics.md)", ge=0)

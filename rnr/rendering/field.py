@@ -38,6 +38,17 @@ DENSITY_BIAS = -3.0
 """Added before the density softplus so that a fresh field is nearly empty (softplus(-3) = 0.05 / m)."""
 
 
+def height_band_weights(z: torch.Tensor, bands: int) -> torch.Tensor:
+    """Hat functions of height: ``z`` [N] metres -> [N, bands] weights that sum to 1.
+
+    Band b's centre is (b + 1/2) ``HEIGHT_RANGE`` / bands; a height between two centres is shared linearly between
+    them, one below the first or above the last centre belongs to that band alone."""
+    width = HEIGHT_RANGE / bands
+    pos = (z / width - 0.5).clamp(0.0, bands - 1.0)  # [N] in band-centre units
+    centres = torch.arange(bands, dtype=z.dtype, device=z.device)
+    return (1.0 - (pos[:, None] - centres).abs()).clamp_min(0.0)
+
+
 def positional_encoding(x: torch.Tensor, bands: int) -> torch.Tensor:
     """``x`` [N, C] -> [N, C (1 + 2 bands)]: ``x``, ``sin(2^k pi x)``, ``cos(2^k pi x)`` for k < ``bands``."""
     freqs = math.pi * 2.0 ** torch.arange(bands, dtype=x.dtype, device=x.device)
@@ -72,6 +83,14 @@ class RadianceField(nn.Module):
     colour, the renderer composites the features and :meth:`decode` turns the result into a colour
     (linear -> leaky ReLU -> linear -> sigmoid, width 64), as the original RNR-Map composites its NeRF's
     128-d features and decodes them by a 128 -> 64 -> 3 MLP. With ``"rgb"`` :meth:`decode` is the identity.
+
+    ``cfg.colour_bands`` B > 0 adds to the colour (or feature) head's output, before the sigmoid, a linear read-out
+    of the point's latent per height band, ``sum_b hat_b(z) A_b [latent, 1]`` (:func:`height_band_weights`; A_b
+    zero at the start, so a fresh field's output is the one without it). Departure from GSN and RNR-Map (an MLP
+    only): the map's colour per height is one linear map away from the pixel, where the FiLM MLP has to learn a
+    height-gated read-out through volume rendering first. Why: a linear read-out of the trained encoders' map
+    latents at the true surface holds about what their renders draw, far below what the map's pixels held
+    (docs/studies/recon-diagnostics.md, section 10).
     """
 
     def __init__(self, cfg: RendererConfig, latent_dim: int):
@@ -87,6 +106,12 @@ class RadianceField(nn.Module):
         self.color = nn.Linear(cfg.width, cfg.feature_dim if self.feature else 3)
         self.decoder = (nn.Sequential(nn.Linear(cfg.feature_dim, 64), nn.LeakyReLU(0.2), nn.Linear(64, 3))
                         if self.feature else None)
+        self.colour_bands = cfg.colour_bands
+        self.banded = None
+        if self.colour_bands:  # made last, so the other layers draw the same initial weights as without it
+            self.banded = nn.Linear(latent_dim, self.colour_bands * self.color.out_features)
+            nn.init.zeros_(self.banded.weight)
+            nn.init.zeros_(self.banded.bias)
 
     def encode(self, cell_xy: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
         """Positional encoding of continuous cell coordinates ``cell_xy`` [N, 2] and heights ``z`` [N] -> [N, E]."""
@@ -110,6 +135,9 @@ class RadianceField(nn.Module):
             h = F.leaky_relu(layer(h, latent), 0.2)
         sigma = F.softplus(self.density(h)[:, 0] + DENSITY_BIAS)
         out = self.color(h)
+        if self.banded is not None:
+            per_band = self.banded(latent).view(len(latent), self.colour_bands, -1)  # [N, B, C]
+            out = out + (height_band_weights(z, self.colour_bands)[:, :, None] * per_band).sum(dim=1)
         return sigma, out if self.feature else torch.sigmoid(out)
 
     def decode(self, radiance: torch.Tensor) -> torch.Tensor:

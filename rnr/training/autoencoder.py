@@ -183,15 +183,18 @@ class ClipPieces(nn.Module):
     rays, so the pieces of a clip add up to one penalty; with ``height_decorrelation`` > 0 likewise
     ``height_penalty``, that weight x the clip's ``height_r2_cell``; with ``colour_retention`` > 0
     ``colour_penalty``, that weight x (1 - the ridge :func:`~rnr.mapping.colour_probe.colour_share` of the
-    context pixels), which keeps their colour linearly readable from their latents; with
+    context pixels, or of the clip map's cells with ``colour_retention_cells``: each cell's mean latent against its
+    pixels' mean colour), which keeps their colour linearly readable from their latents; with
     ``surface_colour_weight`` > 0 ``surface_penalty``, that weight x the piece's part of the clip's mean L1
     between the field's colour at its rays' sensor surface points and their pixels' colour."""
 
     def __init__(self, model: RNRMapModel, logit_l2: float = 0.0, height_decorrelation: float = 0.0,
-                 colour_retention: float = 0.0, diagnostics: bool = True, surface_colour_weight: float = 0.0):
+                 colour_retention: float = 0.0, diagnostics: bool = True, surface_colour_weight: float = 0.0,
+                 colour_retention_cells: bool = False):
         super().__init__()
         self.model, self.logit_l2, self.height_decorrelation = model, logit_l2, height_decorrelation
         self.colour_retention, self.measure = colour_retention, diagnostics
+        self.colour_retention_cells = colour_retention_cells
         self.surface_colour_weight = surface_colour_weight
         self.diagnostics: dict[str, float] = {}
 
@@ -223,7 +226,8 @@ class ClipPieces(nn.Module):
             if self.height_decorrelation > 0:
                 pred["height_penalty"] = (self.height_decorrelation * share * r2_cell).float()
             if self.colour_retention > 0:
-                kept = colour_share(local.latents, rgb, local.mask, ridge=COLOUR_RIDGE)
+                cells = local.cells if self.colour_retention_cells else None
+                kept = colour_share(local.latents, rgb, local.mask, cells, ridge=COLOUR_RIDGE)
                 pred["colour_penalty"] = (self.colour_retention * share * (1 - kept)).float()
             if self.measure:
                 with torch.no_grad():
@@ -314,7 +318,7 @@ def training_step(model: RNRMapModel, scenes: Sequence[SceneFrames], cfg: TrainA
     """
     ctx = ctx or DistContext()
     forward = forward or ClipPieces(model, cfg.logit_l2, cfg.height_decorrelation, cfg.colour_retention,
-                                    cfg.diagnostics, cfg.surface_colour_weight)
+                                    cfg.diagnostics, cfg.surface_colour_weight, cfg.colour_retention_level == "cell")
     clips = cfg.clips_per_step
     pieces = shard_clips(clips, cfg.rays, ctx.rank, ctx.world_size)
     draws = {c: draw_clip(scenes, cfg, model.cfg, seed, step, c) for c, _, _ in pieces}
@@ -401,7 +405,7 @@ def _train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFram
         say(f"train_autoencoder[{variant.tag}]: resuming from step {start} ({checkpoint_path})")
     # no logits without weight: no logit penalty
     pieces = ClipPieces(model, tcfg.logit_l2, tcfg.height_decorrelation, tcfg.colour_retention, tcfg.diagnostics,
-                        tcfg.surface_colour_weight)
+                        tcfg.surface_colour_weight, tcfg.colour_retention_level == "cell")
     forward: nn.Module = pieces
     if ctx.is_distributed:
         forward = DistributedDataParallel(pieces, device_ids=None)

@@ -36,28 +36,34 @@ def scenes_ahead(run: dict, base: dict) -> dict:
 
 def summarise(results: Path, found: dict[str, dict], tags: list[str], baseline: str) -> dict:
     """Read ``results/<design>/eval_recon_<variant>.json`` -> {"runs": {design: {variant: {full, seen_minus_full}}},
-    "vs_baseline": {design: {"against": design, variant: {key: difference}}}} (a ConfigError naming a missing file)."""
+    "vs_baseline": {design: {"against": design, variant: {key: difference}}}}. A (design, variant) not evaluated yet
+    is None in ``runs`` and left out of ``vs_baseline`` (the study's full ``dvc repro`` evaluates them all; the table
+    says which a partial one left); a ConfigError if none is."""
     runs: dict = {}
     for name in found:
         for tag in tags:
             path = results / name / f"eval_recon_{tag}.json"
             if not path.is_file():
-                raise ConfigError(f"{path}: missing; run the study's eval_recon@{name}-{tag} stage first")
+                runs.setdefault(name, {})[tag] = None
+                continue
             data = json.loads(path.read_text())
             full = {k: data["full"][k] for k in KEYS if k in data["full"]}
             runs.setdefault(name, {})[tag] = {"full": full, "frames": data["full"]["frames"],
                                               "seen_minus_full": data["seen"]["psnr"] - data["full"]["psnr"],
                                               "scene_psnr": {scene: row["full"]["psnr"]
                                                              for scene, row in data.get("scenes", {}).items()}}
+    if not any(run for per in runs.values() for run in per.values()):
+        raise ConfigError(f"{results}: no eval_recon_<variant>.json of {sorted(found)}; run the study's eval_recon "
+                          "stages first")
     vs = {}
     for name in found:
         against = baseline_of(name, found, baseline)
-        if against == name:
-            continue
-        vs[name] = {"against": against, **{tag: {**{k: runs[name][tag]["full"][k] - runs[against][tag]["full"][k]
-                                                    for k in ("psnr", "psnr_over_oracle", "ssim", "depth_abs_m")},
-                                                 **scenes_ahead(runs[name][tag], runs[against][tag])}
-                                           for tag in tags}}
+        pairs = {tag: {**{k: runs[name][tag]["full"][k] - runs[against][tag]["full"][k]
+                          for k in ("psnr", "psnr_over_oracle", "ssim", "depth_abs_m")},
+                       **scenes_ahead(runs[name][tag], runs[against][tag])}
+                 for tag in tags if against != name and runs[name][tag] and runs[against][tag]}
+        if pairs:
+            vs[name] = {"against": against, **pairs}
     return {"baseline": baseline, "runs": runs, "vs_baseline": vs}
 
 
@@ -73,11 +79,16 @@ def markdown(out: dict, changes: dict) -> str:
     for name, per_variant in out["runs"].items():
         text = ", ".join(f"`{k}: {v}`" for k, v in changes[name].items()) or "defaults"
         for tag, run in per_variant.items():
+            if run is None:
+                lines.append(f"| {name} | {text} | {tag} | not run: `dvc repro -s studies/renderer_design/dvc.yaml:"
+                             f"eval_recon@{name}-{tag}` |" + " |" * 6)
+                continue
             f = run["full"]
-            pair = out["vs_baseline"].get(name)
+            pair = out["vs_baseline"].get(name, {}).get(tag)
+            against = out["vs_baseline"].get(name, {}).get("against")
             lines.append(f"| {name} | {text} | {tag} | {full_cells(f)} | {run['seen_minus_full']:+.2f} | "
-                         + ("" if pair is None else f"{pair[tag]['psnr']:+.2f} dB ({pair['against']})") + " | "
-                         + ("" if pair is None else f"{pair[tag]['scenes_ahead']} of {pair[tag]['scenes']}") + " |")
+                         + ("" if pair is None else f"{pair['psnr']:+.2f} dB ({against})") + " | "
+                         + ("" if pair is None else f"{pair['scenes_ahead']} of {pair['scenes']}") + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -88,7 +99,7 @@ def main(cfg: Config, results: Path, summary: Path, table: Path) -> str:
     atomic_write_json(summary, out)
     atomic_write_text(table, markdown(out, found))
     lines = [f"{name} {tag}: {per[tag]['psnr']:+.2f} dB, depth {per[tag]['depth_abs_m']:+.3f} m vs {per['against']}"
-             for name, per in out["vs_baseline"].items() for tag in tags]
+             for name, per in out["vs_baseline"].items() for tag in tags if tag in per]
     return "; ".join(lines) or "no design besides the baseline"
 
 

@@ -94,6 +94,86 @@ stages:
     metrics:
       - studies/renderer_design/results/${item.design}/eval_recon_${item.variant}.json:
           cache: false
+  map_colour:
+    desc: How much colour the model's map latents hold at the true surface, read out linearly, beside its field there
+      (docs/studies/recon-diagnostics.md section 10)
+    matrix:
+      design: ${map_colour.designs}
+      variant: ${variants}
+    wdir: ../..
+    cmd: >-
+      python -m studies.renderer_design.map_colour ${item.design} ${item.variant} --resized data/resized
+      --model studies/renderer_design/models/${item.design}/${item.variant}.pt
+      --metrics studies/renderer_design/results/${item.design}/map_colour_${item.variant}.json
+    deps:
+      - data/resized
+      - studies/renderer_design/models/${item.design}/${item.variant}.pt
+      - studies/__init__.py
+      - studies/common.py
+      - studies/recon_diagnostics/__init__.py
+      - studies/recon_diagnostics/band_colours.py
+      - studies/renderer_design/__init__.py
+      - studies/renderer_design/design.py
+      - studies/renderer_design/map_colour.py
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
+      - rnr/config
+      - rnr/io
+      - rnr/model.py
+      - rnr/data/__init__.py
+      - rnr/data/store.py
+      - rnr/evaluation/__init__.py
+      - rnr/evaluation/recon.py
+      - rnr/inference
+      - rnr/mapping
+      - rnr/rendering
+    params:
+      - params.yaml:
+          - model
+          - inference
+      - studies/renderer_design/params.yaml:
+          - designs.${item.design}
+          - map_colour
+    metrics:
+      - studies/renderer_design/results/${item.design}/map_colour_${item.variant}.json:
+          cache: false
+  map_colour_table:
+    desc: Every map_colour probe in one table (map_colour.md), in dB over the frames' mean colour
+    wdir: ../..
+    cmd: >-
+      python -m studies.renderer_design.map_colour_table --results studies/renderer_design/results
+      --table studies/renderer_design/map_colour.md
+    deps:
+      - studies/renderer_design/results
+      - studies/__init__.py
+      - studies/common.py
+      - studies/recon_diagnostics/__init__.py
+      - studies/recon_diagnostics/band_colours.py
+      - studies/renderer_design/__init__.py
+      - studies/renderer_design/design.py
+      - studies/renderer_design/map_colour.py
+      - studies/renderer_design/map_colour_table.py
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
+      - rnr/config
+      - rnr/io
+      - rnr/model.py
+      - rnr/data/__init__.py
+      - rnr/data/store.py
+      - rnr/evaluation/__init__.py
+      - rnr/evaluation/recon.py
+      - rnr/inference
+      - rnr/mapping
+      - rnr/rendering
+    params:
+      - studies/renderer_design/params.yaml:
+          - map_colour
+          - variants
+    outs:
+      - studies/renderer_design/map_colour.md:
+          cache: false
   aggregate:
     desc: Every design's Table I figures beside the mean colour; each design minus the baseline design, variant by variant
     wdir: ../..

@@ -11,7 +11,22 @@ designs:                             # name -> dotted param changes
   feature_nearest: {model.renderer.composite: feature, model.renderer.lookup: nearest}
   feature_normalised_2400: {model.renderer.composite: feature, model.renderer.lookup: normalised,
                             train_autoencoder.steps: 2400}  # 4x the default steps (constant lr), the best design at 600
+  feature_normalised_bands: {model.renderer.composite: feature, model.renderer.lookup: normalised,
+                             model.renderer.colour_bands: 8}  # + a linear colour read-out per height band (12-24)
+  feature_normalised_bands_cell: {model.renderer.composite: feature, model.renderer.lookup: normalised,
+                                  model.renderer.colour_bands: 8, train_autoencoder.colour_retention_level: cell}
+  feature_normalised_bands_cell1: {model.renderer.composite: feature, model.renderer.lookup: normalised,
+                                   model.renderer.colour_bands: 8, train_autoencoder.colour_retention_level: cell,
+                                   train_autoencoder.colour_retention: 1.0}  # colour retention on the map's cells
+  feature_normalised_bands_pezero: {model.renderer.composite: feature, model.renderer.lookup: normalised,
+                                    model.renderer.colour_bands: 8, model.encoder.pe_init: zero}  # PE stem weights at 0
 compare: [paper, feature_normalised, paper_seed1, feature_normalised_seed1, nearest, feature_nearest,
-          feature_normalised_2400]  # the designs trained, each for every variant
+          feature_normalised_2400, feature_normalised_bands, feature_normalised_bands_cell,
+          feature_normalised_bands_cell1, feature_normalised_bands_pezero]  # the designs trained, each for every variant
 variants: [false_false, true_true]   # RNR-Map and RNR-Map++
 baseline: paper                      # the design of compare every other one is measured against, variant by variant
+map_colour:                          # stage map_colour: linear colour read-outs of these designs' map latents
+  designs: [nearest, feature_nearest, feature_normalised_2400, feature_normalised_bands,
+            feature_normalised_bands_cell, feature_normalised_bands_cell1, feature_normalised_bands_pezero]
+  train_scenes: 6                    # the first this many training scenes fit the read-outs
+  stride: 10                         # every stride-th frame of each scene (Table I's Full stride)

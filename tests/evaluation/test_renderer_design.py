@@ -3,6 +3,7 @@
 import json
 
 import pytest
+import torch
 
 from rnr.config import Config, ConfigError
 from studies.renderer_design import aggregate, design
@@ -69,6 +70,64 @@ def test_summary_and_table_from_the_evaluations(tmp_path):
     changes = "`model.renderer.composite: feature`, `train_seed: 1`"
     assert f"| feature_seed1 | {changes} | true_true | 19.00 dB | -2.00 |" in table[5]
     assert table[5].endswith("| +0.50 dB (paper_seed1) | 1 of 2 |") and table[2].endswith("|  |  |")
-    (tmp_path / "paper" / "eval_recon_true_true.json").unlink()
-    with pytest.raises(ConfigError, match="eval_recon@paper-true_true"):
+    (tmp_path / "paper" / "eval_recon_true_true.json").unlink()  # not evaluated yet: a row that says so, no pair
+    partial = aggregate.summarise(tmp_path, FOUND, ["true_true"], "paper")
+    assert partial["runs"]["paper"]["true_true"] is None and "feature" not in partial["vs_baseline"]
+    assert partial["vs_baseline"]["feature_seed1"]["true_true"]["psnr"] == pytest.approx(0.5)
+    rows = aggregate.markdown(partial, FOUND).splitlines()
+    assert "not run" in rows[2] and rows[2].count("|") == rows[3].count("|") and rows[3].endswith("|  |  |")
+    for name in ("feature", "paper_seed1", "feature_seed1"):
+        (tmp_path / name / "eval_recon_true_true.json").unlink()
+    with pytest.raises(ConfigError, match="no eval_recon"):
         aggregate.summarise(tmp_path, FOUND, ["true_true"], "paper")
+
+
+def test_banded_read_out_recovers_a_colour_per_height_band_that_one_block_cannot():
+    """A colour that is a different linear function of the latent in each band: the 8-band read-out recovers it
+    exactly, one block of weights does not; frame_psnr averages per frame."""
+    from studies.renderer_design import map_colour
+    gen = torch.Generator().manual_seed(0)
+    latent, band = torch.randn(4000, 5, generator=gen), torch.randint(0, 8, (4000,), generator=gen)
+    A = torch.randn(8, 6, 3, generator=gen) * 0.05
+    colour = 0.5 + torch.einsum("nd,ndc->nc", torch.cat([latent, torch.ones(4000, 1)], 1), A[band])
+    frame = torch.arange(4000) // 1000
+    w8 = map_colour.fit_readout(map_colour.design_matrix(latent, band, 8), colour)
+    w1 = map_colour.fit_readout(map_colour.design_matrix(latent, band, 1), colour)
+    fit8 = map_colour.frame_psnr(map_colour.design_matrix(latent, band, 8) @ w8, colour, frame)
+    fit1 = map_colour.frame_psnr(map_colour.design_matrix(latent, band, 1) @ w1, colour, frame)
+    assert fit8 > 60 and fit1 < fit8 - 20
+    flat = map_colour.frame_mean_colour(colour, frame)
+    torch.testing.assert_close(flat[:1000], colour[:1000].mean(0).expand(1000, 3))
+    inside = colour.clamp(0.2, 0.8)  # an error of 0.1 everywhere (pred is clamped to [0, 1]): 20 dB
+    assert map_colour.frame_psnr(inside + 0.1, inside, frame) == pytest.approx(20.0, abs=1e-4)
+
+
+def test_readouts_and_table_from_samples(monkeypatch):
+    """readouts scores the held test pixels only; the table gives every score over the mean colour."""
+    from studies.renderer_design import map_colour, map_colour_table
+    gen = torch.Generator().manual_seed(1)
+
+    def samples(n):
+        colour = torch.rand(n, 3, generator=gen)
+        pixel = torch.cat([colour, torch.randn(n, 2, generator=gen) * 0.01], 1)  # the pixel's latent holds its colour
+        return {"pixel": pixel, "cell": pixel * 0.5, "lookup": pixel[:, :4], "band": torch.randint(0, 8, (n,)),
+                "colour": colour, "field": colour.mean(0).expand(n, 3), "table1": colour, "table8": colour,
+                "held": torch.arange(n) % 4 != 0, "frame": torch.arange(n) // 100}
+    r = map_colour.readouts(samples(800), samples(400))
+    assert r["pixels"] == 300
+    assert r["pixel_1"] > 35 and r["cell_1"] > 35  # the cells' latents are a scaled copy: refitting recovers it
+    assert r["pixel_on_cell_1"] < r["cell_1"] - 3  # the pixels' read-out on the halved latents does not
+    assert r["field"] == pytest.approx(r["mean_colour"], abs=0.3)
+    table = map_colour_table.table_markdown({"d": {"true_true": r, "false_false": None}})
+    row = table.splitlines()[2]
+    assert row.startswith("| d | true_true | 300 | ") and f"{r['pixel_1'] - r['mean_colour']:+.2f} / " in row
+    assert "not run" in table.splitlines()[3] and table.splitlines()[3].count("|") == row.count("|")
+    _own(monkeypatch, designs=FOUND, compare=["paper", "feature"], baseline="paper",
+         map_colour={"designs": ["feature", "nope"]})
+    monkeypatch.setattr(map_colour, "study_file", design.study_file)
+    with pytest.raises(ConfigError, match=r"map_colour.designs \['nope'\]"):
+        map_colour.probe_settings()
+    _own(monkeypatch, designs=FOUND, compare=["paper", "feature"], baseline="paper",
+         map_colour={"designs": ["feature"]})
+    monkeypatch.setattr(map_colour, "study_file", design.study_file)
+    assert map_colour.probe_settings() == (["feature"], 6, 10)

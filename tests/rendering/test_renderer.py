@@ -231,3 +231,50 @@ def test_colour_at_is_the_field_colour_at_the_reference_lookups_latent():
     expected = renderer.field(latent, (points[:, :2] - torch.tensor(ORIGIN)) / S, points[:, 2])[1]
     torch.testing.assert_close(colour, expected, atol=1e-6, rtol=0)
     assert colour.shape == (40, 3) and float(colour.detach().std()) > 0
+
+
+def test_height_band_weights_are_hats_that_sum_to_one():
+    """B hat functions over [0, 3] m: 1 at a band's centre, shared linearly between two centres, 1 beyond the ends."""
+    from rnr.rendering.field import height_band_weights
+    z = torch.tensor([-1.0, 0.0, 0.1875, 0.375, 0.5625, 1.5, 2.8125, 3.0, 9.0])
+    w = height_band_weights(z, 8)  # centres 0.1875, 0.5625, ..., 2.8125 m
+    torch.testing.assert_close(w.sum(dim=1), torch.ones(len(z)))
+    assert w[0, 0] == 1 and w[1, 0] == 1 and w[2, 0] == 1  # below and at the first centre
+    torch.testing.assert_close(w[3, :2], torch.tensor([0.5, 0.5]))  # half way between the first two centres
+    assert w[4, 1] == 1 and w[6, 7] == 1 and w[7, 7] == 1 and w[8, 7] == 1
+    assert (w >= 0).all() and ((w > 0).sum(dim=1) <= 2).all()
+
+
+@pytest.mark.parametrize("composite", ["rgb", "feature"])
+def test_colour_bands_start_as_the_field_without_them_and_add_a_banded_linear_read_out(composite):
+    """A fresh field with colour_bands has the same outputs as without (A_b = 0, the other layers' weights the same);
+    with A_b set, the head's output gains sum_b hat_b(z) A_b [latent, 1] before the sigmoid."""
+    from rnr.rendering.field import height_band_weights
+    cfg = replace(CFG, composite=composite, feature_dim=6)
+    torch.manual_seed(3)
+    plain = RadianceField(cfg, D)
+    torch.manual_seed(3)
+    banded = RadianceField(replace(cfg, colour_bands=4), D)
+    latent, cell_xy, z = torch.randn(50, D) * 0.3, torch.rand(50, 2) * 10, torch.rand(50) * 3.5 - 0.2
+    with torch.no_grad():
+        sigma0, out0 = plain(latent, cell_xy, z)
+        sigma1, out1 = banded(latent, cell_xy, z)
+        torch.testing.assert_close((sigma1, out1), (sigma0, out0), atol=0, rtol=0)
+        banded.banded.weight.normal_()
+        banded.banded.bias.normal_()
+        sigma2, out2 = banded(latent, cell_xy, z)
+        h = plain.encode(cell_xy, z)  # the head's pre-activation, recomputed by hand
+        x, scaled = h, latent * plain.latent_gain
+        for i, layer in enumerate(plain.layers):
+            if i == plain.skip:
+                h = torch.cat([h, x], dim=-1)
+            h = torch.nn.functional.leaky_relu(layer(h, scaled), 0.2)
+        per_band = banded.banded(scaled).view(50, 4, -1)
+        raw = plain.color(h) + sum(height_band_weights(z, 4)[:, b, None] * per_band[:, b] for b in range(4))
+    torch.testing.assert_close(sigma2, sigma0)
+    torch.testing.assert_close(out2, raw if composite == "feature" else torch.sigmoid(raw))
+
+
+def test_colour_bands_overfit_the_box_too():
+    """The banded linear colour read-out trains with the rest (feature compositing, 4 bands)."""
+    _assert_overfits_the_box(replace(CFG, composite="feature", feature_dim=16, colour_bands=4), "colour bands")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from rnr.config import from_dict
+from rnr.config import ConfigError, from_dict
 from rnr.data.store import SceneFrames
 from rnr.errors import DataError
 from rnr.mapping import height_r2
@@ -223,6 +223,27 @@ def test_a_step_with_colour_retention_adds_its_weight_times_the_colour_left_unex
     assert 0 < kept < 1
     assert float((penalised - plain).detach()) == pytest.approx(0.5 * (1 - kept), rel=1e-4)
     assert stats["loss"] == pytest.approx(float(plain.detach()), rel=1e-5)  # the statistics: reconstruction only
+
+
+def test_colour_retention_at_the_cell_level_fits_the_cells_mean_latents_to_their_mean_colours(tiny_scene):
+    """colour_retention_level = cell: the penalty is the weight x (1 - the ridge colour share of the clip map's cells),
+    another figure than the pixels' one."""
+    def config(w, level):
+        return from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "colour_retention": w,
+                                                        "colour_retention_level": level}})
+    model = RNRMapModel(config(0, "cell").model, Variant(True, True))
+    plain, _ = training_step(model, [tiny_scene], config(0.0, "cell").train_autoencoder, 0, 5)
+    penalised, _ = training_step(model, [tiny_scene], config(0.5, "cell").train_autoencoder, 0, 5)
+    draw = draw_clip([tiny_scene], config(0.5, "cell").train_autoencoder, model.cfg, 0, 5, 0)
+    rgb, depth, poses = frames_to_tensors(draw.scene, draw.context)
+    with torch.no_grad():
+        local = model.build_map(rgb, depth, torch.from_numpy(draw.scene.K.astype(np.float32)), poses, draw.grid)[2]
+        cells = float(colour_share(local.latents, rgb, local.mask, local.cells, ridge=COLOUR_RIDGE))
+        pixels = float(colour_share(local.latents, rgb, local.mask, ridge=COLOUR_RIDGE))
+    assert 0 < cells < 1 and abs(cells - pixels) > 1e-3
+    assert float((penalised - plain).detach()) == pytest.approx(0.5 * (1 - cells), rel=1e-4)
+    with pytest.raises(ConfigError, match="colour_retention_level"):
+        config(0.5, "map")
 
 
 def _short_run_tail(scene, tmp_path, key: str, value: float, diagnostic: str) -> float:
