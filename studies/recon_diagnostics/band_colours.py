@@ -33,6 +33,13 @@ class BandTable:
     count: torch.Tensor
 
 
+def height_band(z: torch.Tensor, cfg: MapConfig, bands: int) -> torch.Tensor:
+    """Heights ``z`` [...] (metres) -> their band of ``bands`` equal bands of ``[cfg.height_min, cfg.height_max]``
+    (int64, clamped to the first and last)."""
+    share = (z - cfg.height_min) / (cfg.height_max - cfg.height_min)
+    return torch.floor(share * bands).clamp(0, bands - 1).long()
+
+
 def pixel_keys(scene: SceneFrames, frames: np.ndarray, grid: MapGrid, cfg: MapConfig,
                bands: int) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """(colour [B, H, W, 3] in [0, 1], registered mask [B, H, W], key [B, H, W] = cell * bands + band) of
@@ -40,9 +47,8 @@ def pixel_keys(scene: SceneFrames, frames: np.ndarray, grid: MapGrid, cfg: MapCo
     rgb, depth, poses = frames_to_tensors(scene, frames)
     points = backproject_frames(depth, torch.from_numpy(scene.K.astype(np.float32)), poses)
     mask, u, v = registration_cells(points, depth, grid, cfg)
-    share = (points[..., 2] - cfg.height_min) / (cfg.height_max - cfg.height_min)
-    band = torch.floor(share * bands).clamp(0, bands - 1).long()
-    key = (u.clamp(0, grid.size - 1) * grid.size + v.clamp(0, grid.size - 1)) * bands + band
+    key = (u.clamp(0, grid.size - 1) * grid.size + v.clamp(0, grid.size - 1)) * bands + height_band(points[..., 2], cfg,
+                                                                                                    bands)
     return rgb.permute(0, 2, 3, 1), mask, key
 
 

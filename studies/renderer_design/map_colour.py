@@ -26,15 +26,16 @@ import torch
 
 from rnr.config import Config, ConfigError
 from rnr.data.store import SceneFrames, load_split
+from rnr.errors import DataError
 from rnr.evaluation.recon import build_scene_map
 from rnr.inference.fast_encoder import with_inference_precision
 from rnr.io.atomic import atomic_write_json
 from rnr.mapping.fusion import GlobalMap
-from rnr.mapping.registration import backproject_frames, register_frames, registration_cells
+from rnr.mapping.registration import backproject_frames, register_frames
 from rnr.model import RNRMapModel, Variant, frames_to_tensors, load_model
 from rnr.rendering.lookup import lookup_latents_nearest
 from studies.common import paths, run_study_stage, study_file, variant_arg
-from studies.recon_diagnostics.band_colours import band_table
+from studies.recon_diagnostics.band_colours import band_table, height_band
 from studies.renderer_design.design import STUDY, design_config, designs
 
 BANDS = 8
@@ -60,17 +61,14 @@ def surface_samples(model: RNRMapModel, gmap: GlobalMap, scene: SceneFrames, cfg
     gen = torch.Generator().manual_seed(seed)
     for i in range(0, len(scene), stride):
         rgb, depth, pose = frames_to_tensors(scene, np.array([i]))
-        points = backproject_frames(depth, K, pose)
-        mask, u, v = registration_cells(points, depth, grid, mc)
-        idx = torch.nonzero(mask.reshape(-1))[:, 0]
+        local = register_frames(model.encoder, rgb, depth, K, pose, grid, mc)  # the latents, mask and cells
+        idx = torch.nonzero(local.mask.reshape(-1))[:, 0]
         if len(idx) == 0:
             continue
         idx = idx[torch.randperm(len(idx), generator=gen)[:PIXELS_PER_FRAME]]
-        pts = points.reshape(-1, 3)[idx]
-        share = (pts[:, 2] - mc.height_min) / (mc.height_max - mc.height_min)
-        band = torch.floor(share * BANDS).clamp(0, BANDS - 1).long()
-        cell = (u.reshape(-1)[idx].clamp(0, grid.size - 1) * grid.size + v.reshape(-1)[idx].clamp(0, grid.size - 1))
-        local = register_frames(model.encoder, rgb, depth, K, pose, grid, mc)
+        pts = backproject_frames(depth, K, pose).reshape(-1, 3)[idx]
+        band = height_band(pts[:, 2], mc, BANDS)
+        cell = local.cells.reshape(-1)[idx]
         found = {"pixel": local.latents[0].reshape(local.latents.shape[1], -1).T[idx],
                  "cell": lookup_latents_nearest(latents, origin, grid.cell_size, pts[:, :2]),
                  "lookup": model.renderer.field_latent(latents, origin, grid.cell_size, pts[:, :2]),
@@ -81,7 +79,7 @@ def surface_samples(model: RNRMapModel, gmap: GlobalMap, scene: SceneFrames, cfg
         for key, value in found.items():
             rows.setdefault(key, []).append(value)
     if not rows:
-        raise ConfigError(f"scene {scene.name}: no registered pixel in any {stride}-th frame")
+        raise DataError(f"scene {scene.name}: no registered pixel in any {stride}-th frame")
     return {key: torch.cat(value) for key, value in rows.items()}
 
 
@@ -143,11 +141,12 @@ def probe(cfg: Config, model: RNRMapModel, train: list[SceneFrames], test: list[
     """:func:`readouts` of ``model`` (built for ``cfg``) on ``train`` and ``test`` scenes."""
     split: dict[str, dict[str, torch.Tensor]] = {}
     for name, scenes in (("train", train), ("test", test)):
-        parts = []
+        parts, offset = [], 0
         for k, scene in enumerate(scenes):
             gmap, _ = build_scene_map(model, scene, cfg)
             part = surface_samples(model, gmap, scene, cfg, stride, seed=k)
-            part["frame"] = part["frame"] + k * (len(scene) + 1)
+            part["frame"] = part["frame"] + offset  # frames numbered apart across scenes
+            offset += len(scene)
             parts.append(part)
         split[name] = {key: torch.cat([p[key] for p in parts]) for key in parts[0]}
     return readouts(split["train"], split["test"])
