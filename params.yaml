@@ -78,6 +78,7 @@ model:
     logit_bound: 5.0     # weight logits bounded to +-5 (beta ratios <= e^10)
     center_logits: false # true: subtract each image's mean raw logit (softmax ignores it; docs/studies/weight-head.md)
     pe_init: shared      # zero: PE stem weights start at 0, RGB-D weights as without PE (docs/studies/pe-what-it-does.md)
+    pe_free_dim: 0       # K > 0 (with PE): the first K latent channels from a second, RGB-D-only tower (docs/studies/recon-diagnostics.md 11)
   renderer:
     layers: 4            # GSN: 8 (configs/paper.yaml)
     width: 64            # GSN: 128

@@ -38,6 +38,7 @@ def test_every_field_has_a_doc():
         ({"data": {"test": {"source": "scannet", "scenes": ["scene0707_00"]}}}, "data.test.root must name"),
         ({"data": {"train": {"scenes": ["scene0000_00"]}}}, "needs source: scannet"),
         ({"synthetic": {"min_rooms": 4, "max_rooms": 2}}, "synthetic.min_rooms"),
+        ({"model": {"encoder": {"pe_free_dim": 32}}}, "model.encoder.pe_free_dim (32) must be below"),
         ({"colour": True}, "unknown key(s) colour"),
         ({"resize": {"max_depth_m": float("nan")}}, "resize.max_depth_m: expected a finite number"),
         ({"navigation": {"robot": {"robot_height": 0.9}}},

@@ -33,6 +33,10 @@ class EncoderConfig:
                                                "PyTorch's default over all input channels (the 6 L PE channels then "
                                                "shrink the RGB-D weights' initial scale by sqrt(in channels / 4)); zero = "
                                                "RGB-D weights as in the encoder without PE, PE weights 0 (docs/studies/pe-what-it-does.md)")
+    pe_free_dim: int = param(0, "with PE: this many of the D latent channels come from a second tower that sees RGB-D "
+                                "only (the first K; norm share sqrt(K / D)), so height coding cannot crowd the appearance "
+                                "out of a cell's average; 0 = one tower (the paper's eq. 7; docs/studies/recon-diagnostics.md 11)",
+                             ge=0)
 
 
 @dataclass

@@ -65,6 +65,10 @@ class Config:
         r = self.model.renderer
         if r.near >= r.far:
             raise ConfigError(f"model.renderer.near ({r.near}) must be below model.renderer.far ({r.far})")
+        e = self.model.encoder
+        if e.pe_free_dim >= e.latent_dim:
+            raise ConfigError(f"model.encoder.pe_free_dim ({e.pe_free_dim}) must be below model.encoder.latent_dim "
+                              f"({e.latent_dim}): the PE tower needs at least one latent channel")
         m = self.model.map
         if m.height_min >= m.height_max:
             raise ConfigError("model.map.height_min must be below model.map.height_max")

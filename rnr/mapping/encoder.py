@@ -19,6 +19,13 @@ hard mask), where tanh passes no gradient.  ``train_autoencoder.logit_l2`` (a re
 ``train_autoencoder.logit_lr_scale`` and ``center_logits`` are the remedies measured in
 ``docs/studies/weight-head.md``.
 
+``pe_free_dim`` K > 0 (with PE only): the first K latent channels come from a second tower of the same shape that
+sees RGB-D only, the other D - K from the PE tower; each part is L2-normalised and scaled to a norm of
+sqrt(K / D) and sqrt((D - K) / D), so a pixel's latent still has unit norm.  Departure from eq. 7, where one network
+maps I + gamma(q) to C_t: measured with PE, the trained latents spend most of their variance on the pixel's height
+and a map cell's average keeps little of its colour (docs/studies/recon-diagnostics.md, sections 10-11); the second
+tower keeps a fixed share of every latent free of gamma(q).  The weight logits come from the PE tower.
+
 ``pe_init``: with ``shared`` (PyTorch's default) the PE channels set the stem's initial scale; with
 ``zero`` (:func:`init_stem_without_pe`) the RGB-D weights start as in the encoder without PE and the
 PE weights at 0.
@@ -69,6 +76,29 @@ def init_stem_without_pe(stem: nn.Conv2d, rgbd_channels: int) -> None:
         stem.bias.copy_(plain.bias)
 
 
+class EncoderTower(nn.Module):
+    """The convolutional trunk: [B, c_in, H, W] -> features [B, width, H, W] (full-resolution branch plus the
+    upsampled half-resolution one)."""
+
+    def __init__(self, c_in: int, width: int):
+        super().__init__()
+        self.stem = nn.Conv2d(c_in, width, 3, padding=1)
+        self.full = ResidualBlock(width, width)
+        self.down = ResidualBlock(width, width, stride=2)
+        self.coarse = ResidualBlock(width, width)
+
+    def forward(self, x: Tensor) -> Tensor:
+        return trunk_features(self, x)
+
+
+def trunk_features(trunk: nn.Module, x: Tensor) -> Tensor:
+    """The trunk of ``trunk`` (a module with ``stem``, ``full``, ``down`` and ``coarse``: an :class:`EncoderTower` or
+    the :class:`MapEncoder` itself, whose layers keep their names for saved models) on ``x`` [B, c_in, H, W]."""
+    full = trunk.full(F.leaky_relu(trunk.stem(x), 0.2))
+    coarse = trunk.coarse(trunk.down(full))
+    return full + F.interpolate(coarse, size=full.shape[-2:], mode="bilinear", align_corners=False)
+
+
 class MapEncoder(nn.Module):
     """Encoder of F_reg: (rgb, depth, gamma(q)) -> (C_t [B, D, H, W], B_t [B, H, W] or None).
 
@@ -93,6 +123,14 @@ class MapEncoder(nn.Module):
         if self.logit_head is not None:
             nn.init.zeros_(self.logit_head.weight)
             nn.init.zeros_(self.logit_head.bias)
+        self.pe_free_dim = cfg.pe_free_dim if pe else 0
+        self.pe_free = self.pe_free_head = None
+        if self.pe_free_dim:  # made last, so the PE tower draws the same initial weights as without it
+            if self.pe_free_dim >= cfg.latent_dim:
+                raise ValueError(f"pe_free_dim ({self.pe_free_dim}) must be below latent_dim ({cfg.latent_dim})")
+            self.latent_head = nn.Conv2d(w, cfg.latent_dim - self.pe_free_dim, 1)
+            self.pe_free = EncoderTower(4, w)
+            self.pe_free_head = nn.Conv2d(w, self.pe_free_dim, 1)
 
     def forward(self, rgb: Tensor, depth_m: Tensor, position: Tensor | None = None) -> tuple[Tensor, Tensor | None]:
         """``rgb`` [B, 3, H, W] in [0, 1]; ``depth_m`` [B, 1, H, W] metres (0 or non-finite = invalid,
@@ -109,10 +147,12 @@ class MapEncoder(nn.Module):
         if x.shape[1] != self.in_channels:
             raise ValueError(f"encoder input has {x.shape[1]} channels, expected {self.in_channels} "
                              "(rgb [B,3,H,W], depth [B,1,H,W], position [B,6L,H,W])")
-        full = self.full(F.leaky_relu(self.stem(x), 0.2))
-        coarse = self.coarse(self.down(full))
-        feats = full + F.interpolate(coarse, size=full.shape[-2:], mode="bilinear", align_corners=False)
+        feats = trunk_features(self, x)
         latents = F.normalize(self.latent_head(feats), dim=1)
+        if self.pe_free is not None:
+            share = self.pe_free_dim / self.latent_dim
+            free = F.normalize(self.pe_free_head(self.pe_free(x[:, :4])), dim=1)
+            latents = torch.cat([free * share ** 0.5, latents * (1.0 - share) ** 0.5], dim=1)
         logits = None
         if self.logit_head is not None:
             # bounded logits: beta of any registered pixel stays >= exp(-2 bound) / (H W), so the

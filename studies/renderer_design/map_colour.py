@@ -7,7 +7,9 @@ built from their map frames, as Table I builds them. At up to ``PIXELS_PER_FRAME
 
 * ``pixel``: the pixel's own latent from the encoder (the frame encoded as if registered);
 * ``cell``: the latent of the map cell that contains the point (M = S / N, eqs. 6-7);
-* ``lookup``: the latent the design's renderer looks up there (bilinear, normalised or nearest).
+* ``lookup``: the latent the design's renderer looks up there (bilinear, normalised or nearest);
+* ``cell_uniform`` (weighted variants only): the cell's latent in a map built from the same latents with every weight
+  logit 0, so beta is uniform over each frame's registered pixels (what the weighted map's weights cost; section 11).
 
 A ridge read-out from each to the pixel's colour is fitted on the training scenes and scored on the test scenes, with
 one block of weights (``1 band``) or one per height band of eight (``8 bands``, the band table's bands); the pixels'
@@ -23,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from torch import Tensor, nn
 
 from rnr.config import Config, ConfigError
 from rnr.data.store import SceneFrames, load_split
@@ -31,7 +34,7 @@ from rnr.evaluation.recon import build_scene_map
 from rnr.inference.fast_encoder import with_inference_precision
 from rnr.io.atomic import atomic_write_json
 from rnr.mapping.fusion import GlobalMap
-from rnr.mapping.registration import backproject_frames, register_frames
+from rnr.mapping.registration import backproject_frames, grid_for_scene, register_frames
 from rnr.model import RNRMapModel, Variant, frames_to_tensors, load_model
 from rnr.rendering.lookup import lookup_latents_nearest
 from studies.common import paths, run_study_stage, study_file, variant_arg
@@ -43,16 +46,46 @@ BANDS = 8
 PIXELS_PER_FRAME = 1500
 RIDGE = 1e-6
 """Ridge of the read-out fits, times the number of pixels (the latents' per-dimension variance is about 1 / D)."""
-SOURCES = ("pixel", "cell", "lookup")
+SOURCES = ("pixel", "cell", "lookup", "cell_uniform")
+
+
+class UniformWeights(nn.Module):
+    """``encoder``'s latents with every weight logit 0 (beta uniform over a frame's registered pixels, eq. 6); the
+    encoder's own output when it has no weights."""
+
+    def __init__(self, encoder: nn.Module):
+        super().__init__()
+        self.encoder = encoder
+        self.weight, self.pe, self.pe_bands = encoder.weight, encoder.pe, encoder.pe_bands
+
+    def forward(self, rgb: Tensor, depth_m: Tensor, position: Tensor | None = None) -> tuple[Tensor, Tensor | None]:
+        latents, logits = self.encoder(rgb, depth_m, position)
+        return latents, None if logits is None else torch.zeros_like(logits)
+
+
+@torch.no_grad()
+def uniform_weight_map(model: RNRMapModel, scene: SceneFrames, cfg: Config) -> GlobalMap:
+    """The map of ``scene``'s map frames as ``build_scene_map`` builds it, beta uniform (:class:`UniformWeights`)."""
+    grid = grid_for_scene(scene.poses, cfg.model.map)
+    gmap = GlobalMap.empty(grid, cfg.model.map, cfg.model.encoder.latent_dim, weight=model.variant.weight,
+                           pe=model.variant.pe)
+    K = torch.from_numpy(scene.K.astype(np.float32))
+    encoder = UniformWeights(model.encoder)
+    for i in scene.map_frames:
+        rgb, depth, pose = frames_to_tensors(scene, np.array([i]))
+        local = register_frames(encoder, rgb, depth, K, pose, grid, cfg.model.map)
+        gmap.add(local.S, local.N)
+    return gmap
 
 
 @torch.no_grad()
 def surface_samples(model: RNRMapModel, gmap: GlobalMap, scene: SceneFrames, cfg: Config, stride: int,
-                    seed: int) -> dict[str, torch.Tensor]:
+                    seed: int, uniform: GlobalMap | None = None) -> dict[str, torch.Tensor]:
     """Up to ``PIXELS_PER_FRAME`` registered pixels (drawn with ``seed``) of every ``stride``-th frame: ``pixel``,
     ``cell`` [N, D] and ``lookup`` [N, D'] latents, ``band`` [N] (of ``BANDS``), ``colour`` [N, 3], ``field`` [N, 3]
     (the field's colour at the true point), ``table1`` / ``table8`` [N, 3] (the map frames' colour per cell / per
-    (cell, band)), ``held`` [N] (the 8-band table holds the pixel's (cell, band)) and ``frame`` [N]."""
+    (cell, band)), ``held`` [N] (the 8-band table holds the pixel's (cell, band)) and ``frame`` [N]; with a
+    ``uniform`` map (:func:`uniform_weight_map`) also its ``cell_uniform`` latents [N, D]."""
     mc, grid = cfg.model.map, gmap.grid
     tables = {bands: band_table(scene, scene.map_frames, grid, mc, bands) for bands in (1, BANDS)}
     K = torch.from_numpy(scene.K.astype(np.float32))
@@ -76,6 +109,8 @@ def surface_samples(model: RNRMapModel, gmap: GlobalMap, scene: SceneFrames, cfg
                  "field": model.renderer.colour_at(latents, grid.origin_xy, grid.cell_size, pts).clamp(0, 1),
                  "table1": tables[1].mean[cell], "table8": tables[BANDS].mean[cell * BANDS + band],
                  "held": tables[BANDS].count[cell * BANDS + band] > 0, "frame": torch.full((len(idx),), i)}
+        if uniform is not None:
+            found["cell_uniform"] = lookup_latents_nearest(uniform.latents(), origin, grid.cell_size, pts[:, :2])
         for key, value in found.items():
             rows.setdefault(key, []).append(value)
     if not rows:
@@ -127,7 +162,7 @@ def readouts(train: dict[str, torch.Tensor], test: dict[str, torch.Tensor]) -> d
            "field": frame_psnr(test["field"], target, frame), "table1": frame_psnr(test["table1"], target, frame),
            f"table{BANDS}": frame_psnr(test[f"table{BANDS}"], target, frame)}
     for bands in (1, BANDS):
-        for source in SOURCES:
+        for source in (s for s in SOURCES if s in test):
             w = fit_readout(design_matrix(train[source], train["band"], bands), train["colour"])
             out[f"{source}_{bands}"] = frame_psnr(design_matrix(test[source], test["band"], bands) @ w, target, frame)
             if source == "pixel":  # the pixels' read-out on the map's cell latents
@@ -144,7 +179,8 @@ def probe(cfg: Config, model: RNRMapModel, train: list[SceneFrames], test: list[
         parts, offset = [], 0
         for k, scene in enumerate(scenes):
             gmap, _ = build_scene_map(model, scene, cfg)
-            part = surface_samples(model, gmap, scene, cfg, stride, seed=k)
+            uniform = uniform_weight_map(model, scene, cfg) if model.variant.weight else None
+            part = surface_samples(model, gmap, scene, cfg, stride, seed=k, uniform=uniform)
             part["frame"] = part["frame"] + offset  # frames numbered apart across scenes
             offset += len(scene)
             parts.append(part)

@@ -31,25 +31,27 @@ def read_probes(results: Path, probed: list[str], tags: list[str]) -> dict[str, 
 def table_markdown(results: dict[str, dict[str, dict | None]]) -> str:
     """One row per probed (design, variant): every score, and each above the frames' mean colour."""
     lines = ["| design | variant | test pixels | mean colour | pixels' latents (1 / 8 bands) | their read-out on the "
-             "cells | cell latents (1 / 8) | looked-up latents (1 / 8) | field at the true point | colour table "
-             "(1 / 8 bands) |", "|---|---|--:|--:|--:|--:|--:|--:|--:|--:|"]
+             "cells | cell latents (1 / 8) | cells with beta uniform (1 / 8) | looked-up latents (1 / 8) | field at "
+             "the true point | colour table (1 / 8 bands) |", "|---|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|"]
     for design, per in results.items():
         for tag, r in per.items():
             if r is None:
                 lines.append(f"| {design} | {tag} | not run: `dvc repro -s studies/renderer_design/dvc.yaml:"
-                             f"map_colour@{design}-{tag}` |" + " |" * 7)
+                             f"map_colour@{design}-{tag}` |" + " |" * 8)
                 continue
 
             def over(key: str, r=r) -> str:
                 return f"{r[key] - r['mean_colour']:+.2f}"
-            cells = [f"{over(a)} / {over(f'{a[:-2]}_{BANDS}')}" for a in ("pixel_1", "pixel_on_cell_1", "cell_1",
-                                                                           "lookup_1")]
+            cells = [f"{over(a)} / {over(f'{a[:-2]}_{BANDS}')}" if a in r else "–"
+                     for a in ("pixel_1", "pixel_on_cell_1", "cell_1", "cell_uniform_1", "lookup_1")]
             lines.append(f"| {design} | {tag} | {r['pixels']} | {r['mean_colour']:.2f} dB | {' | '.join(cells)} | "
                          f"{over('field')} | {over('table1')} / {over(f'table{BANDS}')} |")
     lines.append("")
     lines.append("dB over the mean colour of each frame's sampled pixels, mean over test frames (every "
                  "`map_colour.stride`-th frame of the test scenes, the pixels whose (cell, 8-band) the colour "
-                 "table holds); read-outs fitted on the first `map_colour.train_scenes` training scenes' maps.")
+                 "table holds); read-outs fitted on the first `map_colour.train_scenes` training scenes' maps. Cells "
+                 "with beta uniform: the same latents registered with every weight logit 0 (– without the weighted "
+                 "map, where it is the cells' column).")
     return "\n".join(lines) + "\n"
 
 

@@ -131,3 +131,41 @@ def test_readouts_and_table_from_samples(monkeypatch):
          map_colour={"designs": ["feature"]})
     monkeypatch.setattr(map_colour, "study_file", design.study_file)
     assert map_colour.probe_settings() == (["feature"], 6, 10)
+
+
+def test_uniform_weight_map_is_the_map_with_every_logit_zero():
+    """uniform_weight_map builds the map build_scene_map builds when the weight head gives 0 everywhere (a fresh
+    head), and a different one once the head discriminates; readouts scores cell_uniform only when it is sampled,
+    and the table marks its absence."""
+    from rnr.config import from_dict
+    from rnr.evaluation.recon import build_scene_map
+    from rnr.model import RNRMapModel, Variant
+    from studies.renderer_design import map_colour, map_colour_table
+    from tests.reliability.tiny_project import TINY_PARAMS, tiny_frames
+    cfg, scene = from_dict(TINY_PARAMS), tiny_frames(13)
+    torch.manual_seed(0)
+    model = RNRMapModel(cfg.model, Variant(weight=True, pe=True)).eval()
+    fresh, _ = build_scene_map(model, scene, cfg)
+    torch.testing.assert_close(map_colour.uniform_weight_map(model, scene, cfg).S, fresh.S)
+    with torch.no_grad():
+        model.encoder.logit_head.weight.normal_(0.0, 1.0)
+    weighted, _ = build_scene_map(model, scene, cfg)
+    uniform = map_colour.uniform_weight_map(model, scene, cfg)
+    torch.testing.assert_close(uniform.S, fresh.S)  # the latents do not depend on the logit head
+    assert not torch.allclose(weighted.S, fresh.S)
+    gen = torch.Generator().manual_seed(2)
+
+    def samples(n, with_uniform):
+        colour = torch.rand(n, 3, generator=gen)
+        out = {"pixel": colour, "cell": colour, "lookup": colour, "band": torch.zeros(n, dtype=torch.long),
+               "colour": colour, "field": colour, "table1": colour, "table8": colour,
+               "held": torch.ones(n, dtype=torch.bool), "frame": torch.arange(n) // 50}
+        return out | ({"cell_uniform": colour * 0.5} if with_uniform else {})
+    assert "cell_uniform_1" not in map_colour.readouts(samples(200, False), samples(100, False))
+    r = map_colour.readouts(samples(200, True), samples(100, True))
+    assert r["cell_uniform_1"] > 35
+    table = map_colour_table.table_markdown({"d": {"true_true": r, "false_false": map_colour.readouts(
+        samples(200, False), samples(100, False))}})
+    rows = table.splitlines()
+    assert f"{r['cell_uniform_1'] - r['mean_colour']:+.2f} / " in rows[2] and "| – |" in rows[3]
+    assert rows[2].count("|") == rows[3].count("|") == rows[0].count("|")

@@ -104,3 +104,37 @@ def test_zero_pe_init_starts_as_the_encoder_without_pe():
     latents, _ = enc(rgb, depth, pos_a)
     latents.square().mul(torch.rand_like(latents)).sum().backward()
     assert enc.stem.weight.grad[:, 4:].abs().sum() > 0
+
+
+def test_pe_free_channels_do_not_see_the_positional_encoding():
+    """pe_free_dim=K: the first K latent channels are the RGB-D-only tower's (unchanged when gamma(q) changes, norm
+    sqrt(K / D)), the other D - K the PE tower's (changed), the whole latent unit-norm, and the PE tower's layers
+    drawn as without the second tower."""
+    rgb, depth = torch.rand(2, 3, 9, 11), 1 + torch.rand(2, 1, 9, 11)
+    pos_a, pos_b = torch.rand(2, 36, 9, 11) * 2 - 1, torch.rand(2, 36, 9, 11) * 2 - 1
+    torch.manual_seed(1)
+    split = MapEncoder(EncoderConfig(latent_dim=8, width=16, pe_bands=6, pe_free_dim=3), weight=True, pe=True)
+    torch.manual_seed(1)
+    one = MapEncoder(EncoderConfig(latent_dim=8, width=16, pe_bands=6), weight=True, pe=True)
+    with torch.no_grad():
+        a, logits_a = split(rgb, depth, pos_a)
+        b, _ = split(rgb, depth, pos_b)
+    assert a.shape == (2, 8, 9, 11) and logits_a.shape == (2, 9, 11)
+    assert torch.equal(a[:, :3], b[:, :3])
+    assert not torch.allclose(a[:, 3:], b[:, 3:])
+    torch.testing.assert_close(a.norm(dim=1), torch.ones(2, 9, 11))
+    torch.testing.assert_close(a[:, :3].norm(dim=1), torch.full((2, 9, 11), (3 / 8) ** 0.5))
+    assert torch.equal(split.stem.weight, one.stem.weight) and torch.equal(split.coarse.conv2.weight,
+                                                                           one.coarse.conv2.weight)
+
+
+def test_pe_free_dim_is_ignored_without_pe_and_leaves_the_saved_layers_alone():
+    """Without PE the encoder is PE-free already: pe_free_dim adds no tower; with K = 0 the parameter names are the
+    one-tower encoder's (models saved before the option load unchanged)."""
+    plain = MapEncoder(EncoderConfig(latent_dim=8, width=16, pe_free_dim=3), weight=False, pe=False)
+    assert plain.pe_free is None and plain.latent_head.out_channels == 8
+    names = set(MapEncoder(EncoderConfig(latent_dim=8, width=16), weight=True, pe=True).state_dict())
+    assert names == {n for n in MapEncoder(EncoderConfig(latent_dim=8, width=16, pe_free_dim=3), weight=True,
+                                                  pe=True).state_dict() if not n.startswith("pe_free")}
+    with pytest.raises(ValueError, match="pe_free_dim"):
+        MapEncoder(EncoderConfig(latent_dim=8, width=16, pe_free_dim=8), weight=True, pe=True)
