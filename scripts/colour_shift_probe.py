@@ -5,6 +5,11 @@ response none was trained with (the maps built from the shifted frames).
     dvc repro studies/sim_to_real/dvc.yaml   # the models (DVC outputs)
     PYTHONPATH=. .venv/bin/python scripts/colour_shift_probe.py [--scenes 3] [--stride 20]
     PYTHONPATH=. .venv/bin/python scripts/colour_shift_probe.py --study renderer_design --designs paper nearest
+    PYTHONPATH=. .venv/bin/python scripts/colour_shift_probe.py --study renderer_design --designs nearest --map-colour
+
+``--map-colour`` also asks whether the *map* holds the shifted colours: the renderer_design ``map_colour`` read-outs
+(fitted on six training scenes' maps as recorded) scored on the test scenes' maps built from the shifted frames, in dB
+over the shifted frames' mean colour (docs/studies/recon-diagnostics.md, section 11).
 """
 
 from __future__ import annotations
@@ -23,6 +28,7 @@ from rnr.inference.fast_encoder import with_inference_precision
 from rnr.model import Variant, load_model
 from rnr.training.photometric import CameraResponse, apply_colour
 from studies.renderer_design.design import design_config
+from studies.renderer_design.map_colour import probe
 
 WARM = CameraResponse((1.35, 0.95, 0.7), 1.0)
 """A warm light: red up, blue down (each channel's gain; gamma 1)."""
@@ -35,6 +41,7 @@ def main() -> None:
     parser.add_argument("--study", default="sim_to_real", help="the study whose models/<design>/<variant>.pt are read")
     parser.add_argument("--designs", nargs="+", default=["baseline", "photometric"], help="designs of that study")
     parser.add_argument("--variant", default="true_true", help="<weight>_<pe> (true_true: RNR-Map++)")
+    parser.add_argument("--map-colour", action="store_true", help="also the map_colour read-outs on the shifted maps")
     args = parser.parse_args()
     weight, pe = (part == "true" for part in args.variant.split("_"))
     torch.set_num_threads(2)
@@ -58,6 +65,15 @@ def main() -> None:
             r = np.array(rows)
             print(f"{design:<18} {label:<9} Full {r[:, 0].mean():.2f} dB, mean colour {r[:, 1].mean():.2f} dB, "
                   f"over it {r[:, 0].mean() - r[:, 1].mean():+.2f} dB ({int(r[:, 2].sum())} frames)", flush=True)
+        if args.map_colour:
+            train = list(load_split(Path("data/resized"), "train"))[:6]
+            for label, response in (("recorded", None), ("warm", WARM)):
+                test = scenes if response is None else [dataclasses.replace(
+                    s, rgb=(apply_colour(s.rgb / 255.0, response) * 255 + 0.5).astype(np.uint8)) for s in scenes]
+                r = probe(cfg, model, train, test, stride=10)
+                over = {k: r[k] - r["mean_colour"] for k in ("cell_1", "cell_uniform_1", "field", "table1") if k in r}
+                print(f"{design:<18} {label:<9} map_colour over the mean colour: "
+                      + ", ".join(f"{k} {v:+.2f} dB" for k, v in over.items()), flush=True)
 
 
 if __name__ == "__main__":

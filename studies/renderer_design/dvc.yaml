@@ -134,7 +134,8 @@ stages:
           - inference
       - studies/renderer_design/params.yaml:
           - designs.${item.design}
-          - map_colour
+          - map_colour.train_scenes
+          - map_colour.stride
     metrics:
       - studies/renderer_design/results/${item.design}/map_colour_${item.variant}.json:
           cache: false
@@ -173,6 +174,49 @@ stages:
           - variants
     outs:
       - studies/renderer_design/map_colour.md:
+          cache: false
+  render_samples:
+    desc: Pictures of one design's RNR-Map++ renders (truth, mean colour, render, sensor and rendered depth)
+    matrix:
+      design: ${render_samples.designs}
+    wdir: ../..
+    cmd: >-
+      python -m studies.renderer_design.render_samples ${item.design} --resized data/resized
+      --model studies/renderer_design/models/${item.design}/true_true.pt
+      --figure studies/renderer_design/figures/${item.design}.png
+    deps:
+      - data/resized
+      - studies/renderer_design/models/${item.design}/true_true.pt
+      - studies/__init__.py
+      - studies/common.py
+      - studies/renderer_design/__init__.py
+      - studies/renderer_design/design.py
+      - studies/renderer_design/render_samples.py
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
+      - rnr/config
+      - rnr/io
+      - rnr/model.py
+      - rnr/data/__init__.py
+      - rnr/data/store.py
+      - rnr/evaluation/__init__.py
+      - rnr/evaluation/recon.py
+      - rnr/inference
+      - rnr/mapping
+      - rnr/rendering
+      - rnr/reporting/__init__.py
+      - rnr/reporting/figures.py
+    params:
+      - params.yaml:
+          - model
+          - inference
+      - studies/renderer_design/params.yaml:
+          - designs.${item.design}
+          - render_samples.scene
+          - render_samples.frames
+    outs:
+      - studies/renderer_design/figures/${item.design}.png:
           cache: false
   aggregate:
     desc: Every design's Table I figures beside the mean colour; each design minus the baseline design, variant by variant

@@ -20,13 +20,40 @@ designs:                             # name -> dotted param changes
                                    train_autoencoder.colour_retention: 1.0}  # colour retention on the map's cells
   feature_normalised_bands_pezero: {model.renderer.composite: feature, model.renderer.lookup: normalised,
                                     model.renderer.colour_bands: 8, model.encoder.pe_init: zero}  # PE stem weights at 0
+  feature_normalised_bands_cell1_split16: {model.renderer.composite: feature, model.renderer.lookup: normalised,
+                                           model.renderer.colour_bands: 8, train_autoencoder.colour_retention_level: cell,
+                                           train_autoencoder.colour_retention: 1.0, model.encoder.pe_free_dim: 16}
+                                     # + half of every latent from an RGB-D-only encoder tower (12-24, section 11)
+  feature_normalised_bands_cell1_2400: {model.renderer.composite: feature, model.renderer.lookup: normalised,
+                                        model.renderer.colour_bands: 8, train_autoencoder.colour_retention_level: cell,
+                                        train_autoencoder.colour_retention: 1.0, train_autoencoder.steps: 2400}
+                                     # the best 600-step design at 4x the steps (constant lr; section 11)
+  feature_normalised_bands_cell1_split16_l2: {model.renderer.composite: feature, model.renderer.lookup: normalised,
+                                              model.renderer.colour_bands: 8, train_autoencoder.colour_retention_level: cell,
+                                              train_autoencoder.colour_retention: 1.0, model.encoder.pe_free_dim: 16,
+                                              train_autoencoder.logit_l2: 0.05}  # + the weight head held off its bound
+  feature_normalised_bands_cell1_split16_l2_seed1: {train_seed: 1, model.renderer.composite: feature,
+                                                    model.renderer.lookup: normalised, model.renderer.colour_bands: 8,
+                                                    train_autoencoder.colour_retention_level: cell,
+                                                    train_autoencoder.colour_retention: 1.0,
+                                                    model.encoder.pe_free_dim: 16, train_autoencoder.logit_l2: 0.05}
 compare: [paper, feature_normalised, paper_seed1, feature_normalised_seed1, nearest, feature_nearest,
           feature_normalised_2400, feature_normalised_bands, feature_normalised_bands_cell,
-          feature_normalised_bands_cell1, feature_normalised_bands_pezero]  # the designs trained, each for every variant
+          feature_normalised_bands_cell1, feature_normalised_bands_pezero,
+          feature_normalised_bands_cell1_split16, feature_normalised_bands_cell1_2400,
+          feature_normalised_bands_cell1_split16_l2, feature_normalised_bands_cell1_split16_l2_seed1]
+          # the designs trained, each for every variant
 variants: [false_false, true_true]   # RNR-Map and RNR-Map++
 baseline: paper                      # the design of compare every other one is measured against, variant by variant
 map_colour:                          # stage map_colour: linear colour read-outs of these designs' map latents
   designs: [nearest, feature_nearest, feature_normalised_2400, feature_normalised_bands,
-            feature_normalised_bands_cell, feature_normalised_bands_cell1, feature_normalised_bands_pezero]
+            feature_normalised_bands_cell, feature_normalised_bands_cell1, feature_normalised_bands_pezero,
+            feature_normalised_bands_cell1_split16, feature_normalised_bands_cell1_2400,
+            feature_normalised_bands_cell1_split16_l2, feature_normalised_bands_cell1_split16_l2_seed1]
   train_scenes: 6                    # the first this many training scenes fit the read-outs
   stride: 10                         # every stride-th frame of each scene (Table I's Full stride)
+render_samples:                      # stage render_samples: pictures of these designs' RNR-Map++ renders
+  designs: [feature_normalised_bands_cell1, feature_normalised_bands_cell1_2400, feature_normalised_bands_cell1_split16,
+            feature_normalised_bands_cell1_split16_l2]
+  scene: synth_test_005              # a test scene (data/resized/test)
+  frames: [20, 80, 140]

@@ -169,3 +169,30 @@ def test_uniform_weight_map_is_the_map_with_every_logit_zero():
     rows = table.splitlines()
     assert f"{r['cell_uniform_1'] - r['mean_colour']:+.2f} / " in rows[2] and "| – |" in rows[3]
     assert rows[2].count("|") == rows[3].count("|") == rows[0].count("|")
+
+
+def test_render_samples_settings_and_figure(monkeypatch, tmp_path):
+    """render_settings rejects a malformed section and an uncompared design; sample_figure writes a PNG with a row
+    per frame."""
+    import matplotlib.image
+    import numpy as np
+
+    from studies.renderer_design import render_samples
+    for bad in ({"designs": ["feature"], "scene": "s"}, {"designs": [], "scene": "s", "frames": [1]}):
+        _own(monkeypatch, designs=FOUND, compare=["paper", "feature"], baseline="paper", render_samples=bad)
+        monkeypatch.setattr(render_samples, "study_file", design.study_file)
+        with pytest.raises(ConfigError, match="render_samples must hold"):
+            render_samples.render_settings()
+    _own(monkeypatch, designs=FOUND, compare=["paper", "feature"], baseline="paper",
+         render_samples={"designs": ["nope"], "scene": "s", "frames": [1]})
+    monkeypatch.setattr(render_samples, "study_file", design.study_file)
+    with pytest.raises(ConfigError, match=r"render_samples.designs \['nope'\]"):
+        render_samples.render_settings()
+    rng = np.random.default_rng(0)
+    gt = rng.integers(0, 255, (2, 12, 16, 3), dtype=np.uint8)
+    samples = {"frames": np.array([3, 7]), "gt": gt, "pred": gt // 2, "oracle": np.full_like(gt, 128),
+               "depth": rng.random((2, 12, 16)).astype(np.float32), "gt_depth": np.full((2, 12, 16), 2000, np.uint16)}
+    out = tmp_path / "fig.png"
+    render_samples.sample_figure(samples, "t", out)
+    height, width = matplotlib.image.imread(out).shape[:2]
+    assert width > height > 0
