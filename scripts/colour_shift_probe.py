@@ -34,6 +34,13 @@ WARM = CameraResponse((1.35, 0.95, 0.7), 1.0)
 """A warm light: red up, blue down (each channel's gain; gamma 1)."""
 
 
+def shifted(scene, response: CameraResponse | None):
+    """``scene`` as recorded (``response`` None) or with its colour frames under ``response``."""
+    if response is None:
+        return scene
+    return dataclasses.replace(scene, rgb=(apply_colour(scene.rgb / 255.0, response) * 255 + 0.5).astype(np.uint8))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--scenes", type=int, default=3, help="the first this many test scenes")
@@ -55,10 +62,7 @@ def main() -> None:
         model = with_inference_precision(load_model(path, cfg.model, Variant(weight, pe)), cfg.inference)
         for label, response in (("recorded", None), ("warm", WARM)):
             rows = []
-            for scene in scenes:
-                if response is not None:
-                    rgb = (apply_colour(scene.rgb / 255.0, response) * 255 + 0.5).astype(np.uint8)
-                    scene = dataclasses.replace(scene, rgb=rgb)
+            for scene in (shifted(s, response) for s in scenes):
                 gmap, _ = build_scene_map(model, scene, cfg)
                 full = evaluate_scene(model, gmap, scene, cfg, LpipsMetric(False))["full"]
                 rows.append((full["psnr"], full["oracle_psnr"], full["frames"]))
@@ -68,9 +72,7 @@ def main() -> None:
         if args.map_colour:
             train = list(load_split(Path("data/resized"), "train"))[:6]
             for label, response in (("recorded", None), ("warm", WARM)):
-                test = scenes if response is None else [dataclasses.replace(
-                    s, rgb=(apply_colour(s.rgb / 255.0, response) * 255 + 0.5).astype(np.uint8)) for s in scenes]
-                r = probe(cfg, model, train, test, stride=10)
+                r = probe(cfg, model, train, [shifted(s, response) for s in scenes], stride=10)
                 over = {k: r[k] - r["mean_colour"] for k in ("cell_1", "cell_uniform_1", "field", "table1") if k in r}
                 print(f"{design:<18} {label:<9} map_colour over the mean colour: "
                       + ", ".join(f"{k} {v:+.2f} dB" for k, v in over.items()), flush=True)

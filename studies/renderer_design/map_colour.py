@@ -22,6 +22,7 @@ table holds."""
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import torch
@@ -34,7 +35,7 @@ from rnr.evaluation.recon import build_scene_map
 from rnr.inference.fast_encoder import with_inference_precision
 from rnr.io.atomic import atomic_write_json
 from rnr.mapping.fusion import GlobalMap
-from rnr.mapping.registration import backproject_frames, grid_for_scene, register_frames
+from rnr.mapping.registration import backproject_frames, register_frames
 from rnr.model import RNRMapModel, Variant, frames_to_tensors, load_model
 from rnr.rendering.lookup import lookup_latents_nearest
 from studies.common import paths, run_study_stage, study_file, variant_arg
@@ -57,6 +58,7 @@ class UniformWeights(nn.Module):
         super().__init__()
         self.encoder = encoder
         self.weight, self.pe, self.pe_bands = encoder.weight, encoder.pe, encoder.pe_bands
+        self.logit_bound = encoder.logit_bound
 
     def forward(self, rgb: Tensor, depth_m: Tensor, position: Tensor | None = None) -> tuple[Tensor, Tensor | None]:
         latents, logits = self.encoder(rgb, depth_m, position)
@@ -65,16 +67,9 @@ class UniformWeights(nn.Module):
 
 @torch.no_grad()
 def uniform_weight_map(model: RNRMapModel, scene: SceneFrames, cfg: Config) -> GlobalMap:
-    """The map of ``scene``'s map frames as ``build_scene_map`` builds it, beta uniform (:class:`UniformWeights`)."""
-    grid = grid_for_scene(scene.poses, cfg.model.map)
-    gmap = GlobalMap.empty(grid, cfg.model.map, cfg.model.encoder.latent_dim, weight=model.variant.weight,
-                           pe=model.variant.pe)
-    K = torch.from_numpy(scene.K.astype(np.float32))
-    encoder = UniformWeights(model.encoder)
-    for i in scene.map_frames:
-        rgb, depth, pose = frames_to_tensors(scene, np.array([i]))
-        local = register_frames(encoder, rgb, depth, K, pose, grid, cfg.model.map)
-        gmap.add(local.S, local.N)
+    """``build_scene_map`` of ``scene`` with ``model``'s encoder behind :class:`UniformWeights` (beta uniform)."""
+    gmap, _ = build_scene_map(SimpleNamespace(encoder=UniformWeights(model.encoder), variant=model.variant), scene,
+                              cfg)
     return gmap
 
 
