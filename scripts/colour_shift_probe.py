@@ -28,7 +28,7 @@ from rnr.inference.fast_encoder import with_inference_precision
 from rnr.model import Variant, load_model
 from rnr.training.photometric import CameraResponse, apply_colour
 from studies.renderer_design.design import design_config
-from studies.renderer_design.map_colour import probe
+from studies.renderer_design.map_colour import readouts, split_samples
 
 WARM = CameraResponse((1.35, 0.95, 0.7), 1.0)
 """A warm light: red up, blue down (each channel's gain; gamma 1)."""
@@ -49,9 +49,11 @@ def main() -> None:
     parser.add_argument("--designs", nargs="+", default=["baseline", "photometric"], help="designs of that study")
     parser.add_argument("--variant", default="true_true", help="<weight>_<pe> (true_true: RNR-Map++)")
     parser.add_argument("--map-colour", action="store_true", help="also the map_colour read-outs on the shifted maps")
+    parser.add_argument("--threads", type=int, default=2, help="torch threads (1 beside a running training: two "
+                                                                 "2-thread processes on 2 cores ran it 4x slower)")
     args = parser.parse_args()
     weight, pe = (part == "true" for part in args.variant.split("_"))
-    torch.set_num_threads(2)
+    torch.set_num_threads(args.threads)
     params = load_params()
     scenes = load_split(Path("data/resized"), "test")[:args.scenes]
     for design in args.designs:
@@ -70,9 +72,9 @@ def main() -> None:
             print(f"{design:<18} {label:<9} Full {r[:, 0].mean():.2f} dB, mean colour {r[:, 1].mean():.2f} dB, "
                   f"over it {r[:, 0].mean() - r[:, 1].mean():+.2f} dB ({int(r[:, 2].sum())} frames)", flush=True)
         if args.map_colour:
-            train = list(load_split(Path("data/resized"), "train"))[:6]
-            for label, response in (("recorded", None), ("warm", WARM)):
-                r = probe(cfg, model, train, [shifted(s, response) for s in scenes], stride=10)
+            train = split_samples(cfg, model, list(load_split(Path("data/resized"), "train"))[:6], stride=10)
+            for label, response in (("recorded", None), ("warm", WARM)):  # the read-outs' training maps once
+                r = readouts(train, split_samples(cfg, model, [shifted(s, response) for s in scenes], stride=10))
                 over = {k: r[k] - r["mean_colour"] for k in ("cell_1", "cell_uniform_1", "field", "table1") if k in r}
                 print(f"{design:<18} {label:<9} map_colour over the mean colour: "
                       + ", ".join(f"{k} {v:+.2f} dB" for k, v in over.items()), flush=True)

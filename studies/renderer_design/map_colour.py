@@ -166,21 +166,23 @@ def readouts(train: dict[str, torch.Tensor], test: dict[str, torch.Tensor]) -> d
     return out
 
 
+def split_samples(cfg: Config, model: RNRMapModel, scenes: list[SceneFrames], stride: int) -> dict[str, torch.Tensor]:
+    """:func:`surface_samples` of every scene's map (scene k drawn with seed k), concatenated, frames numbered apart."""
+    parts, offset = [], 0
+    for k, scene in enumerate(scenes):
+        gmap, _ = build_scene_map(model, scene, cfg)
+        uniform = uniform_weight_map(model, scene, cfg) if model.variant.weight else None
+        part = surface_samples(model, gmap, scene, cfg, stride, seed=k, uniform=uniform)
+        part["frame"] = part["frame"] + offset
+        offset += len(scene)
+        parts.append(part)
+    return {key: torch.cat([p[key] for p in parts]) for key in parts[0]}
+
+
 def probe(cfg: Config, model: RNRMapModel, train: list[SceneFrames], test: list[SceneFrames],
           stride: int) -> dict[str, float]:
     """:func:`readouts` of ``model`` (built for ``cfg``) on ``train`` and ``test`` scenes."""
-    split: dict[str, dict[str, torch.Tensor]] = {}
-    for name, scenes in (("train", train), ("test", test)):
-        parts, offset = [], 0
-        for k, scene in enumerate(scenes):
-            gmap, _ = build_scene_map(model, scene, cfg)
-            uniform = uniform_weight_map(model, scene, cfg) if model.variant.weight else None
-            part = surface_samples(model, gmap, scene, cfg, stride, seed=k, uniform=uniform)
-            part["frame"] = part["frame"] + offset  # frames numbered apart across scenes
-            offset += len(scene)
-            parts.append(part)
-        split[name] = {key: torch.cat([p[key] for p in parts]) for key in parts[0]}
-    return readouts(split["train"], split["test"])
+    return readouts(split_samples(cfg, model, train, stride), split_samples(cfg, model, test, stride))
 
 
 def probe_settings(study: str = STUDY) -> tuple[list[str], int, int]:
