@@ -108,6 +108,8 @@ train_autoencoder:
   logit_l2: 0.0          # L2 penalty on the weight logits: a restoring force against their random walk (docs/studies/weight-head.md)
   height_decorrelation: 0.0 # penalty on the latents' within-cell variance explained by height alone (docs/studies/pe-what-it-does.md)
   surface_colour_weight: 0.0 # L1 of the field's colour at each ray's sensor surface point; 0 = the paper's loss (docs/studies/recon-diagnostics.md)
+  free_space_weight: 0.0  # penalty on the rendering weight in front of each ray's sensor surface; 0 = the paper's loss (docs/studies/recon-diagnostics.md 13)
+  free_space_margin_m: 0.1 # samples within this of the surface (m along the ray) are not free space
   diagnostics: false      # true: height and colour R² of the latents every step (the report's height_r2*, colour_r2*; ~10 % of a step)
   colour_retention: 0.1   # penalty 1 - R² of a linear colour read-out of the context pixels' latents (docs/studies/colour-retention.md)
   colour_retention_level: pixel # pixel: each pixel's latent; cell: each map cell's mean latent (docs/studies/recon-diagnostics.md 10)

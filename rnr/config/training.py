@@ -70,6 +70,12 @@ class TrainAutoencoderConfig:
     surface_colour_weight: float = param(0.0, "weight of an L1 loss between the radiance field's colour at each ray's "
                                               "sensor surface point (depth back-projected) and the pixel's colour; beyond the "
                                               "paper's photometric loss (docs/studies/recon-diagnostics.md)", ge=0)
+    free_space_weight: float = param(0.0, "weight of a penalty on the rendering weight each ray's samples put more than "
+                                          "free_space_margin_m in front of its sensor surface (the opacity gathered in "
+                                          "free space); beyond the paper's loss (docs/studies/recon-diagnostics.md, "
+                                          "section 13)", ge=0)
+    free_space_margin_m: float = param(0.1, "samples closer to the sensor surface than this (metres, along the ray) are "
+                                            "not free space for free_space_weight", ge=0, le=1)
     diagnostics: bool = param(False, "every step, also measure how much of the latents' variance the pixels' heights explain and how much of their colour a linear read-out recovers (height_r2*, colour_r2* in the stage's report; about a tenth of a step); off: computed only where a penalty above needs it")
     photometric: PhotometricConfig = section(PhotometricConfig, "photometric augmentation of the clips (sim-to-real; off by default)")
     checkpoint_every: int = param(100, "steps between checkpoints (a killed run resumes from the last one)", ge=1)

@@ -44,9 +44,12 @@ class MapRenderer(nn.Module):
 
     def render_rays(self, map_latents: torch.Tensor, origin_xy, cell_size: float, origins: torch.Tensor,
                     dirs: torch.Tensor, z_scale: torch.Tensor | None = None, stratified: bool = False,
-                    generator: torch.Generator | None = None, chunk: int | None = None) -> dict[str, torch.Tensor]:
+                    generator: torch.Generator | None = None, chunk: int | None = None,
+                    with_weights: bool = False) -> dict[str, torch.Tensor]:
         """``map_latents`` [D, U, V] with origin corner ``origin_xy`` (x0, y0) and ``cell_size``; ``origins``,
-        ``dirs`` [R, 3] (unit), optional ``z_scale`` [R] -> dict(``rgb`` [R, 3], ``depth`` [R], ``acc`` [R]).
+        ``dirs`` [R, 3] (unit), optional ``z_scale`` [R] -> dict(``rgb`` [R, 3], ``depth`` [R], ``acc`` [R]), and with
+        ``with_weights`` also each sample's compositing weight ``weights`` [R, n] and its distance along the ray
+        ``t`` [R, n] (training's free-space term).
 
         ``depth`` is the z-depth when ``z_scale`` is given, else the distance along the ray. Rays are
         processed ``chunk`` at a time (default ``CHUNK_POINTS // samples``); this bounds memory under
@@ -58,7 +61,8 @@ class MapRenderer(nn.Module):
         parts = [self._render_chunk(map_latents, origin, cell_size, origins[i:i + chunk], dirs[i:i + chunk],
                                     stratified, generator)
                  for i in range(0, origins.shape[0], chunk)]
-        out = {key: torch.cat([p[key] for p in parts]) for key in ("rgb", "depth", "acc")}
+        keys = ("rgb", "depth", "acc", "weights", "t") if with_weights else ("rgb", "depth", "acc")
+        out = {key: torch.cat([p[key] for p in parts]) for key in keys}
         if z_scale is not None:
             out["depth"] = out["depth"] * z_scale
         return out
@@ -72,8 +76,8 @@ class MapRenderer(nn.Module):
         pts = (origins[:, None, :] + t[..., None] * dirs[:, None, :]).reshape(R * n, 3)
         latent = self.field_latent(map_latents, origin, cell_size, pts[:, :2])
         sigma, radiance = self.field(latent, (pts[:, :2] - origin) / cell_size, pts[:, 2])
-        radiance, depth, acc, _ = composite(sigma.view(R, n), radiance.view(R, n, -1), t, cfg.far)
-        return {"rgb": self.field.decode(radiance), "depth": depth, "acc": acc}
+        radiance, depth, acc, weights = composite(sigma.view(R, n), radiance.view(R, n, -1), t, cfg.far)
+        return {"rgb": self.field.decode(radiance), "depth": depth, "acc": acc, "weights": weights, "t": t}
 
     def colour_at(self, map_latents: torch.Tensor, origin_xy, cell_size: float, points: torch.Tensor) -> torch.Tensor:
         """The field's colour at world ``points`` [N, 3] (no compositing) -> rgb [N, 3]; differentiable.

@@ -186,16 +186,20 @@ class ClipPieces(nn.Module):
     context pixels, or of the clip map's cells with ``colour_retention_cells``: each cell's mean latent against its
     pixels' mean colour), which keeps their colour linearly readable from their latents; with
     ``surface_colour_weight`` > 0 ``surface_penalty``, that weight x the piece's part of the clip's mean L1
-    between the field's colour at its rays' sensor surface points and their pixels' colour."""
+    between the field's colour at its rays' sensor surface points and their pixels' colour; with
+    ``free_space_weight`` > 0 ``free_space_penalty``, that weight x the piece's part of the clip's mean
+    :func:`free_space_opacity` (margin ``free_space_margin``)."""
 
     def __init__(self, model: RNRMapModel, logit_l2: float = 0.0, height_decorrelation: float = 0.0,
                  colour_retention: float = 0.0, diagnostics: bool = True, surface_colour_weight: float = 0.0,
-                 colour_retention_cells: bool = False):
+                 colour_retention_cells: bool = False, free_space_weight: float = 0.0,
+                 free_space_margin: float = 0.1):
         super().__init__()
         self.model, self.logit_l2, self.height_decorrelation = model, logit_l2, height_decorrelation
         self.colour_retention, self.measure = colour_retention, diagnostics
         self.colour_retention_cells = colour_retention_cells
         self.surface_colour_weight = surface_colour_weight
+        self.free_space_weight, self.free_space_margin = free_space_weight, free_space_margin
         self.diagnostics: dict[str, float] = {}
 
     def forward(self, draws: dict[int, ClipDraw], pieces: list[tuple[int, int, int]],
@@ -212,8 +216,12 @@ class ClipPieces(nn.Module):
             gen = _piece_generator(draw, first, model.renderer.cfg.samples, device)
             pred = model.renderer.render_rays(M, draw.grid.origin_xy, draw.grid.cell_size, rays["origins"],
                                               rays["dirs"], rays["z_scale"], stratified=True, generator=gen,
-                                              chunk=stop - first)
+                                              chunk=stop - first, with_weights=self.free_space_weight > 0)
             share = (stop - first) / len(draw.rays["rgb"])
+            if self.free_space_weight > 0:
+                weights, t = pred.pop("weights"), pred.pop("t")
+                pred["free_space_penalty"] = self.free_space_weight * free_space_opacity(
+                    weights, t, rays, self.free_space_margin, int((draw.rays["depth"] > 0).sum()))
             if self.surface_colour_weight > 0:
                 pred["surface_penalty"] = self.surface_colour_weight * surface_colour_l1(
                     model.renderer, M, draw.grid, rays, int((draw.rays["depth"] > 0).sum()))
@@ -246,7 +254,7 @@ class ClipPieces(nn.Module):
 COLOUR_RIDGE = 1e-3
 """Ridge of the colour-retention fit, relative to the latents' mean variance (bounds its gradient)."""
 
-PENALTIES = ("logit_penalty", "height_penalty", "colour_penalty", "surface_penalty")
+PENALTIES = ("logit_penalty", "height_penalty", "colour_penalty", "surface_penalty", "free_space_penalty")
 """The keys of :class:`ClipPieces`' predictions that training_step adds to the loss, in this order."""
 
 
@@ -266,6 +274,27 @@ def surface_colour_l1(renderer: MapRenderer, map_latents: torch.Tensor, grid: Ma
     points = surface_points(rays["origins"][valid], rays["dirs"][valid], rays["z_scale"][valid], rays["depth"][valid])
     colour = renderer.colour_at(map_latents, grid.origin_xy, grid.cell_size, points)
     return (colour - rays["rgb"][valid]).abs().mean(dim=-1).sum() / n_valid
+
+
+def free_space_opacity(weights: torch.Tensor, t: torch.Tensor, rays: dict[str, torch.Tensor], margin: float,
+                       n_valid: int) -> torch.Tensor:
+    """Sum over ``rays`` with sensor depth of the compositing weight of their samples more than ``margin`` metres in
+    front of the sensor's surface (the opacity a ray gathers in space the sensor saw empty), divided by ``n_valid``
+    (the clip's rays with depth, so a clip's pieces add up to its mean).
+
+    ``weights``, ``t`` [R, n] (:meth:`MapRenderer.render_rays` ``with_weights``); ``rays``: depth [R] (camera z,
+    metres, 0 = none) and z_scale [R]; the surface's distance along a ray is ``depth / z_scale``.
+    Departure from the paper (photometric and depth losses on the composite only): the depth L1 on ``sum w t``
+    moves every sample's density by one shared error, so a density blurred over about a cell in front of the
+    wall is never singled out, volume rendering stops short and the pixel's colour is read at points in free
+    space whose cells hold other colours (docs/studies/recon-diagnostics.md, section 13). The term asks those
+    samples alone to be empty, as depth-supervised NeRFs' line-of-sight "empty" losses do."""
+    valid = rays["depth"] > 0
+    if not n_valid or not bool(valid.any()):
+        return weights.sum() * 0
+    surface = rays["depth"] / rays["z_scale"]  # [R] distance along the ray
+    ahead = (t < (surface - margin)[:, None]) & valid[:, None]
+    return (weights * ahead).sum() / n_valid
 
 
 def logit_l2_penalty(logits: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
@@ -318,7 +347,8 @@ def training_step(model: RNRMapModel, scenes: Sequence[SceneFrames], cfg: TrainA
     """
     ctx = ctx or DistContext()
     forward = forward or ClipPieces(model, cfg.logit_l2, cfg.height_decorrelation, cfg.colour_retention,
-                                    cfg.diagnostics, cfg.surface_colour_weight, cfg.colour_retention_level == "cell")
+                                    cfg.diagnostics, cfg.surface_colour_weight, cfg.colour_retention_level == "cell",
+                                    cfg.free_space_weight, cfg.free_space_margin_m)
     clips = cfg.clips_per_step
     pieces = shard_clips(clips, cfg.rays, ctx.rank, ctx.world_size)
     draws = {c: draw_clip(scenes, cfg, model.cfg, seed, step, c) for c, _, _ in pieces}
@@ -405,7 +435,8 @@ def _train_autoencoder(cfg: Config, variant: Variant, scenes: Sequence[SceneFram
         say(f"train_autoencoder[{variant.tag}]: resuming from step {start} ({checkpoint_path})")
     # no logits without weight: no logit penalty
     pieces = ClipPieces(model, tcfg.logit_l2, tcfg.height_decorrelation, tcfg.colour_retention, tcfg.diagnostics,
-                        tcfg.surface_colour_weight, tcfg.colour_retention_level == "cell")
+                        tcfg.surface_colour_weight, tcfg.colour_retention_level == "cell", tcfg.free_space_weight,
+                        tcfg.free_space_margin_m)
     forward: nn.Module = pieces
     if ctx.is_distributed:
         forward = DistributedDataParallel(pieces, device_ids=None)

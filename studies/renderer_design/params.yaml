@@ -70,13 +70,55 @@ designs:                             # name -> dotted param changes
                                                          model.encoder.pe_free_dim: 16, train_autoencoder.logit_l2: 0.05,
                                                          train_autoencoder.surface_colour_weight: 1.0,
                                                          train_autoencoder.steps: 1200}  # 2x the steps (constant lr)
+  feature_normalised_bands_cell1_split16_l2_surf5: {model.renderer.composite: feature,
+                                                   model.renderer.lookup: normalised,
+                                                   model.renderer.colour_bands: 8,
+                                                   train_autoencoder.colour_retention_level: cell,
+                                                   train_autoencoder.colour_retention: 1.0,
+                                                   model.encoder.pe_free_dim: 16, train_autoencoder.logit_l2: 0.05,
+                                                   train_autoencoder.surface_colour_weight: 5.0}
+  feature_normalised_bands_cell1_split16_l2_surf20: {model.renderer.composite: feature,
+                                                    model.renderer.lookup: normalised,
+                                                    model.renderer.colour_bands: 8,
+                                                    train_autoencoder.colour_retention_level: cell,
+                                                    train_autoencoder.colour_retention: 1.0,
+                                                    model.encoder.pe_free_dim: 16, train_autoencoder.logit_l2: 0.05,
+                                                    train_autoencoder.surface_colour_weight: 20.0}
+  feature_normalised_bands_cell1_split16_l2_surf20_seed1: {train_seed: 1, model.renderer.composite: feature,
+                                                          model.renderer.lookup: normalised,
+                                                          model.renderer.colour_bands: 8,
+                                                          train_autoencoder.colour_retention_level: cell,
+                                                          train_autoencoder.colour_retention: 1.0,
+                                                          model.encoder.pe_free_dim: 16,
+                                                          train_autoencoder.logit_l2: 0.05,
+                                                          train_autoencoder.surface_colour_weight: 20.0}
+  feature_normalised_bands_cell1_split16_l2_surf20_free1: {model.renderer.composite: feature,
+                                                          model.renderer.lookup: normalised,
+                                                          model.renderer.colour_bands: 8,
+                                                          train_autoencoder.colour_retention_level: cell,
+                                                          train_autoencoder.colour_retention: 1.0,
+                                                          model.encoder.pe_free_dim: 16,
+                                                          train_autoencoder.logit_l2: 0.05,
+                                                          train_autoencoder.surface_colour_weight: 20.0,
+                                                          train_autoencoder.free_space_weight: 1.0}  # + the free-space term (section 13)
+  feature_normalised_bands_cell1_split16_l2_surf20_free5: {model.renderer.composite: feature,
+                                                          model.renderer.lookup: normalised,
+                                                          model.renderer.colour_bands: 8,
+                                                          train_autoencoder.colour_retention_level: cell,
+                                                          train_autoencoder.colour_retention: 1.0,
+                                                          model.encoder.pe_free_dim: 16,
+                                                          train_autoencoder.logit_l2: 0.05,
+                                                          train_autoencoder.surface_colour_weight: 20.0,
+                                                          train_autoencoder.free_space_weight: 5.0}
 compare: [paper, feature_normalised, paper_seed1, feature_normalised_seed1, nearest, feature_nearest,
           feature_normalised_2400, feature_normalised_bands, feature_normalised_bands_cell,
           feature_normalised_bands_cell1, feature_normalised_bands_pezero,
           feature_normalised_bands_cell1_split16, feature_normalised_bands_cell1_2400,
           feature_normalised_bands_cell1_split16_l2, feature_normalised_bands_cell1_split16_l2_seed1,
           feature_normalised_bands_cell1_split16_l2_surf1, feature_normalised_bands_cell1_split16_l2_camera,
-          feature_normalised_bands_cell1_split16_l2_surf1_seed1, feature_normalised_bands_cell1_split16_l2_surf1_1200]
+          feature_normalised_bands_cell1_split16_l2_surf1_seed1, feature_normalised_bands_cell1_split16_l2_surf1_1200,
+          feature_normalised_bands_cell1_split16_l2_surf5, feature_normalised_bands_cell1_split16_l2_surf20,
+          feature_normalised_bands_cell1_split16_l2_surf20_seed1, feature_normalised_bands_cell1_split16_l2_surf20_free1, feature_normalised_bands_cell1_split16_l2_surf20_free5]
           # the designs trained, each for every variant
 variants: [false_false, true_true]   # RNR-Map and RNR-Map++
 baseline: paper                      # the design of compare every other one is measured against, variant by variant
@@ -86,13 +128,17 @@ map_colour:                          # stage map_colour: linear colour read-outs
             feature_normalised_bands_cell1_split16, feature_normalised_bands_cell1_2400,
             feature_normalised_bands_cell1_split16_l2, feature_normalised_bands_cell1_split16_l2_seed1,
             feature_normalised_bands_cell1_split16_l2_surf1, feature_normalised_bands_cell1_split16_l2_camera,
-            feature_normalised_bands_cell1_split16_l2_surf1_seed1, feature_normalised_bands_cell1_split16_l2_surf1_1200]
+            feature_normalised_bands_cell1_split16_l2_surf1_seed1, feature_normalised_bands_cell1_split16_l2_surf1_1200,
+            feature_normalised_bands_cell1_split16_l2_surf5, feature_normalised_bands_cell1_split16_l2_surf20,
+            feature_normalised_bands_cell1_split16_l2_surf20_seed1, feature_normalised_bands_cell1_split16_l2_surf20_free1, feature_normalised_bands_cell1_split16_l2_surf20_free5]
   train_scenes: 6                    # the first this many training scenes fit the read-outs
   stride: 10                         # every stride-th frame of each scene (Table I's Full stride)
 render_samples:                      # stage render_samples: pictures of these designs' RNR-Map++ renders
   designs: [feature_normalised_bands_cell1, feature_normalised_bands_cell1_2400, feature_normalised_bands_cell1_split16,
             feature_normalised_bands_cell1_split16_l2, feature_normalised_bands_cell1_split16_l2_surf1,
             feature_normalised_bands_cell1_split16_l2_camera, feature_normalised_bands_cell1_split16_l2_surf1_seed1,
-            feature_normalised_bands_cell1_split16_l2_surf1_1200]
+            feature_normalised_bands_cell1_split16_l2_surf1_1200, feature_normalised_bands_cell1_split16_l2_surf5,
+            feature_normalised_bands_cell1_split16_l2_surf20, feature_normalised_bands_cell1_split16_l2_surf20_seed1,
+            feature_normalised_bands_cell1_split16_l2_surf20_free1, feature_normalised_bands_cell1_split16_l2_surf20_free5]
   scene: synth_test_005              # a test scene (data/resized/test)
   frames: [20, 80, 140]

@@ -202,6 +202,25 @@ def test_chunking_z_depth_and_render_image_agree():
     assert ((rgb >= 0) & (rgb <= 1)).all() and not rgb.requires_grad
 
 
+def test_with_weights_gives_the_compositing_weights_and_distances_of_every_sample():
+    """The weights and distances that render_rays returns (training's free-space term) are the composite's: they sum to
+    the opacity and to the unnormalised depth, chunked or not, and asking for them changes nothing else."""
+    torch.manual_seed(0)
+    renderer = MapRenderer(CFG, D)
+    latents = torch.randn(D, 16, 16)
+    origins, dirs, _ = camera_rays(K, _pose(1.0, 0.2, [2.0, 1.5, 1.0]), H, W)
+    with torch.no_grad():
+        plain = renderer.render_rays(latents, ORIGIN, S, origins, dirs)
+        full = renderer.render_rays(latents, ORIGIN, S, origins, dirs, chunk=100, with_weights=True)
+    assert set(plain) == {"rgb", "depth", "acc"}
+    assert full["weights"].shape == full["t"].shape == (H * W, CFG.samples)
+    assert torch.equal(full["t"][0], full["t"][-1]) and bool((full["t"].diff(dim=1) > 0).all())  # bin midpoints
+    assert torch.allclose(full["weights"].sum(dim=1), full["acc"], atol=1e-6)
+    assert torch.allclose((full["weights"] * full["t"]).sum(dim=1), full["depth"], atol=1e-5)
+    for key in plain:
+        assert torch.allclose(plain[key], full[key], atol=1e-6)
+
+
 def test_latent_rms_scales_the_latent_that_reaches_the_film_layers():
     """latent_rms r: the field sees latent * r sqrt(D), so a unit-norm latent has RMS r per dimension."""
     torch.manual_seed(0)

@@ -17,6 +17,7 @@ from rnr.training.autoencoder import (
     COLOUR_RIDGE,
     ClipPieces,
     draw_clip,
+    free_space_opacity,
     logit_l2_penalty,
     parameter_groups,
     sample_clip,
@@ -348,4 +349,69 @@ def test_surface_colour_weight_trains_the_field_colour_at_the_surface(tiny_scene
         return float(np.mean(errors))
     plain, supervised = surface_error(0.0), surface_error(1.0)
     print(f"field colour L1 at the surface after 30 steps: plain {plain:.4f}, surface term {supervised:.4f}")
+    assert supervised < 0.8 * plain
+
+
+def test_free_space_opacity_counts_the_weight_in_front_of_the_sensor_surface_only():
+    """Rays of sensor distance 2 m (z-depth 1.6 m at z_scale 0.8), margin 0.1 m: the weight of samples closer than
+    1.9 m counts, the weight at or behind it and every ray without depth do not; the sum is over n_valid."""
+    t = torch.tensor([[0.5, 1.0, 1.85, 1.95, 2.5]] * 3)
+    weights = torch.tensor([[0.1, 0.2, 0.3, 0.3, 0.1],   # 0.6 ahead of 1.9 m
+                            [0.0, 0.0, 0.0, 0.9, 0.1],   # all at the surface or behind it
+                            [0.5, 0.5, 0.0, 0.0, 0.0]])  # no depth: not counted
+    rays = {"depth": torch.tensor([1.6, 1.6, 0.0]), "z_scale": torch.tensor([0.8, 0.8, 0.8])}
+    assert float(free_space_opacity(weights, t, rays, 0.1, 2)) == pytest.approx(0.3)
+    assert float(free_space_opacity(weights, t, rays, 0.0, 4)) == pytest.approx((0.9 + 0.9) / 4)  # 1.95 m counts
+    none = free_space_opacity(weights, t, {"depth": torch.zeros(3), "z_scale": torch.ones(3)}, 0.1, 0)
+    assert float(none) == 0.0
+
+
+def test_a_step_with_free_space_weight_adds_the_opacity_its_rays_gather_in_front_of_their_surface(tiny_scene):
+    """The step's loss grows by free_space_weight x the clip's mean free_space_opacity of the very samples the step
+    rendered (its stratified draws, rebuilt here from the clip's generator); the statistics stay reconstruction only."""
+    def config(w):
+        return from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "free_space_weight": w,
+                                                        "free_space_margin_m": 0.05, "colour_retention": 0.0}})
+    model = RNRMapModel(config(0).model, Variant(True, True))
+    plain, _ = training_step(model, [tiny_scene], config(0.0).train_autoencoder, 0, 5)
+    penalised, stats = training_step(model, [tiny_scene], config(2.0).train_autoencoder, 0, 5)
+    draw = draw_clip([tiny_scene], config(2.0).train_autoencoder, model.cfg, 0, 5, 0)
+    rgb, depth, poses = frames_to_tensors(draw.scene, draw.context)
+    rays = draw.rays
+    with torch.no_grad():
+        M = model.build_map(rgb, depth, torch.from_numpy(draw.scene.K.astype(np.float32)), poses, draw.grid)[0]
+        out = model.renderer.render_rays(M, draw.grid.origin_xy, draw.grid.cell_size, rays["origins"], rays["dirs"],
+                                         rays["z_scale"], stratified=True, generator=draw.generator,
+                                         with_weights=True)
+    surface = rays["depth"] / rays["z_scale"]
+    ahead = (out["t"] < (surface - 0.05)[:, None]) & (rays["depth"] > 0)[:, None]
+    expected = float((out["weights"] * ahead).sum(dim=1)[rays["depth"] > 0].mean())
+    assert expected > 0.01
+    assert float((penalised - plain).detach()) == pytest.approx(2.0 * expected, rel=1e-4)
+    assert stats["loss"] == pytest.approx(float(plain.detach()), rel=1e-5)
+
+
+def test_free_space_weight_empties_the_space_in_front_of_the_surface(tiny_scene, tmp_path):
+    """30 steps: with the free-space term the rays of clips the run never drew gather less opacity in front of their
+    sensor surface."""
+    def opacity_ahead(weight: float) -> float:
+        cfg = from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "steps": 30, "lr": 3e-3,
+                                                        "checkpoint_every": 30, "free_space_weight": weight}})
+        train_autoencoder(cfg, Variant(True, True), [tiny_scene], tmp_path / f"f{weight}.pt",
+                          tmp_path / f"f{weight}.ckpt")
+        model = load_model(tmp_path / f"f{weight}.pt", cfg.model, Variant(True, True))
+        found = []
+        for step in range(40, 44):  # clips the run never drew
+            draw = draw_clip([tiny_scene], cfg.train_autoencoder, model.cfg, 1, step, 0)
+            rgb, depth, poses = frames_to_tensors(draw.scene, draw.context)
+            r = draw.rays
+            with torch.no_grad():
+                M = model.build_map(rgb, depth, torch.from_numpy(draw.scene.K.astype(np.float32)), poses, draw.grid)[0]
+                out = model.renderer.render_rays(M, draw.grid.origin_xy, draw.grid.cell_size, r["origins"], r["dirs"],
+                                                 r["z_scale"], with_weights=True)
+            n_valid = int((r["depth"] > 0).sum())
+            found.append(float(free_space_opacity(out["weights"], out["t"], r, 0.1, n_valid)))
+        return float(np.mean(found))
+    plain, supervised = opacity_ahead(0.0), opacity_ahead(5.0)  # measured: 0.71 and 0.10 (weight 1: 0.69)
+    print(f"opacity in front of the surface after 30 steps: plain {plain:.4f}, free-space term {supervised:.4f}")
     assert supervised < 0.8 * plain
