@@ -218,6 +218,56 @@ stages:
     outs:
       - studies/renderer_design/figures/${item.design}.png:
           cache: false
+  surface_render:
+    desc: One design's RNR-Map++ render against its field's colour at the true surface point and at the rendered depth
+      (docs/studies/recon-diagnostics.md section 13)
+    matrix:
+      design: ${surface_render.designs}
+    wdir: ../..
+    cmd: >-
+      python -m studies.renderer_design.surface_render ${item.design} --resized data/resized
+      --model studies/renderer_design/models/${item.design}/true_true.pt
+      --metrics studies/renderer_design/results/${item.design}/surface_render.json
+      --figure studies/renderer_design/figures/surface_render_${item.design}.png
+    deps:
+      - data/resized
+      - studies/renderer_design/models/${item.design}/true_true.pt
+      - studies/__init__.py
+      - studies/common.py
+      - studies/renderer_design/__init__.py
+      - studies/renderer_design/design.py
+      - studies/renderer_design/render_samples.py
+      - studies/renderer_design/surface_render.py
+      - rnr/__init__.py
+      - rnr/determinism.py
+      - rnr/errors.py
+      - rnr/config
+      - rnr/io
+      - rnr/model.py
+      - rnr/data/__init__.py
+      - rnr/data/store.py
+      - rnr/evaluation/__init__.py
+      - rnr/evaluation/recon.py
+      - rnr/inference
+      - rnr/mapping
+      - rnr/rendering
+      - rnr/reporting/__init__.py
+      - rnr/reporting/figures.py
+    params:
+      - params.yaml:
+          - model
+          - inference
+      - studies/renderer_design/params.yaml:
+          - designs.${item.design}
+          - surface_render
+          - render_samples.scene
+          - render_samples.frames
+    metrics:
+      - studies/renderer_design/results/${item.design}/surface_render.json:
+          cache: false
+    outs:
+      - studies/renderer_design/figures/surface_render_${item.design}.png:
+          cache: false
   aggregate:
     desc: Every design's Table I figures beside the mean colour; each design minus the baseline design, variant by variant
     wdir: ../..

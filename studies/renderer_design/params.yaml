@@ -142,3 +142,9 @@ render_samples:                      # stage render_samples: pictures of these d
             feature_normalised_bands_cell1_split16_l2_surf20_free1, feature_normalised_bands_cell1_split16_l2_surf20_free5]
   scene: synth_test_005              # a test scene (data/resized/test)
   frames: [20, 80, 140]
+surface_render:                      # stage surface_render: the render against its field at the true point and at the rendered depth
+  designs: [feature_normalised_bands_cell1_split16_l2_surf1, feature_normalised_bands_cell1_split16_l2_surf5,
+            feature_normalised_bands_cell1_split16_l2_surf20, feature_normalised_bands_cell1_split16_l2_surf20_seed1,
+            feature_normalised_bands_cell1_split16_l2_surf20_free1, feature_normalised_bands_cell1_split16_l2_surf20_free5]
+  scenes: 3                          # the first this many test scenes (the colour-shift probe's)
+  stride: 20                         # every stride-th frame of each

@@ -196,3 +196,52 @@ def test_render_samples_settings_and_figure(monkeypatch, tmp_path):
     render_samples.sample_figure(samples, "t", out)
     height, width = matplotlib.image.imread(out).shape[:2]
     assert width > height > 0
+
+
+def test_surface_render_settings_images_and_figure(monkeypatch, tmp_path):
+    """surface_settings rejects a malformed section and an uncompared design. field_images: with the sensor's depth
+    set to the rendered depth, the field at the true point is the field at the rendered depth (to the millimetre's
+    rounding); where the sensor has no depth it is the render. The summary's margins are over the mean colour, and the
+    figure is a PNG with a row per frame."""
+    import matplotlib.image
+    import numpy as np
+
+    from rnr.config import from_dict
+    from rnr.evaluation.recon import build_scene_map
+    from rnr.model import RNRMapModel, Variant
+    from studies.renderer_design import surface_render
+    from tests.reliability.tiny_project import TINY_PARAMS, tiny_frames
+    for bad in ({"designs": ["feature"], "scenes": 3}, {"designs": ["feature"], "scenes": 0, "stride": 2}):
+        _own(monkeypatch, designs=FOUND, compare=["paper", "feature"], baseline="paper", surface_render=bad)
+        monkeypatch.setattr(surface_render, "study_file", design.study_file)
+        with pytest.raises(ConfigError, match="surface_render must hold"):
+            surface_render.surface_settings()
+    _own(monkeypatch, designs=FOUND, compare=["paper", "feature"], baseline="paper",
+         surface_render={"designs": ["nope"], "scenes": 1, "stride": 2})
+    monkeypatch.setattr(surface_render, "study_file", design.study_file)
+    with pytest.raises(ConfigError, match=r"surface_render.designs \['nope'\]"):
+        surface_render.surface_settings()
+
+    cfg, scene = from_dict(TINY_PARAMS), tiny_frames(13)
+    torch.manual_seed(0)
+    model = RNRMapModel(cfg.model, Variant(weight=True, pe=True)).eval()
+    with torch.no_grad():
+        model.renderer.field.density.bias.fill_(4.0)  # a fresh field is nearly empty; make its rays stop
+    gmap, _ = build_scene_map(model, scene, cfg)
+    first = surface_render.field_images(model, gmap, scene.K, scene.poses[4], scene.depth[4])
+    rendered_mm = np.round(first["depth"] * 1000.0).astype(np.uint16)
+    rendered_mm[:3] = 0  # no depth in the top rows
+    again = surface_render.field_images(model, gmap, scene.K, scene.poses[4], rendered_mm)
+    np.testing.assert_array_equal(again["render"], first["render"])
+    np.testing.assert_array_equal(again["field_true"][:3], first["render"][:3])
+    diff = np.abs(again["field_true"][3:].astype(int) - first["field_rendered"][3:].astype(int))
+    assert diff.mean() < 0.2 and diff.max() <= 4  # 0.5 mm moves a random field's colour by a few levels at most
+    assert not np.array_equal(first["field_true"], first["field_rendered"])  # the sensor's surface is elsewhere
+    per_frame = [surface_render.frame_scores(first, scene.rgb[4]), surface_render.frame_scores(again, scene.rgb[4])]
+    summary = surface_render.summarise(per_frame)
+    assert summary["frames"] == 2
+    assert summary["render_over_oracle"] == pytest.approx(summary["render"] - summary["oracle"])
+    out = tmp_path / "fig.png"
+    surface_render.surface_figure([(4, scene.rgb[4], first), (5, scene.rgb[4], again)], "t", out)
+    height, width = matplotlib.image.imread(out).shape[:2]
+    assert width > height > 0
