@@ -101,15 +101,6 @@ designs:                             # name -> dotted param changes
                                                           train_autoencoder.logit_l2: 0.05,
                                                           train_autoencoder.surface_colour_weight: 20.0,
                                                           train_autoencoder.free_space_weight: 1.0}  # + the free-space term (section 13)
-  feature_normalised_bands_cell1_split16_l2_surf20_free5: {model.renderer.composite: feature,
-                                                          model.renderer.lookup: normalised,
-                                                          model.renderer.colour_bands: 8,
-                                                          train_autoencoder.colour_retention_level: cell,
-                                                          train_autoencoder.colour_retention: 1.0,
-                                                          model.encoder.pe_free_dim: 16,
-                                                          train_autoencoder.logit_l2: 0.05,
-                                                          train_autoencoder.surface_colour_weight: 20.0,
-                                                          train_autoencoder.free_space_weight: 5.0}
 compare: [paper, feature_normalised, paper_seed1, feature_normalised_seed1, nearest, feature_nearest,
           feature_normalised_2400, feature_normalised_bands, feature_normalised_bands_cell,
           feature_normalised_bands_cell1, feature_normalised_bands_pezero,
@@ -118,7 +109,8 @@ compare: [paper, feature_normalised, paper_seed1, feature_normalised_seed1, near
           feature_normalised_bands_cell1_split16_l2_surf1, feature_normalised_bands_cell1_split16_l2_camera,
           feature_normalised_bands_cell1_split16_l2_surf1_seed1, feature_normalised_bands_cell1_split16_l2_surf1_1200,
           feature_normalised_bands_cell1_split16_l2_surf5, feature_normalised_bands_cell1_split16_l2_surf20,
-          feature_normalised_bands_cell1_split16_l2_surf20_seed1, feature_normalised_bands_cell1_split16_l2_surf20_free1, feature_normalised_bands_cell1_split16_l2_surf20_free5]
+          feature_normalised_bands_cell1_split16_l2_surf20_seed1,
+          feature_normalised_bands_cell1_split16_l2_surf20_free1]
           # the designs trained, each for every variant
 variants: [false_false, true_true]   # RNR-Map and RNR-Map++
 baseline: paper                      # the design of compare every other one is measured against, variant by variant
@@ -130,7 +122,8 @@ map_colour:                          # stage map_colour: linear colour read-outs
             feature_normalised_bands_cell1_split16_l2_surf1, feature_normalised_bands_cell1_split16_l2_camera,
             feature_normalised_bands_cell1_split16_l2_surf1_seed1, feature_normalised_bands_cell1_split16_l2_surf1_1200,
             feature_normalised_bands_cell1_split16_l2_surf5, feature_normalised_bands_cell1_split16_l2_surf20,
-            feature_normalised_bands_cell1_split16_l2_surf20_seed1, feature_normalised_bands_cell1_split16_l2_surf20_free1, feature_normalised_bands_cell1_split16_l2_surf20_free5]
+            feature_normalised_bands_cell1_split16_l2_surf20_seed1,
+            feature_normalised_bands_cell1_split16_l2_surf20_free1]
   train_scenes: 6                    # the first this many training scenes fit the read-outs
   stride: 10                         # every stride-th frame of each scene (Table I's Full stride)
 render_samples:                      # stage render_samples: pictures of these designs' RNR-Map++ renders
@@ -139,12 +132,12 @@ render_samples:                      # stage render_samples: pictures of these d
             feature_normalised_bands_cell1_split16_l2_camera, feature_normalised_bands_cell1_split16_l2_surf1_seed1,
             feature_normalised_bands_cell1_split16_l2_surf1_1200, feature_normalised_bands_cell1_split16_l2_surf5,
             feature_normalised_bands_cell1_split16_l2_surf20, feature_normalised_bands_cell1_split16_l2_surf20_seed1,
-            feature_normalised_bands_cell1_split16_l2_surf20_free1, feature_normalised_bands_cell1_split16_l2_surf20_free5]
+            feature_normalised_bands_cell1_split16_l2_surf20_free1]
   scene: synth_test_005              # a test scene (data/resized/test)
   frames: [20, 80, 140]
 surface_render:                      # stage surface_render: the render against its field at the true point and at the rendered depth
   designs: [feature_normalised_bands_cell1_split16_l2_surf1, feature_normalised_bands_cell1_split16_l2_surf5,
             feature_normalised_bands_cell1_split16_l2_surf20, feature_normalised_bands_cell1_split16_l2_surf20_seed1,
-            feature_normalised_bands_cell1_split16_l2_surf20_free1, feature_normalised_bands_cell1_split16_l2_surf20_free5]
+            feature_normalised_bands_cell1_split16_l2_surf20_free1]
   scenes: 3                          # the first this many test scenes (the colour-shift probe's)
   stride: 20                         # every stride-th frame of each
