@@ -61,9 +61,14 @@ def sample_figure(samples: dict[str, np.ndarray], title: str, figure: Path) -> N
         ax[r, 3].set_title("sensor depth (0-6 m)", fontsize=9)
         ax[r, 4].imshow(samples["depth"][r], vmin=0, vmax=DEPTH_RANGE_M, cmap="viridis")
         ax[r, 4].set_title("rendered depth", fontsize=9)
-        for a in ax[r]:
-            a.set_xticks([])
-            a.set_yticks([])
+    finish_figure(fig, ax, title, figure)
+
+
+def finish_figure(fig: plt.Figure, ax: np.ndarray, title: str, figure: Path) -> None:
+    """Every panel of ``ax`` [rows, columns] without ticks, ``title`` above them, the PNG written to ``figure``."""
+    for a in ax.flat:
+        a.set_xticks([])
+        a.set_yticks([])
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
     save_figure(fig, figure)  # Agg backend, PNG written atomically, figure closed

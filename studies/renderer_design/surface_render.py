@@ -29,10 +29,9 @@ from rnr.io.atomic import atomic_write_json
 from rnr.mapping.fusion import GlobalMap
 from rnr.model import RNRMapModel, load_model
 from rnr.rendering import camera_rays, surface_points
-from rnr.reporting.figures import save_figure
 from studies.common import paths, run_study_stage, study_file
 from studies.renderer_design.design import STUDY, design_config, designs
-from studies.renderer_design.render_samples import VARIANT, render_settings
+from studies.renderer_design.render_samples import VARIANT, finish_figure, render_settings
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (after the backend is chosen, as rnr.reporting.figures does)
@@ -105,12 +104,7 @@ def surface_figure(rows: list[tuple[int, np.ndarray, dict[str, np.ndarray]]], ti
             ax[r, c].imshow(images[key])
             ax[r, c].set_title(f"{names[key]} {scores[key]:.2f} dB ({scores[key] - scores['oracle']:+.2f})",
                                fontsize=9)
-        for a in ax[r]:
-            a.set_xticks([])
-            a.set_yticks([])
-    fig.suptitle(title, fontsize=11)
-    fig.tight_layout()
-    save_figure(fig, figure)  # Agg backend, PNG written atomically, figure closed
+    finish_figure(fig, ax, title, figure)
 
 
 def main(params: Config, design: str, resized: Path, model: Path, metrics: Path, figure: Path) -> str:
