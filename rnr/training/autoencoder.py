@@ -218,13 +218,14 @@ class ClipPieces(nn.Module):
                                               rays["dirs"], rays["z_scale"], stratified=True, generator=gen,
                                               chunk=stop - first, with_weights=self.free_space_weight > 0)
             share = (stop - first) / len(draw.rays["rgb"])
+            n_valid = int((draw.rays["depth"] > 0).sum())  # the clip's rays with depth
             if self.free_space_weight > 0:
                 weights, t = pred.pop("weights"), pred.pop("t")
                 pred["free_space_penalty"] = self.free_space_weight * free_space_opacity(
-                    weights, t, rays, self.free_space_margin, int((draw.rays["depth"] > 0).sum()))
+                    weights, t, rays, self.free_space_margin, n_valid)
             if self.surface_colour_weight > 0:
                 pred["surface_penalty"] = self.surface_colour_weight * surface_colour_l1(
-                    model.renderer, M, draw.grid, rays, int((draw.rays["depth"] > 0).sum()))
+                    model.renderer, M, draw.grid, rays, n_valid)
             if self.logit_l2 > 0 and local.logits is not None:
                 pred["logit_penalty"] = self.logit_l2 * share * logit_l2_penalty(local.logits, local.mask)
             bands = model.encoder.pe_bands

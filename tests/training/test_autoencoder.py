@@ -327,25 +327,36 @@ def test_a_step_with_surface_colour_weight_adds_the_fields_l1_at_the_sensor_surf
     assert stats["loss"] == pytest.approx(float(plain.detach()), rel=1e-5)  # the statistics: reconstruction only
 
 
+def _clip_map(model: RNRMapModel, draw) -> torch.Tensor:
+    """The map [D, U, V] that ``model`` builds from ``draw``'s context frames (no grad)."""
+    rgb, depth, poses = frames_to_tensors(draw.scene, draw.context)
+    with torch.no_grad():
+        return model.build_map(rgb, depth, torch.from_numpy(draw.scene.K.astype(np.float32)), poses, draw.grid)[0]
+
+
+def _unseen_clip_maps(scene, tmp_path, changes: dict, tag: str):
+    """Train RNR-Map++ 30 steps on ``scene`` with ``changes`` to train_autoencoder, then yield (model, draw, map) for
+    four clips the run never drew."""
+    cfg = from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "steps": 30, "lr": 3e-3,
+                                                    "checkpoint_every": 30, **changes}})
+    train_autoencoder(cfg, Variant(True, True), [scene], tmp_path / f"{tag}.pt", tmp_path / f"{tag}.ckpt")
+    model = load_model(tmp_path / f"{tag}.pt", cfg.model, Variant(True, True))
+    for step in range(40, 44):
+        draw = draw_clip([scene], cfg.train_autoencoder, model.cfg, 1, step, 0)
+        yield model, draw, _clip_map(model, draw)
+
+
 def test_surface_colour_weight_trains_the_field_colour_at_the_surface(tiny_scene, tmp_path):
     """30 steps: with the surface term the field's colour at the sensor's surface points ends closer to the pixels."""
     def surface_error(weight: float) -> float:
-        cfg = from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "steps": 30, "lr": 3e-3,
-                                                        "checkpoint_every": 30, "surface_colour_weight": weight}})
-        train_autoencoder(cfg, Variant(True, True), [tiny_scene], tmp_path / f"s{weight}.pt",
-                          tmp_path / f"s{weight}.ckpt")
-        model = load_model(tmp_path / f"s{weight}.pt", cfg.model, Variant(True, True))
         errors = []
-        for step in range(40, 44):  # clips the run never drew
-            draw = draw_clip([tiny_scene], cfg.train_autoencoder, model.cfg, 1, step, 0)
-            rgb, depth, poses = frames_to_tensors(draw.scene, draw.context)
+        for model, draw, M in _unseen_clip_maps(tiny_scene, tmp_path, {"surface_colour_weight": weight}, f"s{weight}"):
+            r = draw.rays
+            valid = r["depth"] > 0
+            point = surface_points(r["origins"][valid], r["dirs"][valid], r["z_scale"][valid], r["depth"][valid])
             with torch.no_grad():
-                M = model.build_map(rgb, depth, torch.from_numpy(draw.scene.K.astype(np.float32)), poses, draw.grid)[0]
-                r = draw.rays
-                valid = r["depth"] > 0
-                point = surface_points(r["origins"][valid], r["dirs"][valid], r["z_scale"][valid], r["depth"][valid])
                 colour = model.renderer.colour_at(M, draw.grid.origin_xy, draw.grid.cell_size, point)
-                errors.append(float((colour - r["rgb"][valid]).abs().mean()))
+            errors.append(float((colour - r["rgb"][valid]).abs().mean()))
         return float(np.mean(errors))
     plain, supervised = surface_error(0.0), surface_error(1.0)
     print(f"field colour L1 at the surface after 30 steps: plain {plain:.4f}, surface term {supervised:.4f}")
@@ -376,10 +387,8 @@ def test_a_step_with_free_space_weight_adds_the_opacity_its_rays_gather_in_front
     plain, _ = training_step(model, [tiny_scene], config(0.0).train_autoencoder, 0, 5)
     penalised, stats = training_step(model, [tiny_scene], config(2.0).train_autoencoder, 0, 5)
     draw = draw_clip([tiny_scene], config(2.0).train_autoencoder, model.cfg, 0, 5, 0)
-    rgb, depth, poses = frames_to_tensors(draw.scene, draw.context)
-    rays = draw.rays
+    rays, M = draw.rays, _clip_map(model, draw)
     with torch.no_grad():
-        M = model.build_map(rgb, depth, torch.from_numpy(draw.scene.K.astype(np.float32)), poses, draw.grid)[0]
         out = model.renderer.render_rays(M, draw.grid.origin_xy, draw.grid.cell_size, rays["origins"], rays["dirs"],
                                          rays["z_scale"], stratified=True, generator=draw.generator,
                                          with_weights=True)
@@ -395,22 +404,13 @@ def test_free_space_weight_empties_the_space_in_front_of_the_surface(tiny_scene,
     """30 steps: with the free-space term the rays of clips the run never drew gather less opacity in front of their
     sensor surface."""
     def opacity_ahead(weight: float) -> float:
-        cfg = from_dict({**TINY, "train_autoencoder": {**TINY["train_autoencoder"], "steps": 30, "lr": 3e-3,
-                                                        "checkpoint_every": 30, "free_space_weight": weight}})
-        train_autoencoder(cfg, Variant(True, True), [tiny_scene], tmp_path / f"f{weight}.pt",
-                          tmp_path / f"f{weight}.ckpt")
-        model = load_model(tmp_path / f"f{weight}.pt", cfg.model, Variant(True, True))
         found = []
-        for step in range(40, 44):  # clips the run never drew
-            draw = draw_clip([tiny_scene], cfg.train_autoencoder, model.cfg, 1, step, 0)
-            rgb, depth, poses = frames_to_tensors(draw.scene, draw.context)
+        for model, draw, M in _unseen_clip_maps(tiny_scene, tmp_path, {"free_space_weight": weight}, f"f{weight}"):
             r = draw.rays
             with torch.no_grad():
-                M = model.build_map(rgb, depth, torch.from_numpy(draw.scene.K.astype(np.float32)), poses, draw.grid)[0]
                 out = model.renderer.render_rays(M, draw.grid.origin_xy, draw.grid.cell_size, r["origins"], r["dirs"],
                                                  r["z_scale"], with_weights=True)
-            n_valid = int((r["depth"] > 0).sum())
-            found.append(float(free_space_opacity(out["weights"], out["t"], r, 0.1, n_valid)))
+            found.append(float(free_space_opacity(out["weights"], out["t"], r, 0.1, int((r["depth"] > 0).sum()))))
         return float(np.mean(found))
     plain, supervised = opacity_ahead(0.0), opacity_ahead(5.0)  # measured: 0.71 and 0.10 (weight 1: 0.69)
     print(f"opacity in front of the surface after 30 steps: plain {plain:.4f}, free-space term {supervised:.4f}")
